@@ -1,0 +1,34 @@
+# LCM message types, generated at build time (package rig).
+file(GLOB TUMBLE_LCM_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/lcm/*.lcm)
+set(TUMBLE_LCM_OUT ${CMAKE_CURRENT_BINARY_DIR}/lcmgen)
+set(TUMBLE_LCM_HEADERS)
+set(TUMBLE_LCM_PY)
+foreach(f ${TUMBLE_LCM_FILES})
+  get_filename_component(n ${f} NAME_WE)
+  list(APPEND TUMBLE_LCM_HEADERS ${TUMBLE_LCM_OUT}/rig/${n}.hpp)
+  list(APPEND TUMBLE_LCM_PY ${TUMBLE_LCM_OUT}/py/rig/${n}.py)
+endforeach()
+add_custom_command(
+  OUTPUT ${TUMBLE_LCM_HEADERS} ${TUMBLE_LCM_PY}
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${TUMBLE_LCM_OUT}/py
+  COMMAND ${LCM_GEN} --cpp --cpp-hpath ${TUMBLE_LCM_OUT} ${TUMBLE_LCM_FILES}
+  COMMAND ${LCM_GEN} --python --ppath ${TUMBLE_LCM_OUT}/py ${TUMBLE_LCM_FILES}
+  DEPENDS ${TUMBLE_LCM_FILES}
+  COMMENT "lcm-gen: rig message types")
+add_custom_target(tumble_lcmgen DEPENDS ${TUMBLE_LCM_HEADERS})
+add_library(tumble_lcmtypes INTERFACE)
+add_dependencies(tumble_lcmtypes tumble_lcmgen)
+target_include_directories(tumble_lcmtypes SYSTEM INTERFACE ${TUMBLE_LCM_OUT})
+target_link_libraries(tumble_lcmtypes INTERFACE lcm::lcm)
+
+# The no-I/O core: codecs, time, SAAVE, geometry. One folder per module; every .cpp below
+# common/ (except generated code) is part of the library.
+file(GLOB_RECURSE TUMBLE_COMMON_SRC CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/*.cpp)
+add_library(tumble_common STATIC ${TUMBLE_COMMON_SRC})
+target_include_directories(tumble_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(tumble_common PUBLIC Eigen3::Eigen)
+tumble_set_warnings(tumble_common)
+tumble_apply_sanitizers(tumble_common)
+if(TUMBLE_FUZZ)
+  target_compile_options(tumble_common PRIVATE -fsanitize=fuzzer-no-link)
+endif()

@@ -1,0 +1,1 @@
+# rigmap: the host mapper (Ceres, PCL, Eigen, LCM).

@@ -1,0 +1,39 @@
+include(GoogleTest)
+
+# One executable per test file (as small_gicp does), discovered into CTest.
+# test/protocol/*: the codecs, also run under ASan+UBSan (label "protocol").
+# test/unit/*: everything else of the no-I/O core and the edges.
+set(TUMBLE_TEST_DATA ${CMAKE_CURRENT_SOURCE_DIR}/data)
+
+function(tumble_add_test src label)
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE TUMBLE_TEST_DATA="${TUMBLE_TEST_DATA}"
+                                             TUMBLE_BINARY_DIR="${CMAKE_BINARY_DIR}")
+  tumble_set_warnings(${name})
+  tumble_apply_sanitizers(${name})
+  gtest_discover_tests(${name} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+file(GLOB TUMBLE_PROTOCOL_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/protocol/*_test.cpp)
+foreach(t ${TUMBLE_PROTOCOL_TESTS})
+  tumble_add_test(${t} protocol tumble_common)
+endforeach()
+
+file(GLOB TUMBLE_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*_test.cpp)
+foreach(t ${TUMBLE_UNIT_TESTS})
+  tumble_add_test(${t} unit tumble_common tumble_lcmtypes)
+endforeach()
+
+# Tools run as a user runs them (rigdecode on the real captures, ...).
+file(GLOB TUMBLE_TOOL_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tools/*_test.cpp)
+if(TUMBLE_BUILD_TOOLS)
+  foreach(t ${TUMBLE_TOOL_TESTS})
+    tumble_add_test(${t} tools tumble_common)
+  endforeach()
+endif()
+
+if(TUMBLE_FUZZ)
+  add_subdirectory(fuzz)
+endif()

@@ -1,0 +1,8 @@
+// Placeholder until the xbus codec lands; replaced by the codec's printer.
+#include "rigdecode.hpp"
+namespace tumble::rigdecode {
+int decode_xbus(std::span<const SerialChunk>, std::FILE*, JsonLine& summary) {
+    summary.str("error", "not implemented");
+    return 1;
+}
+}  // namespace tumble::rigdecode
