@@ -34,6 +34,22 @@ if(TUMBLE_BUILD_TOOLS)
   endforeach()
 endif()
 
+# The simulator's physics, ray casting and sensor models (label "sim").
+file(GLOB TUMBLE_SIM_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/sim/*_test.cpp)
+if(TARGET rigsim_core)
+  foreach(t ${TUMBLE_SIM_TESTS})
+    tumble_add_test(${t} sim rigsim_core)
+  endforeach()
+endif()
+
+# The daemon's drivers and devices (label "firmware"; also cross-built for arm64).
+file(GLOB TUMBLE_FIRMWARE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/firmware/*_test.cpp)
+if(TARGET rigd_core)
+  foreach(t ${TUMBLE_FIRMWARE_TESTS})
+    tumble_add_test(${t} firmware rigd_core)
+  endforeach()
+endif()
+
 if(TUMBLE_FUZZ)
   add_subdirectory(fuzz)
 endif()
