@@ -50,6 +50,14 @@ if(TARGET rigd_core)
   endforeach()
 endif()
 
+# The host mapper (label "host").
+file(GLOB TUMBLE_HOST_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/host/*_test.cpp)
+if(TARGET rigmap_core)
+  foreach(t ${TUMBLE_HOST_TESTS})
+    tumble_add_test(${t} host rigmap_core)
+  endforeach()
+endif()
+
 if(TUMBLE_FUZZ)
   add_subdirectory(fuzz)
 endif()
