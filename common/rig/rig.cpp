@@ -1,0 +1,81 @@
+#include "rig/rig.hpp"
+
+#include <cmath>
+
+namespace tumble::rigspec {
+
+Eigen::Isometry3d SensorPose::T_rig_sensor() const {
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.linear() = q_rig_sensor.normalized().toRotationMatrix();
+    T.translation() = p_rig_sensor_m;
+    return T;
+}
+
+const SensorPose* Rig::sensor(const std::string& sensor_name) const {
+    for (const auto& s : sensors)
+        if (s.name == sensor_name) return &s;
+    return nullptr;
+}
+
+const ImuCalib* Rig::imu(const std::string& imu_name) const {
+    for (const auto& i : imus)
+        if (i.name == imu_name) return &i;
+    return nullptr;
+}
+
+std::optional<Eigen::Vector3d> Rig::lever_arm_imu_m(const std::string& imu_name) const {
+    const SensorPose* s = sensor(imu_name);
+    if (!s) return std::nullopt;
+    return s->q_rig_sensor.normalized().conjugate() * (s->p_rig_sensor_m - com_rig_m);
+}
+
+std::optional<Eigen::Isometry3d> Rig::T_lidar_sensor(const std::string& sensor_name) const {
+    const SensorPose* lidar = sensor("rs16");
+    const SensorPose* s = sensor(sensor_name);
+    if (!lidar || !s) return std::nullopt;
+    return lidar->T_rig_sensor().inverse() * s->T_rig_sensor();
+}
+
+std::vector<std::string> Rig::validate() const {
+    std::vector<std::string> problems;
+    if (!sensor("rs16")) problems.push_back("no pose for sensor 'rs16'");
+    for (const auto& i : imus)
+        if (!sensor(i.name)) problems.push_back("IMU '" + i.name + "' has no sensor pose");
+    for (const auto& s : sensors)
+        if (std::abs(s.q_rig_sensor.norm() - 1.0) > 1e-6)
+            problems.push_back("sensor '" + s.name + "': quaternion is not unit");
+    for (const auto& i : imus) {
+        if (!(i.gyro_saturation_radps > 0))
+            problems.push_back("IMU '" + i.name + "': gyro_saturation_radps must be > 0");
+        if (!(i.rate_hz > 0)) problems.push_back("IMU '" + i.name + "': rate_hz must be > 0");
+    }
+    if ((cage_min_lidar_m.array() >= cage_max_lidar_m.array()).any())
+        problems.push_back("cage box: min must be below max on every axis");
+    if (!(mass_kg > 0)) problems.push_back("mass_kg must be > 0");
+    return problems;
+}
+
+Rig default_rig() {
+    Rig r;
+    r.com_rig_m = Eigen::Vector3d(0.0, 0.0, -0.06);
+    SensorPose lidar{"rs16", Eigen::Vector3d::Zero(), Eigen::Quaterniond::Identity()};
+    // The authors' lever arm (method.md, SAAVE prototype), with the MTi-30 axes on the rig's.
+    SensorPose mti{"mti30", r.com_rig_m + Eigen::Vector3d(-0.022, -0.085, 0.055),
+                   Eigen::Quaterniond::Identity()};
+    SensorPose vn{"vn100", r.com_rig_m + Eigen::Vector3d(0.040, 0.070, 0.045),
+                  Eigen::Quaterniond::Identity()};
+    r.sensors = {lidar, mti, vn};
+    ImuCalib mti_cal;
+    mti_cal.name = "mti30";
+    ImuCalib vn_cal;
+    vn_cal.name = "vn100";
+    vn_cal.gyro_saturation_radps = 34.9;          // 2000 deg/s (imu.md §2.5: not confirmed)
+    vn_cal.accel_saturation_mps2 = 16 * 9.80665;  // 16 g (imu.md §2.5: not confirmed)
+    // Noise densities: typical VN-100 figures, not confirmed from a datasheet (imu.md §2.5).
+    vn_cal.gyro_noise_density = 6.11e-5;          // 0.0035 deg/s/sqrt(Hz)
+    vn_cal.accel_noise_density = 1.37e-3;         // 0.14 mg/sqrt(Hz)
+    r.imus = {mti_cal, vn_cal};
+    return r;
+}
+
+}  // namespace tumble::rigspec
