@@ -1,0 +1,114 @@
+#include "rs16/msop.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+#include "util/bytes.hpp"
+
+namespace tumble::rs16 {
+
+DecodeStatus decode_msop(std::span<const uint8_t> b, MsopRaw& out) {
+    if (b.size() != kPacketBytes) return DecodeStatus::kBadSize;
+    if (!std::equal(kMsopMagic.begin(), kMsopMagic.end(), b.begin()))
+        return DecodeStatus::kBadMagic;
+    if (b[kPacketBytes - 2] != 0x00 || b[kPacketBytes - 1] != 0xFF) return DecodeStatus::kBadTail;
+    const uint8_t* p = b.data();
+    for (size_t blk = 0; blk < kBlocks; ++blk) {
+        const uint8_t* q = p + kHeaderBytes + kBlockBytes * blk;
+        if (q[0] != 0xFF || q[1] != 0xEE) return DecodeStatus::kBadBlockFlag;
+        const uint16_t az = load_be16(q + 2);
+        if (az >= 36000) return DecodeStatus::kBadAzimuth;
+        out.azimuth_cdeg[blk] = az;
+        q += 4;
+        for (size_t r = 0; r < kRecordsPerBlock; ++r, q += 3) {
+            out.distance_raw[blk][r] = load_be16(q);
+            out.intensity[blk][r] = q[2];
+        }
+    }
+    out.header_time = load_ymd(p + 20);
+    out.model_byte = p[30];
+    out.temp_lo = p[38];
+    out.temp_hi = p[39];
+    std::copy_n(p + kTailOffset, 4, out.tail_reserved.begin());
+    return DecodeStatus::kOk;
+}
+
+void encode_msop(const MsopRaw& raw, std::span<uint8_t, kPacketBytes> out) {
+    uint8_t* p = out.data();
+    std::memset(p, 0, kPacketBytes);
+    std::copy(kMsopMagic.begin(), kMsopMagic.end(), p);
+    store_ymd(p + 20, raw.header_time);
+    p[30] = raw.model_byte;
+    p[38] = raw.temp_lo;
+    p[39] = raw.temp_hi;
+    for (size_t blk = 0; blk < kBlocks; ++blk) {
+        uint8_t* q = p + kHeaderBytes + kBlockBytes * blk;
+        q[0] = 0xFF;
+        q[1] = 0xEE;
+        store_be16(q + 2, raw.azimuth_cdeg[blk]);
+        q += 4;
+        for (size_t r = 0; r < kRecordsPerBlock; ++r, q += 3) {
+            store_be16(q, raw.distance_raw[blk][r]);
+            q[2] = raw.intensity[blk][r];
+        }
+    }
+    std::copy(raw.tail_reserved.begin(), raw.tail_reserved.end(), p + kTailOffset);
+    p[kPacketBytes - 2] = 0x00;
+    p[kPacketBytes - 1] = 0xFF;
+}
+
+double temperature_c(uint8_t b38, uint8_t b39) {
+    const unsigned mag = ((unsigned{b39} & 0x7Fu) << 5) | (unsigned{b38} >> 3);
+    const double c = static_cast<double>(mag) * 0.0625;
+    return (b39 & 0x80u) ? -c : c;
+}
+
+void store_temperature(double celsius, uint8_t& b38, uint8_t& b39) {
+    const long mag = std::min(std::lround(std::abs(celsius) / 0.0625), 0xFFFL);
+    const auto m = static_cast<unsigned>(mag);
+    b38 = static_cast<uint8_t>((m & 0x1Fu) << 3);
+    b39 = static_cast<uint8_t>(((m >> 5) & 0x7Fu) | (celsius < 0 ? 0x80u : 0u));
+}
+
+namespace {
+
+uint16_t quantise_range(double range_m, double resolution_m) {
+    if (!(range_m > 0.0)) return 0;
+    const double q = std::round(range_m / resolution_m);
+    return static_cast<uint16_t>(std::clamp(q, 0.0, 65535.0));
+}
+
+}  // namespace
+
+MsopRaw build_msop(const MsopBuildInput& in) {
+    MsopRaw raw;
+    const auto t = utc_ns_to_ymd(in.header_utc_ns);
+    raw.header_time = t ? *t : YmdTime{};
+    store_temperature(in.temperature_c, raw.temp_lo, raw.temp_hi);
+    for (size_t blk = 0; blk < kBlocks; ++blk) {
+        const double az = std::round(in.start_azimuth_cdeg +
+                                     in.block_step_cdeg * static_cast<double>(blk));
+        const double wrapped = az - 36000.0 * std::floor(az / 36000.0);
+        raw.azimuth_cdeg[blk] = static_cast<uint16_t>(static_cast<unsigned>(wrapped) % 36000u);
+        for (size_t r = 0; r < kRecordsPerBlock; ++r) {
+            const size_t laser = r % kLasers;
+            const bool second = r >= kLasers;
+            double range = 0.0;
+            uint8_t inten = 0;
+            if (is_dual(in.mode)) {
+                range = second ? in.range2_m[blk][laser] : in.range_m[blk][laser];
+                inten = second ? in.intensity2[blk][laser] : in.intensity[blk][laser];
+            } else {
+                const size_t firing = 2 * blk + (second ? 1 : 0);  // §1.2 sequences A, B
+                range = in.range_m[firing][laser];
+                inten = in.intensity[firing][laser];
+            }
+            raw.distance_raw[blk][r] = quantise_range(range, in.range_resolution_m);
+            raw.intensity[blk][r] = inten;
+        }
+    }
+    return raw;
+}
+
+}  // namespace tumble::rs16

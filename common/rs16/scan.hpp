@@ -1,0 +1,57 @@
+// Scan assembly helper (rs16.md §2.2 "Frame split"): tells where a packet stream crosses the
+// split azimuth and counts missing packets. No I/O, no allocation.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+
+#include "rs16/constants.hpp"
+#include "rs16/msop.hpp"
+
+namespace tumble::rs16 {
+
+struct ScanSplitParams {
+    double split_azimuth_deg = 0.0;  // RSD default SPLIT_BY_ANGLE at 0°
+};
+
+struct SplitResult {
+    // Block index (0..11) of the first block of a new scan in this packet, or -1 when the
+    // whole packet continues the current scan.
+    int new_scan_block = -1;
+    uint64_t scan_index = 0;     // scan of the packet's last block, from 0
+    uint32_t missing_packets = 0;  // gap found before this packet
+};
+
+class ScanSplitter {
+public:
+    explicit ScanSplitter(ScanSplitParams p = {});
+
+    // `header_utc_ns` from the packet (nullopt if its time was invalid: the gap check then
+    // uses the azimuth). The stream's first block never starts a scan: it has no predecessor.
+    SplitResult feed(const MsopRaw& pkt, std::optional<int64_t> header_utc_ns, ReturnMode mode);
+
+    uint64_t packets() const { return packets_; }
+    uint64_t gaps() const { return gaps_; }                  // gap events
+    uint64_t missing_packets() const { return missing_; }    // packets lost, summed
+    uint64_t time_backsteps() const { return backsteps_; }  // header time did not advance
+    void reset();
+
+private:
+    bool crosses(uint16_t prev_cdeg, uint16_t cur_cdeg) const;
+    uint32_t gap_from_time(int64_t t_ns, ReturnMode mode);
+    uint32_t gap_from_azimuth(const MsopRaw& pkt) const;
+
+    uint16_t split_cdeg_;
+    bool have_prev_ = false;
+    uint16_t prev_last_az_ = 0;
+    std::optional<int64_t> prev_t_ns_;
+    uint64_t scan_ = 0;
+    uint64_t packets_ = 0, gaps_ = 0, missing_ = 0, backsteps_ = 0;
+};
+
+// §2.1: 24 sequences (1332 µs) in single return, 12 (666 µs) in dual.
+inline constexpr int64_t packet_duration_ns(ReturnMode m) {
+    return is_dual(m) ? 12 * kSequenceNs : 24 * kSequenceNs;
+}
+
+}  // namespace tumble::rs16
