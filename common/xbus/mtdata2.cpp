@@ -210,6 +210,30 @@ size_t field_bytes(const FieldInfo& fi, Precision prec) {
 
 }  // namespace
 
+std::span<const std::string_view, kGnssPvtFieldCount> gnss_pvt_names() {
+    static constexpr std::string_view kNames[kGnssPvtFieldCount] = {
+        "itow_ms",        "year",       "month",          "day",           "hour",
+        "min",            "sec",        "valid",          "t_acc_ns",      "nano_ns",
+        "fix_type",       "flags",      "num_sv",         "reserved1",     "lon_1e7deg",
+        "lat_1e7deg",     "height_mm",  "hmsl_mm",        "h_acc_mm",      "v_acc_mm",
+        "vel_n_mmps",     "vel_e_mmps", "vel_d_mmps",     "g_speed_mmps",  "head_mot_1e5deg",
+        "s_acc_mmps",     "head_acc_1e5deg", "head_veh_1e5deg", "gdop_1e2", "pdop_1e2",
+        "tdop_1e2",       "vdop_1e2",   "hdop_1e2",       "ndop_1e2",      "edop_1e2"};
+    return std::span<const std::string_view, kGnssPvtFieldCount>(kNames);
+}
+
+std::array<int64_t, kGnssPvtFieldCount> gnss_pvt_values(const GnssPvt& g) {
+    return {g.itow_ms,      g.year,         g.month,           g.day,
+            g.hour,         g.minute,       g.second,          g.valid,
+            g.t_acc_ns,     g.nano_ns,      g.fix_type,        g.flags,
+            g.num_sv,       g.reserved1,    g.lon_1e7deg,      g.lat_1e7deg,
+            g.height_mm,    g.hmsl_mm,      g.h_acc_mm,        g.v_acc_mm,
+            g.vel_n_mmps,   g.vel_e_mmps,   g.vel_d_mmps,      g.g_speed_mmps,
+            g.head_mot_1e5deg, g.s_acc_mmps, g.head_acc_1e5deg, g.head_veh_1e5deg,
+            g.gdop,         g.pdop,         g.tdop,            g.vdop,
+            g.hdop,         g.ndop,         g.edop};
+}
+
 std::span<const FieldInfo> field_table() { return kFields; }
 const FieldInfo& field_info(Field f) { return kFields[static_cast<size_t>(f)]; }
 

@@ -132,6 +132,10 @@ struct GnssPvt {
     friend bool operator==(const GnssPvt&, const GnssPvt&) = default;
 };
 inline constexpr size_t kGnssPvtBytes = 94;
+// The PVT fields in wire order, as (snake_case name with unit, value) for printing.
+inline constexpr size_t kGnssPvtFieldCount = 35;
+std::span<const std::string_view, kGnssPvtFieldCount> gnss_pvt_names();
+std::array<int64_t, kGnssPvtFieldCount> gnss_pvt_values(const GnssPvt& g);
 
 // A real-valued field: up to 9 values, with the precision and frame it came in (the encoder
 // writes it back the same way).
