@@ -1,5 +1,6 @@
 #include "saave/smoother.hpp"
 
+#include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
 
