@@ -3,7 +3,8 @@
 file(GLOB RIGD_CORE_SRC CONFIGURE_DEPENDS
      ${CMAKE_CURRENT_SOURCE_DIR}/drivers/*.cpp
      ${CMAKE_CURRENT_SOURCE_DIR}/devices/*.cpp
-     ${CMAKE_CURRENT_SOURCE_DIR}/devices/*/*.cpp)
+     ${CMAKE_CURRENT_SOURCE_DIR}/devices/*/*.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/daemon/*.cpp)
 add_library(rigd_core STATIC ${RIGD_CORE_SRC})
 # Include root is firmware/, so "drivers/serial_port.hpp" and "devices/...".
 target_include_directories(rigd_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -1,0 +1,129 @@
+// The MTi-30 over Xbus (imu.md §1): an explicit state machine that configures the device and
+// then streams. Configuration (issue "rigd", Devices): GoToConfig with retries (the device
+// keeps streaming until it acks), check the device id, switch the baud rate when the
+// configured one differs (SetBaudrate, then Reset: imu.md §1.1), SetOutputConfiguration
+// (packet counter, sample time fine, status word, rate of turn, acceleration), read it back,
+// GoToMeasurement. On loss of data (stale) or of the port it reconfigures.
+//
+// The device does no I/O itself: bytes come in through on_bytes(), commands go out through
+// Mti30Io, so the same code runs against a serial port, a pty fake or a test.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <span>
+
+#include "devices/step_timer.hpp"
+#include "xbus/mtdata2.hpp"
+#include "xbus/xbus_framer.hpp"
+#include "xbus/xbus_messages.hpp"
+
+namespace tumble::devices {
+
+enum class Mti30State : uint8_t {
+    kClosed = 0,         // no port
+    kGoToConfig = 1,     // sending GoToConfig until acked
+    kReqDid = 2,         // asking the device id
+    kSetBaud = 3,        // SetBaudrate to the streaming rate
+    kReset = 4,          // Reset so the new baud takes effect; then GoToConfig again
+    kSetOutput = 5,      // SetOutputConfiguration, ack compared with the request
+    kReqOutput = 6,      // ReqOutputConfiguration: read back and compare
+    kGoToMeasurement = 7,
+    kStreaming = 8,
+    kBackoff = 9,        // a step ran out of tries: wait, then start over
+    kWrongDevice = 10,   // the device id is not an MTi 10-series: wait, then start over
+};
+const char* to_string(Mti30State s);
+
+struct Mti30Params {
+    double rate_hz = 100.0;            // rate of turn and acceleration output rate
+    uint32_t baud_bps = 115200;        // streaming line rate
+    uint32_t initial_baud_bps = 115200;// rate the device answers at (factory default)
+    int64_t stale_ns = 200'000'000;    // no MTData2 for this long while streaming: reconfigure
+    RetryParams retry;
+    // Accept only MTi 10-series device ids (0368xxxx RS232+USB, 0369 RS422, 036B RS485:
+    // imu.md §1.3). Off for the MTi-G-710 captures and other families.
+    bool require_mti10_id = true;
+};
+
+struct Mti30Counters {
+    uint64_t samples = 0;           // MTData2 messages decoded
+    uint64_t decode_errors = 0;     // MTData2 whose payload did not decode
+    uint64_t gaps = 0;              // packet counter jumps forward (missing samples)
+    uint64_t duplicates = 0;        // the same packet counter twice
+    uint64_t reorders = 0;          // packet counter went back a little
+    uint64_t device_errors = 0;     // Xbus Error (0x42) messages
+    uint64_t config_attempts = 0;   // commands sent during configuration
+    uint64_t config_failures = 0;   // steps that ran out of tries
+    uint64_t configured = 0;        // times streaming started
+    uint64_t reconnects = 0;        // reconfigurations after the first (loss of port or data)
+    uint64_t stale = 0;             // data stopped while streaming
+    uint64_t wrong_device = 0;
+    uint64_t readback_mismatch = 0; // applied output configuration differs from the request
+};
+
+// One decoded MTData2 message as the daemon publishes it.
+struct Mti30Sample {
+    xbus::ImuSample sample;
+    std::span<const uint8_t> frame;  // the whole frame, valid during the callback
+    int64_t recv_ns = 0;             // receive stamp of the chunk that completed it
+};
+
+class Mti30Io {
+public:
+    virtual ~Mti30Io() = default;
+    // Send a whole frame now; false when it could not be written (counted by the caller).
+    virtual bool write(std::span<const uint8_t> frame) = 0;
+    // Change the local line rate (after the device has switched).
+    virtual bool set_baud(uint32_t bps) = 0;
+    virtual void on_sample(const Mti30Sample& s) = 0;
+    // Any other frame (acks, errors, WakeUp): for the log, each frame once.
+    virtual void on_other_frame(const xbus::FrameView&, int64_t /*recv_ns*/) {}
+};
+
+class Mti30Device {
+public:
+    Mti30Device(const Mti30Params& p, Mti30Io& io);
+
+    void on_open(int64_t now_ns);  // the port is open at initial_baud_bps: configure
+    void on_lost(int64_t now_ns);  // the port went away
+    void on_bytes(std::span<const uint8_t> bytes, int64_t recv_ns, int64_t now_ns);
+    void tick(int64_t now_ns);     // timeouts, retries, staleness
+
+    Mti30State state() const { return state_; }
+    const Mti30Counters& counters() const { return counters_; }
+    const FramerCounters& framer_counters() const { return framer_.counters(); }
+    uint64_t device_id() const { return device_id_; }
+    uint32_t line_baud_bps() const { return line_baud_; }
+    int64_t last_sample_ns() const { return last_sample_ns_; }
+    // The configuration asked of the device (for tests and the fake).
+    const xbus::OutputConfiguration& requested_output() const { return requested_; }
+
+private:
+    void enter(Mti30State s, int64_t now_ns);
+    void send_for_state();
+    void handle_frame(const xbus::FrameView& f, int64_t recv_ns, int64_t now_ns);
+    void handle_mtdata2(const xbus::FrameView& f, int64_t recv_ns);
+    bool reply_advances(const xbus::FrameView& f, int64_t now_ns);
+    void step_failed(int64_t now_ns);
+    void restart_configuration(int64_t now_ns);
+    bool output_matches(std::span<const uint8_t> payload) const;
+
+    Mti30Params p_;
+    Mti30Io& io_;
+    xbus::Framer framer_;
+    StepTimer timer_;
+    Mti30State state_ = Mti30State::kClosed;
+    xbus::OutputConfiguration requested_;
+    uint64_t device_id_ = 0;
+    uint32_t line_baud_ = 0;
+    int64_t last_sample_ns_ = 0;
+    int64_t streaming_since_ns_ = 0;
+    bool have_counter_ = false;
+    uint16_t last_counter_ = 0;
+    Mti30Counters counters_;
+    std::array<uint8_t, 160> tx_{};
+    xbus::MtData2 scratch_{};
+};
+
+}  // namespace tumble::devices
