@@ -277,7 +277,7 @@ double load_real(const uint8_t* p, Precision prec) {
 void store_real(uint8_t* p, double v, Precision prec) {
     switch (prec) {
         case Precision::kFloat32: {
-            constexpr double kMax = std::numeric_limits<float>::max();
+            constexpr auto kMax = static_cast<double>(std::numeric_limits<float>::max());
             // Out-of-range double to float is undefined; saturate to infinity instead.
             const float f = v > kMax    ? std::numeric_limits<float>::infinity()
                             : v < -kMax ? -std::numeric_limits<float>::infinity()
