@@ -206,9 +206,9 @@ TEST(SaavePipeline, RealTimePathDoesNotAllocate) {
     EXPECT_EQ(after - before, 0U) << "over " << steps << " samples";
     EXPECT_EQ(pipe.counters().samples, steps);
     // The counter does see allocations (the check above could not pass vacuously).
-    std::vector<int>* probe = new std::vector<int>(4);
-    delete probe;
-    EXPECT_GE(g_allocations.load() - after, 2U);
+    std::vector<int> probe(4, 1);
+    EXPECT_EQ(probe.size(), 4U);
+    EXPECT_GE(g_allocations.load() - after, 1U);
 }
 
 }  // namespace
