@@ -1,1 +1,2 @@
 add_subdirectory(rigdecode)
+add_subdirectory(rigsim)

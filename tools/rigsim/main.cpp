@@ -1,0 +1,260 @@
+// rigsim: the simulator of the rig and its world (docs/rigsim.md).
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "run.hpp"
+#include "scenes.hpp"
+
+using namespace tumble::rigsim;
+
+namespace {
+
+const char* kHelp =
+    "rigsim: simulated tumbling-rig runs with ground truth (docs/rigsim.md)\n"
+    "\n"
+    "usage:\n"
+    "  rigsim SUITE --seed N --out DIR [--duration S] [--lcm] [--mti-gyro-clip R] [--imu-rate HZ]\n"
+    "      one run of SUITE (tigs | hrmc) into DIR\n"
+    "  rigsim suite SUITE --runs 32 --out DIR [--first-seed N] [--lcm] [--duration S]\n"
+    "      a whole suite: DIR/run_000 ... (seeds first-seed ...), progress on stderr\n"
+    "  rigsim stats DIR...\n"
+    "      statistics of run folders (or folders of runs) beside the paper's Table 1\n"
+    "  rigsim bench [SUITE] [--duration S]\n"
+    "      speed: simulated seconds per wall-clock second, per stage, one core\n"
+    "  rigsim --help\n"
+    "\n"
+    "run folder: rs16.pcap, mti30.cap, vn100.cap, truth.tum, truth_omega.csv, scene.pcd,\n"
+    "run.yaml (and run.lcm with --lcm). Same seed, same bytes.\n";
+
+struct Args {
+    std::string cmd, suite, out;
+    uint64_t seed = 0, first_seed = 0;
+    int runs = 32;
+    double duration = 0.0;
+    bool lcm = false;
+    RunOptions opt;
+    std::vector<std::string> dirs;
+};
+
+[[noreturn]] void usage_error(const std::string& msg) {
+    std::fprintf(stderr, "rigsim: %s\n(rigsim --help for usage)\n", msg.c_str());
+    std::exit(2);
+}
+
+double to_num(const std::string& flag, const char* v) {
+    if (v == nullptr) usage_error(flag + " needs a value");
+    char* end = nullptr;
+    const double x = std::strtod(v, &end);
+    if (end == v || *end != '\0') usage_error(flag + ": not a number: " + v);
+    return x;
+}
+
+Args parse(int argc, char** argv) {
+    Args a;
+    std::vector<std::string> pos;
+    for (int i = 1; i < argc; ++i) {
+        const std::string s = argv[i];
+        const char* nxt = i + 1 < argc ? argv[i + 1] : nullptr;
+        if (s == "--help" || s == "-h") {
+            std::fputs(kHelp, stdout);
+            std::exit(0);
+        } else if (s == "--seed") {
+            a.seed = static_cast<uint64_t>(to_num(s, nxt));
+            ++i;
+        } else if (s == "--first-seed") {
+            a.first_seed = static_cast<uint64_t>(to_num(s, nxt));
+            ++i;
+        } else if (s == "--runs") {
+            a.runs = static_cast<int>(to_num(s, nxt));
+            ++i;
+        } else if (s == "--duration") {
+            a.duration = to_num(s, nxt);
+            ++i;
+        } else if (s == "--mti-gyro-clip") {
+            a.opt.mti30_gyro_clip_radps = to_num(s, nxt);
+            ++i;
+        } else if (s == "--imu-rate") {
+            a.opt.imu_rate_hz = to_num(s, nxt);
+            ++i;
+        } else if (s == "--out") {
+            if (nxt == nullptr) usage_error("--out needs a folder");
+            a.out = nxt;
+            ++i;
+        } else if (s == "--lcm") {
+            a.opt.lcm = true;
+        } else if (!s.empty() && s[0] == '-') {
+            usage_error("unknown option " + s);
+        } else {
+            pos.push_back(s);
+        }
+    }
+    if (pos.empty()) usage_error("no command");
+    a.cmd = pos[0];
+    if (a.cmd == "tigs" || a.cmd == "hrmc") {
+        a.suite = a.cmd;
+        if (pos.size() > 1) usage_error("unexpected argument " + pos[1]);
+        if (a.out.empty()) usage_error("--out DIR is required");
+    } else if (a.cmd == "suite") {
+        if (pos.size() != 2 || (pos[1] != "tigs" && pos[1] != "hrmc"))
+            usage_error("suite needs SUITE (tigs or hrmc)");
+        a.suite = pos[1];
+        if (a.out.empty()) usage_error("--out DIR is required");
+        if (a.runs < 1) usage_error("--runs must be >= 1");
+    } else if (a.cmd == "stats") {
+        a.dirs.assign(pos.begin() + 1, pos.end());
+        if (a.dirs.empty()) usage_error("stats needs run folders");
+    } else if (a.cmd == "bench") {
+        a.suite = pos.size() > 1 ? pos[1] : "tigs";
+        if (a.duration <= 0.0) a.duration = 5.0;
+    } else {
+        usage_error("unknown command " + a.cmd);
+    }
+    if (a.duration < 0.0) usage_error("--duration must be positive");
+    return a;
+}
+
+Scenario make(const std::string& suite, uint64_t seed, double duration) {
+    return suite == "tigs" ? make_tigs(seed, duration) : make_hrmc(seed, duration);
+}
+
+RunStats one_run(const Args& a, uint64_t seed, const std::string& dir) {
+    const Scenario sc = make(a.suite, seed, a.duration);
+    RunOutput out = simulate_run(sc, a.opt);
+    write_run_folder(dir, sc, a.opt, out);
+    return out.stats;
+}
+
+void collect(const std::filesystem::path& p, std::vector<std::filesystem::path>* runs) {
+    if (std::filesystem::exists(p / "run.yaml")) {
+        runs->push_back(p);
+        return;
+    }
+    if (!std::filesystem::is_directory(p)) return;
+    std::vector<std::filesystem::path> kids;
+    for (const auto& e : std::filesystem::directory_iterator(p))
+        if (e.is_directory()) kids.push_back(e.path());
+    std::sort(kids.begin(), kids.end());
+    for (const auto& k : kids) collect(k, runs);
+}
+
+int stats(const Args& a) {
+    std::vector<std::filesystem::path> runs;
+    for (const std::string& d : a.dirs) collect(d, &runs);
+    if (runs.empty()) {
+        std::fprintf(stderr, "rigsim stats: no run.yaml under the folders given\n");
+        return 1;
+    }
+    struct Agg {
+        int n = 0, sat_runs = 0, episodes = 0;
+        double amax = 0, atrue = 0, wmax = 0, wmin = 1e9, amin = 1e9, sat_time = 0, dur = 0;
+    };
+    std::map<std::string, Agg> by_suite;
+    std::printf("%-40s %-5s %9s %9s %9s %6s %8s %7s\n", "run", "suite", "max|a|", "true|a|",
+                "max|w|", "sat_ep", "sat_s", "dur_s");
+    for (const auto& r : runs) {
+        std::ifstream f(r / "run.yaml");
+        std::stringstream ss;
+        ss << f.rdbuf();
+        const std::string text = ss.str();
+        const auto m = read_run_stats(text);
+        std::string suite = "?";
+        const size_t p = text.find("suite: ");
+        if (p != std::string::npos) suite = text.substr(p + 7, text.find('\n', p) - p - 7);
+        const auto g = [&](const char* k) {
+            const auto it = m.find(k);
+            return it == m.end() ? 0.0 : it->second;
+        };
+        Agg& A = by_suite[suite];
+        ++A.n;
+        A.amax = std::max(A.amax, g("max_accel_mps2"));
+        A.amin = std::min(A.amin, g("max_accel_mps2"));
+        A.atrue = std::max(A.atrue, g("max_accel_true_mps2"));
+        A.wmax = std::max(A.wmax, g("max_omega_radps"));
+        A.wmin = std::min(A.wmin, g("max_omega_radps"));
+        A.episodes += static_cast<int>(g("mti30_sat_episodes"));
+        A.sat_time += g("mti30_sat_time_s");
+        A.sat_runs += g("mti30_sat_episodes") > 0 ? 1 : 0;
+        A.dur += g("duration_s");
+        std::printf("%-40s %-5s %9.1f %9.1f %9.2f %6d %8.2f %7.2f\n", r.string().c_str(),
+                    suite.c_str(), g("max_accel_mps2"), g("max_accel_true_mps2"),
+                    g("max_omega_radps"), static_cast<int>(g("mti30_sat_episodes")),
+                    g("mti30_sat_time_s"), g("duration_s"));
+    }
+    std::printf("\n%-34s %-22s %-22s\n", "", "simulated", "paper Table 1");
+    for (const auto& [suite, A] : by_suite) {
+        const bool tigs = suite == "tigs";
+        std::printf("suite %s (%d runs)\n", suite.c_str(), A.n);
+        std::printf("  %-32s %-22d %-22s\n", "runs", A.n, "32");
+        std::printf("  %-32s %-22s %-22s\n", "max acceleration [m/s^2] (VN-100)",
+                    (std::to_string(static_cast<int>(std::lround(A.amax))) + " (runs " +
+                     std::to_string(static_cast<int>(std::lround(A.amin))) + "-)").c_str(),
+                    tigs ? "157.8" : "66.6");
+        std::printf("  %-32s %-22.1f %-22s\n", "max true specific force [m/s^2]", A.atrue, "-");
+        char w[64];
+        std::snprintf(w, sizeof w, "%.1f (runs %.1f-)", A.wmax, A.wmin);
+        std::printf("  %-32s %-22s %-22s\n", "max angular speed [rad/s]", w, tigs ? "18.6" : "6.0");
+        std::snprintf(w, sizeof w, "%d in %d runs", A.episodes, A.sat_runs);
+        std::printf("  %-32s %-22s %-22s\n", "MTi-30 gyro saturation episodes", w,
+                    tigs ? "gyro, accel saturated" : "none");
+        std::snprintf(w, sizeof w, "%.2f s (%.1f %%)", A.sat_time, 100.0 * A.sat_time / std::max(A.dur, 1e-9));
+        std::printf("  %-32s %-22s %-22s\n", "time MTi-30 gyro saturated", w, "-");
+    }
+    return 0;
+}
+
+int bench(const Args& a) {
+    using Clock = std::chrono::steady_clock;
+    const auto t0 = Clock::now();
+    const Scenario sc = make(a.suite, 1, a.duration);
+    const double t_phys = std::chrono::duration<double>(Clock::now() - t0).count();
+    const RunOutput out = simulate_run(sc, a.opt);
+    const double sim_s = sc.traj.back().t_s;
+    const double total = t_phys + out.seconds_imu + out.seconds_lidar;
+    std::printf("rigsim bench: %s, %.2f s simulated, one core\n", a.suite.c_str(), sim_s);
+    std::printf("  physics (%.0f Hz)      %7.3f s wall  %8.1f x real time\n", 1.0 / sc.dt_s, t_phys, sim_s / t_phys);
+    std::printf("  IMUs + truth           %7.3f s wall  %8.1f x real time\n", out.seconds_imu, sim_s / out.seconds_imu);
+    std::printf("  RS-16 (%lld rays)  %7.3f s wall  %8.1f x real time  (%.0f ns/ray)\n",
+                static_cast<long long>(out.stats.rays), out.seconds_lidar, sim_s / out.seconds_lidar,
+                out.seconds_lidar / static_cast<double>(std::max<int64_t>(1, out.stats.rays)) * 1e9);
+    std::printf("  total (without disk)   %7.3f s wall  %8.2f x real time\n", total, sim_s / total);
+    return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    const Args a = parse(argc, argv);
+    try {
+        if (a.cmd == "stats") return stats(a);
+        if (a.cmd == "bench") return bench(a);
+        if (a.cmd == "suite") {
+            for (int i = 0; i < a.runs; ++i) {
+                const auto t0 = std::chrono::steady_clock::now();
+                char name[32];
+                std::snprintf(name, sizeof name, "run_%03d", i);
+                const uint64_t seed = a.first_seed + static_cast<uint64_t>(i);
+                const RunStats s = one_run(a, seed, a.out + "/" + name);
+                std::fprintf(stderr, "[%2d/%d] %s seed %llu: %.1f s, max|w| %.1f rad/s, max|a| %.0f m/s^2, %d sat. episodes (%.1f s wall)\n",
+                             i + 1, a.runs, name, static_cast<unsigned long long>(seed), s.duration_s,
+                             s.max_omega_radps, s.max_accel_mps2, s.mti30_sat_episodes,
+                             std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+            }
+            return 0;
+        }
+        const RunStats s = one_run(a, a.seed, a.out);
+        std::fprintf(stderr, "rigsim %s seed %llu -> %s: %.2f s, max|w| %.2f rad/s, max|a| %.1f m/s^2, %d MTi-30 saturation episodes\n",
+                     a.suite.c_str(), static_cast<unsigned long long>(a.seed), a.out.c_str(), s.duration_s,
+                     s.max_omega_radps, s.max_accel_mps2, s.mti30_sat_episodes);
+        return 0;
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "rigsim: %s\n", e.what());
+        return 1;
+    }
+}

@@ -1,0 +1,538 @@
+#include "run.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <lcm/lcm-cpp.hpp>
+#include <sstream>
+
+#include "capture/serial_capture.hpp"
+#include "lcm/channels.hpp"
+#include "pcap/pcap.hpp"
+#include "rig/calibration_t.hpp"
+#include "rig/imu_sample_t.hpp"
+#include "rig/lidar_packet_t.hpp"
+#include "rs16/difop.hpp"
+#include "rs16/msop.hpp"
+#include "vn100/vn_binary.hpp"
+#include "xbus/mtdata2.hpp"
+#include "xbus/xbus_framer.hpp"
+#include "xbus/xbus_messages.hpp"
+
+namespace tumble::rigsim {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t0) {
+    return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+int64_t mono_ns(double t_s) { return kMonoStartNs + static_cast<int64_t>(std::llround(t_s * 1e9)); }
+
+// USB-serial delivery (docs/rigsim.md "Latency"): bytes leave the device at the baud rate
+// (8N1: 10 bits a byte); the adapter hands what it holds to the host at each 1 ms USB poll
+// (FTDI latency timer 1 ms, at most 62 data bytes a packet); the host reads it after a floor
+// plus an exponential scheduling jitter.
+struct SerialLink {
+    double baud = 115200.0;
+    double usb_period_s = 1e-3;
+    double usb_phase_s = 0.0;
+    double host_floor_s = 30e-6;
+    double host_jitter_mean_s = 50e-6;
+    size_t max_usb_bytes = 62;
+};
+
+struct SerialFrame {
+    double t_depart_s;
+    std::vector<uint8_t> bytes;
+    int64_t recv_ns = 0;  // filled: the chunk that completed the frame
+};
+
+std::vector<SerialChunkOut> deliver_serial(const SerialLink& L, std::vector<SerialFrame>* frames,
+                                           Rng* rng) {
+    struct B {
+        double t;
+        uint8_t v;
+        size_t frame;
+        bool last;
+    };
+    std::vector<B> bytes;
+    const double byte_s = 10.0 / L.baud;
+    double line_free = -1e9;
+    for (size_t f = 0; f < frames->size(); ++f) {
+        SerialFrame& fr = (*frames)[f];
+        const double start = std::max(fr.t_depart_s, line_free);
+        for (size_t i = 0; i < fr.bytes.size(); ++i)
+            bytes.push_back({start + static_cast<double>(i + 1) * byte_s, fr.bytes[i], f,
+                             i + 1 == fr.bytes.size()});
+        line_free = start + static_cast<double>(fr.bytes.size()) * byte_s;
+    }
+    std::vector<SerialChunkOut> chunks;
+    size_t i = 0;
+    int64_t prev = 0;
+    while (i < bytes.size()) {
+        const double m = std::ceil((bytes[i].t - L.usb_phase_s) / L.usb_period_s);
+        const double tp = L.usb_phase_s + m * L.usb_period_s;
+        SerialChunkOut c;
+        int64_t recv = mono_ns(tp + L.host_floor_s + rng->exponential(L.host_jitter_mean_s));
+        recv = std::max(recv, prev + 1000);
+        prev = recv;
+        c.recv_ns = recv;
+        while (i < bytes.size() && bytes[i].t <= tp && c.bytes.size() < L.max_usb_bytes) {
+            c.bytes.push_back(bytes[i].v);
+            if (bytes[i].last) (*frames)[bytes[i].frame].recv_ns = recv;
+            ++i;
+        }
+        if (c.bytes.empty()) {  // a byte exactly on the boundary: next poll
+            bytes[i].t += 1e-9;
+            continue;
+        }
+        chunks.push_back(std::move(c));
+    }
+    return chunks;
+}
+
+// Xsens StatusWord (imu.md §1.5): self-test, filter valid (cleared while a sensor clips),
+// clip flags 8-13 and the clipping indication 19.
+uint32_t xsens_status(const ImuOutput& o) {
+    uint32_t w = 0x1u;
+    bool any = false;
+    for (int a = 0; a < 3; ++a) {
+        if (o.accel_clip[a]) w |= 1u << (8 + a);
+        if (o.gyro_clip[a]) w |= 1u << (11 + a);
+        any = any || o.accel_clip[a] || o.gyro_clip[a];
+    }
+    if (any) w |= 1u << 19;
+    else w |= 0x2u;
+    return w;
+}
+
+uint16_t vn_senssat(const ImuOutput& o) {  // imu.md §2.3 SensSat: accel 3-5, gyro 6-8
+    uint16_t s = 0;
+    for (int a = 0; a < 3; ++a) {
+        if (o.accel_clip[a]) s = static_cast<uint16_t>(s | (1u << (3 + a)));
+        if (o.gyro_clip[a]) s = static_cast<uint16_t>(s | (1u << (6 + a)));
+    }
+    return s;
+}
+
+std::vector<uint8_t> mti30_frame(const ImuOutput& o) {
+    xbus::MtData2 m;
+    m.set(xbus::Field::kPacketCounter);
+    m.packet_counter = static_cast<uint16_t>(o.index & 0xFFFF);
+    m.set(xbus::Field::kSampleTimeFine);
+    // 10 kHz ticks, wrapping after a day on the 10-series (imu.md §1.4)
+    m.sample_time_fine = static_cast<uint32_t>(
+        static_cast<int64_t>(std::floor(o.device_time_s * 1e4)) % 864000000LL);
+    m.set(xbus::Field::kStatusWord);
+    m.status_word = xsens_status(o);
+    m.set(xbus::Field::kAcceleration);
+    m.set(xbus::Field::kRateOfTurn);
+    for (size_t a = 0; a < 3; ++a) {
+        m.r(xbus::Field::kAcceleration).v[a] = o.accel_mps2[static_cast<int>(a)];
+        m.r(xbus::Field::kRateOfTurn).v[a] = o.gyro_radps[static_cast<int>(a)];
+    }
+    uint8_t payload[256];
+    const size_t n = xbus::encode_mtdata2(m, payload);
+    std::vector<uint8_t> frame(xbus::frame_bytes_for(n));
+    const size_t k = xbus::encode_frame(xbus::mid::kMtData2, std::span<const uint8_t>(payload, n), frame);
+    frame.resize(k);
+    return frame;
+}
+
+std::vector<uint8_t> vn100_frame(const ImuOutput& o) {
+    vn100::Packet p;
+    p.sel.add(vn100::kCommon, vn100::common::kTimeStartup | vn100::common::kAngularRate |
+                                  vn100::common::kAccel);
+    p.sel.add(vn100::kImu, vn100::imu::kSensSat);
+    p.common.time_startup_ns = static_cast<uint64_t>(std::llround(o.device_time_s * 1e9));
+    for (int a = 0; a < 3; ++a) {
+        p.common.angular_rate_radps[a] = static_cast<float>(o.gyro_radps[a]);
+        p.common.accel_mps2[a] = static_cast<float>(o.accel_mps2[a]);
+    }
+    p.imu.sens_sat = vn_senssat(o);
+    std::vector<uint8_t> frame(vn100::packet_size(p.sel));
+    frame.resize(vn100::encode_packet(p, frame));
+    return frame;
+}
+
+std::string fmt(const char* f, double v) {
+    char b[64];
+    std::snprintf(b, sizeof b, f, v);
+    return b;
+}
+
+void append(std::vector<uint8_t>* out, const std::string& s) {
+    out->insert(out->end(), s.begin(), s.end());
+}
+
+std::vector<uint8_t> pcd_binary(const std::vector<Eigen::Vector3f>& pts) {
+    std::vector<uint8_t> out;
+    append(&out, "# .PCD v0.7 - Point Cloud Data file format\nVERSION 0.7\nFIELDS x y z\n"
+                 "SIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH " + std::to_string(pts.size()) +
+                     "\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " + std::to_string(pts.size()) +
+                     "\nDATA binary\n");
+    const size_t h = out.size();
+    out.resize(h + pts.size() * 12);
+    for (size_t i = 0; i < pts.size(); ++i)
+        for (int a = 0; a < 3; ++a) {
+            const float v = pts[i][a];
+            std::memcpy(&out[h + i * 12 + static_cast<size_t>(a) * 4], &v, 4);  // little-endian host
+        }
+    return out;
+}
+
+template <class Msg>
+void add_event(std::vector<LcmEvent>* ev, int64_t recv_ns, const char* channel, const Msg& m) {
+    LcmEvent e;
+    e.ts_us = recv_ns / 1000;
+    e.channel = channel;
+    e.data.resize(static_cast<size_t>(m.getEncodedSize()));
+    m.encode(e.data.data(), 0, static_cast<int>(e.data.size()));
+    ev->push_back(std::move(e));
+}
+
+void set_imu_calib(rig::imu_calib_t* c, const ImuSpec& s, const Pose& T_rig_imu,
+                   const RigParams& rig) {
+    c->name = s.name;
+    const Vec3 lever = T_rig_imu.q.conjugate() * (T_rig_imu.t - rig.com_rig_m);
+    for (int a = 0; a < 3; ++a) c->lever_arm_imu_m[a] = lever[a];
+    c->gyro_saturation_radps = s.gyro_clip_radps;
+    c->accel_saturation_mps2 = s.accel_clip_mps2;
+    c->gyro_noise_density = s.gyro_noise_density;
+    c->accel_noise_density = s.accel_noise_density;
+    c->gyro_bias_walk = s.gyro_bias_walk;
+    c->accel_bias_walk = s.accel_bias_walk;
+    c->rate_hz = s.rate_hz;
+}
+
+rig::sensor_pose_t sensor_pose(const std::string& name, const Pose& T) {
+    rig::sensor_pose_t s;
+    s.name = name;
+    for (int a = 0; a < 3; ++a) s.p_rig_sensor_m[a] = T.t[a];
+    s.q_rig_sensor_wxyz[0] = T.q.w();
+    s.q_rig_sensor_wxyz[1] = T.q.x();
+    s.q_rig_sensor_wxyz[2] = T.q.y();
+    s.q_rig_sensor_wxyz[3] = T.q.z();
+    return s;
+}
+
+std::string yaml_vec(const Vec3& v) {
+    return "[" + fmt("%.6f", v.x()) + ", " + fmt("%.6f", v.y()) + ", " + fmt("%.6f", v.z()) + "]";
+}
+std::string yaml_pose(const Pose& T) {
+    return "{p_m: " + yaml_vec(T.t) + ", q_wxyz: [" + fmt("%.9f", T.q.w()) + ", " +
+           fmt("%.9f", T.q.x()) + ", " + fmt("%.9f", T.q.y()) + ", " + fmt("%.9f", T.q.z()) + "]}";
+}
+
+}  // namespace
+
+RunOutput simulate_run(const Scenario& sc, const RunOptions& opt) {
+    RunOutput out;
+    RunStats& st = out.stats;
+    const RigParams& rig = sc.rig;
+    const double fs = 1.0 / sc.dt_s;
+    auto t0 = Clock::now();
+
+    // ---- IMUs and truth streams at the physics rate --------------------------------------
+    ImuSpec s_mti = ImuSpec::mti30(opt.mti30_gyro_clip_radps), s_vn = ImuSpec::vn100();
+    s_mti.rate_hz = s_vn.rate_hz = opt.imu_rate_hz;
+    ImuModel mti(s_mti, rig.T_rig_mti30, fs, sc.seed, 11), vn(s_vn, rig.T_rig_vn100, fs, sc.seed, 12);
+    std::vector<ImuOutput> o_mti, o_vn;
+    std::string tum, csv;
+    tum.reserve(sc.traj.size() * 12);
+    csv = "t_s,w_mti30_x,w_mti30_y,w_mti30_z,w_vn100_x,w_vn100_y,w_vn100_z,w_lidar_x,w_lidar_y,"
+          "w_lidar_z,f_mti30_x,f_mti30_y,f_mti30_z,f_vn100_x,f_vn100_y,f_vn100_z\n";
+    const size_t truth_every = std::max<size_t>(1, static_cast<size_t>(std::llround(fs / 1000.0)));
+    char line[512];
+    for (size_t k = 0; k < sc.traj.size(); ++k) {
+        const Kinematics& K = sc.traj[k];
+        Vec3 wm, fm, wv, fv;
+        imu_truth(K, rig, rig.T_rig_mti30, &wm, &fm);
+        imu_truth(K, rig, rig.T_rig_vn100, &wv, &fv);
+        mti.push(K.t_s, wm, fm, &o_mti);
+        vn.push(K.t_s, wv, fv, &o_vn);
+        st.max_omega_radps = std::max(st.max_omega_radps, K.s.w_radps.norm());
+        st.max_accel_true_mps2 = std::max(st.max_accel_true_mps2, fm.norm());
+        if (k % truth_every != 0) continue;
+        const double tm = static_cast<double>(mono_ns(K.t_s)) * 1e-9;
+        const Pose T_w_rig{K.s.q, K.s.p_m - K.s.q * rig.com_rig_m};
+        const Pose T_w_l = T_w_rig * rig.T_rig_lidar;
+        std::snprintf(line, sizeof line, "%.6f %.6f %.6f %.6f %.9f %.9f %.9f %.9f\n", tm,
+                      T_w_l.t.x(), T_w_l.t.y(), T_w_l.t.z(), T_w_l.q.x(), T_w_l.q.y(),
+                      T_w_l.q.z(), T_w_l.q.w());
+        tum += line;
+        const Vec3 wl = rig.T_rig_lidar.q.conjugate() * K.s.w_radps;
+        std::snprintf(line, sizeof line,
+                      "%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f\n",
+                      tm, wm.x(), wm.y(), wm.z(), wv.x(), wv.y(), wv.z(), wl.x(), wl.y(), wl.z(),
+                      fm.x(), fm.y(), fm.z(), fv.x(), fv.y(), fv.z());
+        csv += line;
+    }
+    out.files["truth.tum"].assign(tum.begin(), tum.end());
+    out.files["truth_omega.csv"].assign(csv.begin(), csv.end());
+    st.duration_s = sc.traj.back().t_s;
+    st.rest_s = sc.t_rest_s;
+    st.displacement_m = (sc.traj.back().s.p_m - sc.traj.front().s.p_m).norm();
+    bool in_ep = false;
+    for (const ImuOutput& o : o_mti) {
+        const bool sat = o.gyro_clip[0] || o.gyro_clip[1] || o.gyro_clip[2];
+        if (sat) st.mti30_sat_time_s += 1.0 / s_mti.rate_hz;
+        if (sat && !in_ep) ++st.mti30_sat_episodes;
+        in_ep = sat;
+    }
+    for (const ImuOutput& o : o_vn) {
+        st.max_accel_mps2 = std::max(st.max_accel_mps2, o.accel_mps2.norm());
+        if (o.accel_clip[0] || o.accel_clip[1] || o.accel_clip[2]) ++st.vn100_accel_clip_samples;
+    }
+    out.seconds_imu = since(t0);
+
+    // ---- serial streams: frames leave after the window and the device's processing ---------
+    Rng lat(sc.seed, 21);
+    std::vector<LcmEvent>& ev = out.lcm_events;
+    const auto serial = [&](const std::vector<ImuOutput>& outs, bool xsens, double proc_s,
+                            const char* file, const char* channel) {
+        std::vector<SerialFrame> frames;
+        for (const ImuOutput& o : outs) {
+            if (o.t_end_s < 0.0) continue;
+            frames.push_back({o.t_end_s + proc_s, xsens ? mti30_frame(o) : vn100_frame(o), 0});
+        }
+        SerialLink L;
+        L.usb_phase_s = lat.uniform(0.0, 1e-3);
+        const std::vector<SerialChunkOut> chunks = deliver_serial(L, &frames, &lat);
+        capture::Writer w;
+        for (const SerialChunkOut& c : chunks) w.append(c.recv_ns, c.bytes);
+        out.files[file] = w.bytes();
+        if (!opt.lcm) return;
+        size_t fi = 0;
+        for (size_t i = 0; i < outs.size(); ++i) {
+            const ImuOutput& o = outs[i];
+            if (o.t_end_s < 0.0) continue;
+            const SerialFrame& fr = frames[fi];
+            rig::imu_sample_t m;
+            m.device = xsens ? rig::imu_sample_t::DEVICE_MTI30 : rig::imu_sample_t::DEVICE_VN100;
+            m.recv_ns = fr.recv_ns;
+            m.device_time_ns = xsens ? static_cast<int64_t>(std::floor(o.device_time_s * 1e4)) * 100000
+                                     : static_cast<int64_t>(std::llround(o.device_time_s * 1e9));
+            m.t_ns = mono_ns(o.t_center_s);
+            m.seq = static_cast<int64_t>(fi);
+            m.packet_counter = static_cast<int32_t>(xsens ? (o.index & 0xFFFF) : (static_cast<int64_t>(fi) & 0xFFFF));
+            for (int a = 0; a < 3; ++a) {
+                m.gyro_radps[a] = xsens ? o.gyro_radps[a] : static_cast<double>(static_cast<float>(o.gyro_radps[a]));
+                m.accel_mps2[a] = xsens ? o.accel_mps2[a] : static_cast<double>(static_cast<float>(o.accel_mps2[a]));
+                m.gyro_clip[a] = o.gyro_clip[a];
+                m.accel_clip[a] = o.accel_clip[a];
+            }
+            if (xsens) {  // the float32 the frame carries
+                for (int a = 0; a < 3; ++a) {
+                    m.gyro_radps[a] = static_cast<double>(static_cast<float>(o.gyro_radps[a]));
+                    m.accel_mps2[a] = static_cast<double>(static_cast<float>(o.accel_mps2[a]));
+                }
+            }
+            m.status = xsens ? static_cast<int32_t>(xsens_status(o)) : vn_senssat(o);
+            m.raw_len = static_cast<int32_t>(fr.bytes.size());
+            m.raw.assign(fr.bytes.begin(), fr.bytes.end());
+            add_event(&ev, fr.recv_ns, xsens ? channels::kImuMti30 : channels::kImuVn100, m);
+            ++fi;
+        }
+        (void)channel;
+    };
+    serial(o_mti, true, 0.4e-3, "mti30.cap", "IMU_MTI30");
+    serial(o_vn, false, 0.3e-3, "vn100.cap", "IMU_VN100");
+
+    // ---- RS-16 ------------------------------------------------------------------------------
+    t0 = Clock::now();
+    pcap::Writer pw;
+    if (opt.lidar) {
+        LidarModel lidar(LidarParams{}, sc, sc.seed);
+        Rng net(sc.seed, 31);
+        // Network: 1290-byte frame at 100 Mbit/s (103 µs), then switch, NIC and kernel
+        // (floor 40 µs) plus an exponential jitter (mean 30 µs); FIFO.
+        const double wire_s = 1290.0 * 8.0 / 100e6, floor_s = 40e-6, jit_s = 30e-6;
+        int64_t prev_recv = 0, seq_msop = 0, seq_difop = 0;
+        double next_difop = lidar.firing_time(0, 0, 0) + 0.5;
+        LidarPacket lp;
+        std::array<uint8_t, rs16::kPacketBytes> buf{};
+        pcap::UdpFrameSpec spec;
+        spec.src_mac = {0x40, 0x2C, 0x76, 0x08, 0x4A, 0xCC};
+        spec.dst_mac = {0xDC, 0xA6, 0x32, 0x11, 0x22, 0x33};
+        const auto emit = [&](double t_depart, bool msop, int64_t dev_ns, double t_first) {
+            int64_t recv = mono_ns(t_depart + wire_s + floor_s + net.exponential(jit_s));
+            recv = std::max(recv, prev_recv + static_cast<int64_t>(wire_s * 1e9));
+            prev_recv = recv;
+            spec.src_port = spec.dst_port = msop ? 6699 : 7788;
+            spec.ip_id = static_cast<uint16_t>(seq_msop + seq_difop);
+            pw.append_udp(recv, spec, buf);
+            if (opt.lcm) {
+                rig::lidar_packet_t m;
+                m.recv_ns = recv;
+                m.recv_user_ns = recv + 15000;
+                m.device_time_ns = dev_ns;
+                m.t_ns = msop ? mono_ns(t_first) : 0;
+                m.seq = msop ? seq_msop : seq_difop;
+                m.src_port = static_cast<int16_t>(spec.src_port);
+                m.dst_port = static_cast<int16_t>(spec.dst_port);
+                m.src_ip = static_cast<int32_t>(spec.src_ip);
+                m.len = static_cast<int32_t>(buf.size());
+                m.data.assign(buf.begin(), buf.end());
+                add_event(&ev, recv, msop ? channels::kRs16Msop : channels::kRs16Difop, m);
+            }
+            (msop ? seq_msop : seq_difop)++;
+        };
+        for (int64_t n = 0; lidar.packet(n, &lp); ++n) {
+            const double t_depart = lp.t_first_s + kPacketS;
+            if (t_depart >= next_difop) {  // DIFOP once a second
+                rs16::Difop d;
+                d.mot_spd_rpm = 600;
+                d.cur_rpm = 600;
+                d.eth_raw = rs16::build_eth({{192, 168, 1, 200}, {192, 168, 1, 102},
+                                             {0x40, 0x2C, 0x76, 0x08, 0x4A, 0xCC},
+                                             {6699, 6699, 7788, 7788}});
+                d.top_frm = {0x06, 0x23, 0x06, 0x06, 0xA0};  // not a 1 cm code: 0.5 cm
+                d.bot_frm = {0x08, 0x02, 0x09, 0x01, 0xF0};
+                d.return_mode_byte = 1;
+                std::array<double, 16> el{};
+                for (size_t i = 0; i < 16; ++i) el[i] = lidar.params().elevation_deg[i];
+                d.vert_angle_raw = rs16::vert_angles_to_raw(el);
+                if (auto y = rs16::utc_ns_to_ymd(lidar.utc_ns(next_difop))) d.utc_time = *y;
+                rs16::encode_difop(d, buf);
+                emit(next_difop, false, lidar.utc_ns(next_difop), next_difop);
+                next_difop += 1.0;
+            }
+            rs16::MsopBuildInput in;
+            in.header_utc_ns = lp.header_utc_ns;
+            in.start_azimuth_cdeg = lp.azimuth0_deg * 100.0;
+            in.block_step_cdeg = lidar.block_step_cdeg();
+            in.range_resolution_m = lidar.params().range_resolution_m;
+            in.range_m = lp.range_m;
+            in.intensity = lp.intensity;
+            rs16::encode_msop(rs16::build_msop(in), buf);
+            emit(t_depart, true, lp.header_utc_ns / 1000 * 1000, lp.t_first_s);
+            ++st.msop_packets;
+        }
+        st.rays = lidar.rays_cast();
+    }
+    out.files["rs16.pcap"] = pw.bytes();
+    out.seconds_lidar = since(t0);
+
+    // ---- scene and run.yaml ------------------------------------------------------------------
+    std::vector<Eigen::Vector2d> keep;
+    for (size_t k = 0; k < sc.traj.size(); k += 2000) keep.push_back(sc.traj[k].s.p_m.head<2>());
+    keep.push_back(sc.traj.back().s.p_m.head<2>());
+    out.files["scene.pcd"] = pcd_binary(sc.world.sample_surfaces(0.1, keep, sc.suite == "tigs" ? 30.0 : 25.0));
+
+    Vec3 cmin, cmax;
+    cage_box_lidar(rig, &cmin, &cmax);
+    std::ostringstream y;
+    y << "# rigsim run (docs/rigsim.md)\nsuite: " << sc.suite << "\nseed: " << sc.seed
+      << "\nclock_monotonic_start_s: " << kMonoStartNs / 1000000000LL
+      << "\nrig:\n  name: " << rig.name << "\n  mass_kg: " << rig.mass_kg
+      << "\n  com_rig_m: " << yaml_vec(rig.com_rig_m) << "\n  inertia_com_kgm2: ["
+      << fmt("%.4f", rig.inertia_com_kgm2(0, 0)) << ", " << fmt("%.4f", rig.inertia_com_kgm2(0, 1)) << ", "
+      << fmt("%.4f", rig.inertia_com_kgm2(0, 2)) << ", " << fmt("%.4f", rig.inertia_com_kgm2(1, 1)) << ", "
+      << fmt("%.4f", rig.inertia_com_kgm2(1, 2)) << ", " << fmt("%.4f", rig.inertia_com_kgm2(2, 2))
+      << "]  # xx xy xz yy yz zz\n  cage: " << (rig.cage == CageShape::kBox ? "box" : "sphere")
+      << "\n  cage_half_m: " << rig.cage_half_m << "\n  cage_box_lidar_m: {min: " << yaml_vec(cmin)
+      << ", max: " << yaml_vec(cmax) << "}\nextrinsics:  # T_rig_sensor\n  rs16: "
+      << yaml_pose(rig.T_rig_lidar) << "\n  mti30: " << yaml_pose(rig.T_rig_mti30)
+      << "\n  vn100: " << yaml_pose(rig.T_rig_vn100) << "\nsensors:\n";
+    for (const ImuModel* m : {&mti, &vn}) {
+        const ImuSpec& s = m->spec();
+        y << "  " << s.name << ": {rate_hz: " << s.rate_hz << ", gyro_clip_radps: " << s.gyro_clip_radps
+          << ", accel_clip_mps2: " << fmt("%.3f", s.accel_clip_mps2) << ", gyro_noise_density: " << s.gyro_noise_density
+          << ", accel_noise_density: " << s.accel_noise_density << ", gyro_bw_hz: " << s.gyro_bw_hz
+          << ", accel_bw_hz: " << s.accel_bw_hz << ", clock_drift_ppm: " << fmt("%.3f", m->drift() * 1e6) << "}\n";
+    }
+    y << "  rs16: {rpm: 600, range_resolution_m: 0.005, max_range_m: 150, noise: uniform +-0.02 m, "
+         "ip: 192.168.1.200 -> 192.168.1.102, ports: [6699, 7788]}\nscene:\n"
+      << sc.description << "statistics:\n"
+      << "  duration_s: " << fmt("%.4f", st.duration_s) << "\n  max_accel_mps2: " << fmt("%.3f", st.max_accel_mps2)
+      << "\n  max_accel_true_mps2: " << fmt("%.3f", st.max_accel_true_mps2)
+      << "\n  max_omega_radps: " << fmt("%.4f", st.max_omega_radps)
+      << "\n  mti30_sat_episodes: " << st.mti30_sat_episodes
+      << "\n  mti30_sat_time_s: " << fmt("%.3f", st.mti30_sat_time_s)
+      << "\n  vn100_accel_clip_samples: " << st.vn100_accel_clip_samples
+      << "\n  rest_s: " << fmt("%.4f", st.rest_s) << "\n  displacement_m: " << fmt("%.3f", st.displacement_m)
+      << "\n  msop_packets: " << st.msop_packets << "\n";
+    const std::string ys = y.str();
+    out.files["run.yaml"].assign(ys.begin(), ys.end());
+
+    if (opt.lcm) {  // calibration first, then everything by receive stamp
+        rig::calibration_t c;
+        c.mono_ns = kMonoStartNs;
+        c.rig_name = rig.name;
+        for (int a = 0; a < 3; ++a) c.com_rig_m[a] = rig.com_rig_m[a];
+        c.mass_kg = rig.mass_kg;
+        c.sensors = {sensor_pose("rs16", rig.T_rig_lidar), sensor_pose("mti30", rig.T_rig_mti30),
+                     sensor_pose("vn100", rig.T_rig_vn100)};
+        c.num_sensors = 3;
+        c.imus.resize(2);
+        set_imu_calib(&c.imus[0], s_mti, rig.T_rig_mti30, rig);
+        set_imu_calib(&c.imus[1], s_vn, rig.T_rig_vn100, rig);
+        c.num_imus = 2;
+        c.lidar_rpm = 600;
+        c.lidar_range_resolution_m = 0.005;
+        for (int a = 0; a < 3; ++a) {
+            c.cage_min_lidar_m[a] = cmin[a];
+            c.cage_max_lidar_m[a] = cmax[a];
+        }
+        std::stable_sort(ev.begin(), ev.end(),
+                         [](const LcmEvent& a, const LcmEvent& b) { return a.ts_us < b.ts_us; });
+        std::vector<LcmEvent> first;
+        add_event(&first, kMonoStartNs, channels::kCalibration, c);
+        ev.insert(ev.begin(), first.begin(), first.end());
+    }
+    return out;
+}
+
+void write_run_folder(const std::string& dir, const Scenario&, const RunOptions& opt,
+                      RunOutput& out) {
+    const auto t0 = Clock::now();
+    std::filesystem::create_directories(dir);
+    for (const auto& [name, bytes] : out.files) {
+        std::ofstream f(dir + "/" + name, std::ios::binary | std::ios::trunc);
+        f.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+        if (!f) throw std::runtime_error("cannot write " + dir + "/" + name);
+    }
+    if (opt.lcm) {
+        const std::string path = dir + "/run.lcm";
+        std::filesystem::remove(path);
+        lcm::LogFile log(path, "w");
+        if (!log.good()) throw std::runtime_error("cannot write " + path);
+        for (LcmEvent& e : out.lcm_events) {
+            lcm::LogEvent le;
+            le.eventnum = 0;
+            le.timestamp = e.ts_us;
+            le.channel = e.channel;
+            le.datalen = static_cast<int32_t>(e.data.size());
+            le.data = e.data.data();
+            log.writeEvent(&le);
+        }
+    }
+    out.seconds_write = since(t0);
+}
+
+std::map<std::string, double> read_run_stats(const std::string& text) {
+    std::map<std::string, double> m;
+    std::istringstream in(text);
+    std::string line;
+    bool inside = false;
+    while (std::getline(in, line)) {
+        if (line.rfind("statistics:", 0) == 0) {
+            inside = true;
+            continue;
+        }
+        if (!inside) continue;
+        if (line.empty() || line[0] != ' ') break;
+        const size_t c = line.find(':');
+        if (c == std::string::npos) continue;
+        size_t b = line.find_first_not_of(' ');
+        m[line.substr(b, c - b)] = std::atof(line.c_str() + c + 1);
+    }
+    return m;
+}
+
+}  // namespace tumble::rigsim

@@ -1,0 +1,67 @@
+// One rigsim run: sensors on the simulated trajectory, receive stamps on one simulated
+// CLOCK_MONOTONIC (kMonoStart + simulation time), the run folder's files (docs/rigsim.md).
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "imu_model.hpp"
+#include "lidar_model.hpp"
+#include "scenes.hpp"
+
+namespace tumble::rigsim {
+
+inline constexpr int64_t kMonoStartNs = 1000LL * 1000000000LL;  // the rig's clock at t = 0
+
+struct RunOptions {
+    double mti30_gyro_clip_radps = 10.5;
+    double imu_rate_hz = 100.0;
+    bool lidar = true;
+    bool lcm = false;  // also run.lcm
+};
+
+struct RunStats {
+    double duration_s = 0.0;
+    double max_accel_mps2 = 0.0;       // max |accel| of the VN-100's output samples (as measured)
+    double max_accel_true_mps2 = 0.0;  // max |true specific force| at the MTi-30, physics rate
+    double max_omega_radps = 0.0;      // max |true angular velocity|
+    int mti30_sat_episodes = 0;        // runs of consecutive MTi-30 samples with a gyro clip flag
+    double mti30_sat_time_s = 0.0;
+    int vn100_accel_clip_samples = 0;
+    double rest_s = -1.0;
+    double displacement_m = 0.0;
+    int64_t msop_packets = 0, rays = 0;
+};
+
+struct SerialChunkOut {  // one USB read of a serial device
+    int64_t recv_ns;
+    std::vector<uint8_t> bytes;
+};
+
+struct LcmEvent {  // one event of run.lcm, already encoded
+    int64_t ts_us = 0;
+    std::string channel;
+    std::vector<uint8_t> data;
+};
+
+struct RunOutput {
+    std::map<std::string, std::vector<uint8_t>> files;  // run-folder name -> bytes
+    std::vector<LcmEvent> lcm_events;  // with RunOptions::lcm
+    RunStats stats;
+    double seconds_physics = 0, seconds_imu = 0, seconds_lidar = 0, seconds_write = 0;
+};
+
+// Simulates sensors and builds every file of the run folder in memory (run.lcm is written by
+// write_run_folder, since the LCM log API writes files).
+RunOutput simulate_run(const Scenario& sc, const RunOptions& opt);
+
+// Writes the files into dir (created); with opt.lcm also dir/run.lcm.
+void write_run_folder(const std::string& dir, const Scenario& sc, const RunOptions& opt,
+                      RunOutput& out);
+
+// Parses the statistics block of a run.yaml (key -> value).
+std::map<std::string, double> read_run_stats(const std::string& run_yaml_text);
+
+}  // namespace tumble::rigsim
