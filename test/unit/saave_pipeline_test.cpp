@@ -14,7 +14,11 @@
 
 #include "saave/pipeline.hpp"
 
-// Counting replacement of the global allocator: the real-time path must not call it.
+// Counting replacement of the global allocator: the real-time path must not call it. gcc flags
+// malloc/free inside replaced new/delete as mismatched once inlined; they are the pair here.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+#endif
 static std::atomic<std::uint64_t> g_allocations{0};
 void* operator new(std::size_t n) {
     g_allocations.fetch_add(1, std::memory_order_relaxed);
