@@ -40,7 +40,7 @@ struct Mti30Params {
     uint32_t baud_bps = 115200;        // streaming line rate
     uint32_t initial_baud_bps = 115200;// rate the device answers at (factory default)
     int64_t stale_ns = 200'000'000;    // no MTData2 for this long while streaming: reconfigure
-    RetryParams retry;
+    RetryParams retry{};
     // Accept only MTi 10-series device ids (0368xxxx RS232+USB, 0369 RS422, 036B RS485:
     // imu.md §1.3). Off for the MTi-G-710 captures and other families.
     bool require_mti10_id = true;

@@ -1,0 +1,85 @@
+// The Xsens MTi as a fake (rigreplay, tests, the bench): answers the configuration dialogue
+// as the real device does (imu.md §1.3: GoToConfig/GoToMeasurement/Reset acks, ReqDID,
+// Set/ReqOutputConfiguration with the applied list, Set/ReqBaudrate, WakeUp after a reset)
+// and, in measurement, turns each recorded MTData2 message into what the host asked for:
+// only the requested data ids, in the requested precisions, decimated to the requested rates,
+// with its own packet counter. No I/O: host bytes in, device bytes out.
+#pragma once
+
+#include <algorithm>
+#include <array>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "xbus/mtdata2.hpp"
+#include "xbus/xbus_framer.hpp"
+#include "xbus/xbus_messages.hpp"
+
+namespace tumble::emulate {
+
+struct XsensEmulatorParams {
+    uint32_t device_id = 0x03680042;   // an MTi-30 (RS232+USB) id
+    uint32_t baud_bps = 115200;        // line rate at power-up
+    double source_rate_hz = 100.0;     // rate of the recorded stream
+    bool answer_config = true;         // false: ignore every command (a mute device fault)
+    bool start_in_measurement = true;  // a powered device streams until told otherwise
+};
+
+struct XsensEmulatorCounters {
+    uint64_t commands = 0;       // host frames answered
+    uint64_t ignored = 0;        // host frames not answered (mute, unknown)
+    uint64_t host_bad_bytes = 0; // resync bytes in what the host sent
+    uint64_t sent_frames = 0;    // MTData2 streamed
+    uint64_t decimated = 0;      // recorded samples not sent (rate below the source's)
+    uint64_t resets = 0;
+};
+
+class XsensEmulator {
+public:
+    explicit XsensEmulator(const XsensEmulatorParams& p = {});
+
+    // What the host wrote. Replies are appended to the output.
+    void on_host_bytes(std::span<const uint8_t> bytes);
+    // One recorded MTData2 payload reaches its time: in measurement it becomes a frame in the
+    // configured output (or nothing when decimated). Returns whether a frame was appended.
+    bool on_recorded_sample(std::span<const uint8_t> mtdata2_payload);
+    // Device bytes waiting to go to the host at line_baud_bps(); call consume() with what was
+    // written. After a Reset the reply still leaves at the old rate: output() stops at the
+    // switch, and consuming up to it moves the line to the new rate.
+    std::span<const uint8_t> output() const {
+        return std::span<const uint8_t>(out_).first(std::min(out_.size(), switch_at_));
+    }
+    void consume(size_t n);
+
+    bool measuring() const { return measuring_; }
+    uint32_t line_baud_bps() const { return line_baud_; }
+    const xbus::OutputConfiguration& output_configuration() const { return config_; }
+    bool configured_by_host() const { return configured_by_host_; }
+    const XsensEmulatorCounters& counters() const { return counters_; }
+    void set_mute(bool mute) { p_.answer_config = !mute; }
+
+private:
+    void handle(const xbus::FrameView& f);
+    void reply(size_t n);
+    void reset_device();
+
+    XsensEmulatorParams p_;
+    xbus::Framer host_framer_;
+    std::vector<uint8_t> out_;
+    std::array<uint8_t, 2048> tx_{};
+    bool measuring_ = true;
+    uint32_t line_baud_;
+    uint32_t stored_baud_;
+    size_t switch_at_ = static_cast<size_t>(-1);  // output offset where the rate changes
+    uint32_t next_baud_ = 0;
+    xbus::OutputConfiguration config_;
+    bool configured_by_host_ = false;
+    std::array<double, xbus::kMaxOutputConfigEntries> phase_{};  // decimation accumulators
+    uint16_t packet_counter_ = 0;
+    xbus::MtData2 in_{};
+    xbus::MtData2 outmsg_{};
+    XsensEmulatorCounters counters_;
+};
+
+}  // namespace tumble::emulate

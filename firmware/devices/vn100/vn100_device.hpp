@@ -1,0 +1,115 @@
+// The VN-100 as rigd drives it (imu.md §2): pause async output, switch the baud rate when the
+// configured one differs (register 5; the reply comes before the switch), turn the ASCII
+// async output off (register 6), configure binary output 1 (register 75: time since startup,
+// angular rate, acceleration, saturation flags at 800/divisor Hz), read it back, resume. Each
+// command is matched by the device's echo; $VNERR ends the try. On loss of data or of the
+// port it reconfigures. No I/O: bytes come in through on_bytes(), commands go out through
+// Vn100Io.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <span>
+
+#include "devices/step_timer.hpp"
+#include "vn100/vn_ascii.hpp"
+#include "vn100/vn_binary.hpp"
+#include "vn100/vn_framer.hpp"
+
+namespace tumble::devices {
+
+enum class Vn100State : uint8_t {
+    kClosed = 0,
+    kPause = 1,       // $VNASY,0
+    kSetBaud = 2,     // $VNWRG,05,<baud>
+    kAdorOff = 3,     // $VNWRG,06,0
+    kSetBinary = 4,   // $VNWRG,75,...
+    kReadBack = 5,    // $VNRRG,75 compared with the request
+    kResume = 6,      // $VNASY,1
+    kStreaming = 7,
+    kBackoff = 8,
+};
+const char* to_string(Vn100State s);
+
+struct Vn100Params {
+    double rate_hz = 100.0;  // 800 / RateDivisor (imu.md §2.1)
+    uint32_t baud_bps = 115200;
+    uint32_t initial_baud_bps = 115200;
+    int64_t stale_ns = 200'000'000;
+    RetryParams retry{};
+    vn100::ChecksumMode checksum = vn100::ChecksumMode::kXor8;
+};
+
+struct Vn100Counters {
+    uint64_t samples = 0;
+    uint64_t decode_errors = 0;
+    uint64_t gaps = 0;         // TimeStartup jumped by more than 1.5 periods
+    uint64_t missing = 0;      // samples missing, summed
+    uint64_t duplicates = 0;   // the same TimeStartup twice
+    uint64_t reorders = 0;
+    uint64_t vn_errors = 0;    // $VNERR replies
+    uint64_t ascii_other = 0;  // other sentences (async ASCII output, unmatched replies)
+    uint64_t config_attempts = 0;
+    uint64_t config_failures = 0;
+    uint64_t configured = 0;
+    uint64_t reconnects = 0;
+    uint64_t stale = 0;
+    uint64_t readback_mismatch = 0;
+    int last_error_code = 0;
+};
+
+struct Vn100Sample {
+    vn100::ImuSample sample;
+    std::span<const uint8_t> frame;
+    int64_t recv_ns = 0;
+};
+
+class Vn100Io {
+public:
+    virtual ~Vn100Io() = default;
+    virtual bool write(std::span<const uint8_t> bytes) = 0;
+    virtual bool set_baud(uint32_t bps) = 0;
+    virtual void on_sample(const Vn100Sample& s) = 0;
+    virtual void on_other_frame(const vn100::Frame&, int64_t /*recv_ns*/) {}
+};
+
+class Vn100Device {
+public:
+    Vn100Device(const Vn100Params& p, Vn100Io& io);
+
+    void on_open(int64_t now_ns);
+    void on_lost(int64_t now_ns);
+    void on_bytes(std::span<const uint8_t> bytes, int64_t recv_ns, int64_t now_ns);
+    void tick(int64_t now_ns);
+
+    Vn100State state() const { return state_; }
+    const Vn100Counters& counters() const { return counters_; }
+    const FramerCounters& framer_counters() const { return framer_.counters(); }
+    const vn100::BinaryOutputConfig& requested_output() const { return requested_; }
+    int64_t last_sample_ns() const { return last_sample_ns_; }
+    uint32_t line_baud_bps() const { return line_baud_; }
+
+private:
+    void enter(Vn100State s, int64_t now_ns);
+    void send_for_state();
+    void handle_frame(const vn100::Frame& f, int64_t recv_ns, int64_t now_ns);
+    void handle_binary(const vn100::Frame& f, int64_t recv_ns);
+    void handle_reply(const vn100::Frame& f, int64_t recv_ns, int64_t now_ns);
+    void step_failed(int64_t now_ns);
+    void restart_configuration(int64_t now_ns);
+
+    Vn100Params p_;
+    Vn100Io& io_;
+    vn100::Framer framer_;
+    StepTimer timer_;
+    Vn100State state_ = Vn100State::kClosed;
+    vn100::BinaryOutputConfig requested_;
+    uint32_t line_baud_ = 0;
+    int64_t last_sample_ns_ = 0;
+    bool have_time_ = false;
+    uint64_t last_time_ns_ = 0;
+    Vn100Counters counters_;
+    vn100::Packet scratch_{};
+};
+
+}  // namespace tumble::devices
