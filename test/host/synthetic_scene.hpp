@@ -101,6 +101,30 @@ inline Scene yard_scene() {
     return s;
 }
 
+/// A 80 m x 60 m walled area with 60 trees and 30 boxes at random (fixed seed): a scan of it
+/// keeps ~15-20 k points after the 0.15 m voxel grid, the size of an outdoor RS-16 scan.
+inline Scene big_yard_scene(unsigned seed = 11) {
+    Scene s;
+    s.boxes.push_back({{0, 0, -0.1}, {45, 35, 0.1}, 0.0});
+    s.boxes.push_back({{40.1, 0, 4}, {0.1, 30.2, 4}, 0.0});
+    s.boxes.push_back({{-40.1, 0, 4}, {0.1, 30.2, 4}, 0.0});
+    s.boxes.push_back({{0, 30.1, 4}, {40.2, 0.1, 4}, 0.0});
+    s.boxes.push_back({{0, -30.1, 4}, {40.2, 0.1, 4}, 0.0});
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> ux(-37.0, 37.0), uy(-27.0, 27.0), u01(0.0, 1.0);
+    const auto clear_of_origin = [](double x, double y) { return std::hypot(x, y) > 3.0; };
+    while (s.cylinders.size() < 60) {
+        const double x = ux(rng), y = uy(rng);
+        if (clear_of_origin(x, y)) s.cylinders.push_back({{x, y}, 0.15 + 0.35 * u01(rng), 0.0, 6.0});
+    }
+    while (s.boxes.size() < 35) {
+        const double x = ux(rng), y = uy(rng);
+        const Eigen::Vector3d half(0.4 + 2.0 * u01(rng), 0.4 + 2.0 * u01(rng), 0.3 + 1.5 * u01(rng));
+        if (clear_of_origin(x, y)) s.boxes.push_back({{x, y, half.z()}, half, 3.0 * u01(rng)});
+    }
+    return s;
+}
+
 /// Only the floor: a degenerate scene for point-to-plane (3 DoF unobservable).
 inline Scene floor_scene() {
     Scene s;
