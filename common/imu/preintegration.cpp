@@ -1,6 +1,6 @@
 #include "imu/preintegration.hpp"
 
-#include "imu/so3_detail.hpp"
+#include "geometry/so3.hpp"
 
 namespace tumble::imu {
 
@@ -32,13 +32,13 @@ void Preintegrator::integrate(const Vector3d& omega_radps,
     const double dt2 = dt * dt;
     const Vector3d theta = (omega_radps - pim_.bias.gyro_radps) * dt;
     const Vector3d f = accel_mps2 - pim_.bias.accel_mps2;
-    const Matrix3d E = detail::exp_quat(theta).toRotationMatrix();
-    const Matrix3d H = detail::exp_quat(0.5 * theta).toRotationMatrix();
-    const Matrix3d Jr = detail::right_jacobian(theta);
-    const Matrix3d Jr_half = detail::right_jacobian(0.5 * theta);
+    const Matrix3d E = geometry::exp_quat(theta).toRotationMatrix();
+    const Matrix3d H = geometry::exp_quat(0.5 * theta).toRotationMatrix();
+    const Matrix3d Jr = geometry::right_jacobian(theta);
+    const Matrix3d Jr_half = geometry::right_jacobian(0.5 * theta);
     const Matrix3d R_k = pim_.dR.toRotationMatrix();
     const Matrix3d R_m = R_k * H;  // midpoint attitude in frame i
-    const Matrix3d Rm_fx = R_m * detail::hat(f);
+    const Matrix3d Rm_fx = R_m * geometry::hat(f);
 
     // Covariance: Sigma_{k+1} = A Sigma_k A^T + B Sigma_eta B^T (method.md), Sigma_eta = Sigma/dt.
     Mat9 A = Mat9::Identity();
@@ -71,7 +71,7 @@ void Preintegrator::integrate(const Vector3d& omega_radps,
     const Vector3d dv_step = R_m * f * dt;
     pim_.dp_m += pim_.dv_mps * dt + 0.5 * dv_step * dt;
     pim_.dv_mps += dv_step;
-    pim_.dR = (pim_.dR * detail::exp_quat(theta)).normalized();
+    pim_.dR = (pim_.dR * geometry::exp_quat(theta)).normalized();
     pim_.dt_s += dt;
 }
 
@@ -89,7 +89,7 @@ CorrectedDelta bias_corrected(const Preintegrated& pim, const Biases& bias) {
     const Vector3d dbg = bias.gyro_radps - pim.bias.gyro_radps;
     const Vector3d dba = bias.accel_mps2 - pim.bias.accel_mps2;
     CorrectedDelta out;
-    out.dR = (pim.dR * detail::exp_quat(pim.dR_dbg * dbg)).normalized();
+    out.dR = (pim.dR * geometry::exp_quat(pim.dR_dbg * dbg)).normalized();
     out.dv_mps = pim.dv_mps + pim.dv_dbg * dbg + pim.dv_dba * dba;
     out.dp_m = pim.dp_m + pim.dp_dbg * dbg + pim.dp_dba * dba;
     return out;

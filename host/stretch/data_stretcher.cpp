@@ -2,7 +2,7 @@
 
 #include <chrono>
 
-#include "imu/so3_detail.hpp"
+#include "geometry/so3.hpp"
 
 namespace tumble::stretch {
 
@@ -110,7 +110,7 @@ StretchReport DataStretcher::stretch(const BodyPose& T_w_b_end_target) {
     rep.final_cost = summary.final_cost;
     const NodeState& last = states_.back();
     rep.end_rotation_error_rad =
-        imu::detail::log_quat(T_w_b_end_target.q_w_b.conjugate() * last.q_w_b).norm();
+        geometry::log_quat(T_w_b_end_target.q_w_b.conjugate() * last.q_w_b).norm();
     rep.end_translation_error_m = (last.p_w_m - T_w_b_end_target.p_w_m).norm();
     return rep;
 }

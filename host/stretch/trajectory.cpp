@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <stdexcept>
 
-#include "imu/so3_detail.hpp"
+#include "geometry/so3.hpp"
 
 namespace tumble::stretch {
 
@@ -85,7 +85,7 @@ BodyPose pose_at(std::span<const NodeState> states, double t_s) {
     const NodeState& b = *it;
     const NodeState& a = *(it - 1);
     const double u = (t_s - a.t_s) / (b.t_s - a.t_s);
-    return {imu::detail::slerp(a.q_w_b, b.q_w_b, u), (1.0 - u) * a.p_w_m + u * b.p_w_m};
+    return {geometry::slerp(a.q_w_b, b.q_w_b, u), (1.0 - u) * a.p_w_m + u * b.p_w_m};
 }
 
 std::vector<NodeState> moved_rigidly(std::span<const NodeState> states, const BodyPose& Lambda) {

@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "imu/samples.hpp"
-#include "imu/so3_detail.hpp"
+#include "geometry/so3.hpp"
 #include "stretch/factors.hpp"
 
 namespace {
@@ -15,7 +15,7 @@ using Eigen::Quaterniond;
 using Eigen::Vector3d;
 using tumble::imu::NavState;
 using tumble::imu::Preintegrated;
-namespace detail = tumble::imu::detail;
+namespace geo = tumble::geometry;
 namespace st = tumble::stretch;
 
 const Vector3d kGravity(0.0, 0.0, -9.80665);
@@ -121,7 +121,7 @@ TEST(StretchFactors, ImuFactorJacobians) {
     const NavState xi = start_state();
     NavState xj = tumble::imu::predict(xi, pim, kGravity);
     // Off the prediction, so the residual (and the log's derivative) is not at its zero.
-    xj.q_w_b = xj.q_w_b * detail::exp_quat(Vector3d(0.02, -0.01, 0.03));
+    xj.q_w_b = xj.q_w_b * geo::exp_quat(Vector3d(0.02, -0.01, 0.03));
     xj.p_w_m += Vector3d(0.01, 0.02, -0.01);
     xj.v_w_mps += Vector3d(-0.1, 0.05, 0.2);
     Node a(xi), b(xj);
@@ -161,7 +161,7 @@ TEST(StretchFactors, ImuFactorResidualsFollowTheStateChange) {
     raw.segment<3>(6) = Ri_T * d;
     expect_whitened(jp, raw);
     NavState jq = xj;
-    jq.q_w_b = xj.q_w_b * detail::exp_quat(d);  // a body-frame rotation of node j
+    jq.q_w_b = xj.q_w_b * geo::exp_quat(d);  // a body-frame rotation of node j
     raw.setZero();
     raw.segment<3>(0) = d;
     expect_whitened(jq, raw);
@@ -170,7 +170,7 @@ TEST(StretchFactors, ImuFactorResidualsFollowTheStateChange) {
 TEST(StretchFactors, StretchFactorJacobiansAndResiduals) {
     const NavState x0 = start_state();
     NavState xn = x0;
-    xn.q_w_b = x0.q_w_b * detail::exp_quat(Vector3d(0.3, 0.8, -0.4));
+    xn.q_w_b = x0.q_w_b * geo::exp_quat(Vector3d(0.3, 0.8, -0.4));
     xn.p_w_m = x0.p_w_m + Vector3d(0.2, 0.1, -0.5);
     st::RelativePoseTarget target;
     target.q_0_N = x0.q_w_b.conjugate() * xn.q_w_b;
@@ -189,7 +189,7 @@ TEST(StretchFactors, StretchFactorJacobiansAndResiduals) {
     EXPECT_LT((r.tail<3>() - x0.q_w_b.conjugate() * d / sigma).norm(), 1e-7);
     EXPECT_LT(r.head<3>().norm(), 1e-8);
     // Jacobians off the target (changing it through the pointer as stretch() does).
-    target.q_0_N = target.q_0_N * detail::exp_quat(Vector3d(0.01, 0.0, -0.02));
+    target.q_0_N = target.q_0_N * geo::exp_quat(Vector3d(0.01, 0.0, -0.02));
     expect_jacobians_match(st::StretchFactor::create(&target, 1e-3),
                            {{a.q, 4, true}, {a.p, 3, false}, {b.q, 4, true}, {b.p, 3, false}});
 }

@@ -6,7 +6,7 @@
 #include <cstdio>
 #include <vector>
 
-#include "imu/so3_detail.hpp"
+#include "geometry/so3.hpp"
 #include "stretch/data_stretcher.hpp"
 
 namespace {
@@ -15,7 +15,7 @@ using Eigen::Quaterniond;
 using Eigen::Vector3d;
 using tumble::imu::ImuSample;
 using tumble::imu::NavState;
-namespace detail = tumble::imu::detail;
+namespace geo = tumble::geometry;
 namespace st = tumble::stretch;
 
 const Vector3d kGravity(0.0, 0.0, -9.80665);
@@ -47,11 +47,11 @@ NavState prev_end() {
 constexpr double kScanEnd = 10.1037;  // 100 ms scan (RS-16 at 10 Hz)
 
 double rot_dist(const Quaterniond& a, const Quaterniond& b) {
-    return detail::log_quat(a.conjugate() * b).norm();
+    return geo::log_quat(a.conjugate() * b).norm();
 }
 
 st::BodyPose corrected(const st::BodyPose& T, const Vector3d& dphi, const Vector3d& dp) {
-    const st::BodyPose Lambda{detail::exp_quat(dphi), dp};
+    const st::BodyPose Lambda{geo::exp_quat(dphi), dp};
     return Lambda * T;  // world-frame ICP correction Lambda_i applied to T-check_{t+s}
 }
 

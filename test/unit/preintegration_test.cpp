@@ -8,7 +8,7 @@
 
 #include "imu/preintegration.hpp"
 #include "imu/samples.hpp"
-#include "imu/so3_detail.hpp"
+#include "geometry/so3.hpp"
 
 namespace {
 
@@ -22,12 +22,12 @@ using tumble::imu::NavState;
 using tumble::imu::NoiseParams;
 using tumble::imu::Preintegrated;
 using tumble::imu::Preintegrator;
-namespace detail = tumble::imu::detail;
+namespace geo = tumble::geometry;
 
 const Vector3d kGravity(0.0, 0.0, -9.80665);
 
 double rot_dist(const Quaterniond& a, const Quaterniond& b) {
-    return detail::log_quat(a.conjugate() * b).norm();
+    return geo::log_quat(a.conjugate() * b).norm();
 }
 
 Quaterniond some_rotation() {
@@ -43,7 +43,7 @@ TEST(Preintegration, ConstantRateGivesExpOfRateTimesTime) {
     EXPECT_NEAR(r.dt_s, 1.0, 1e-12);
     // Exp(w dt)^100 = Exp(100 w dt) exactly (commuting factors); 100 products of unit
     // quaternions accumulate ~100 eps of rounding: 1e-12 rad is generous.
-    EXPECT_LT(rot_dist(r.dR, detail::exp_quat(omega * 1.0)), 1e-12);
+    EXPECT_LT(rot_dist(r.dR, geo::exp_quat(omega * 1.0)), 1e-12);
 }
 
 TEST(Preintegration, ConstantWorldAccelerationMatchesClosedForm) {
@@ -155,7 +155,7 @@ TEST(Preintegration, CovarianceMatchesMonteCarlo) {
         }
         const Preintegrated& r = pre.result();
         Eigen::Matrix<double, 9, 1> e;
-        e << detail::log_quat(ref.dR.conjugate() * r.dR), r.dv_mps - ref.dv_mps,
+        e << geo::log_quat(ref.dR.conjugate() * r.dR), r.dv_mps - ref.dv_mps,
             r.dp_m - ref.dp_m;
         C += e * e.transpose();
     }
@@ -193,7 +193,7 @@ TEST(Preintegration, BiasJacobiansMatchCentralDifferences) {
         (i < 3 ? bm.gyro_radps[i] : bm.accel_mps2[i - 3]) -= h;
         const Preintegrated p = run(bp);
         const Preintegrated m = run(bm);
-        const Vector3d dR_col = detail::log_quat(m.dR.conjugate() * p.dR) / (2 * h);
+        const Vector3d dR_col = geo::log_quat(m.dR.conjugate() * p.dR) / (2 * h);
         const Vector3d dv_col = (p.dv_mps - m.dv_mps) / (2 * h);
         const Vector3d dp_col = (p.dp_m - m.dp_m) / (2 * h);
         const Vector3d dR_an = i < 3 ? Vector3d(ref.dR_dbg.col(i)) : Vector3d::Zero();
