@@ -1,6 +1,7 @@
 #include "pcap/pcap.hpp"
 
 #include <algorithm>
+#include <cstdint>
 
 #include "util/bytes.hpp"
 
@@ -35,7 +36,20 @@ int64_t to_ns(uint64_t ts, uint64_t units_per_s) {
         frac_ns = static_cast<uint64_t>(static_cast<double>(frac) /
                                         static_cast<double>(units_per_s) * 1e9);
     }
-    return static_cast<int64_t>(s) * kNsPerS + static_cast<int64_t>(frac_ns);
+    // Saturate instead of overflowing: a corrupt timestamp past 2262 must not be UB.
+    int64_t ns = 0;
+    if (s > static_cast<uint64_t>(INT64_MAX / kNsPerS) ||
+        __builtin_add_overflow(static_cast<int64_t>(s) * kNsPerS, static_cast<int64_t>(frac_ns),
+                               &ns))
+        return INT64_MAX;
+    return ns;
+}
+
+int64_t add_offset_s(int64_t ns, int64_t offset_s) {
+    int64_t off = 0, out = 0;
+    if (__builtin_mul_overflow(offset_s, kNsPerS, &off) || __builtin_add_overflow(ns, off, &out))
+        return offset_s < 0 ? INT64_MIN : INT64_MAX;
+    return out;
 }
 
 size_t pad4(size_t n) { return (n + 3) & ~size_t{3}; }
@@ -230,7 +244,7 @@ ReadStatus Reader::next_pcapng(Packet& out) {
                                 blk + 20);
                 const Interface& i = ifaces_[ifc];
                 const uint64_t ts = (uint64_t{u32(body.data() + 4)} << 32) | u32(body.data() + 8);
-                out.ts_ns = to_ns(ts, i.units_per_s) + i.offset_s * kNsPerS;
+                out.ts_ns = add_offset_s(to_ns(ts, i.units_per_s), i.offset_s);
                 out.has_ts = true;
                 out.link_type = i.link_type;
                 out.interface_id = ifc;

@@ -13,7 +13,7 @@ ScanSplitter::ScanSplitter(ScanSplitParams p) {
 void ScanSplitter::reset() {
     have_prev_ = false;
     prev_t_ns_.reset();
-    scan_ = packets_ = gaps_ = missing_ = backsteps_ = 0;
+    scan_ = packets_ = gaps_ = missing_ = backsteps_ = time_jumps_ = 0;
 }
 
 // Relative to the split angle, azimuth rises through a scan and drops once at the crossing;
@@ -30,9 +30,14 @@ uint32_t ScanSplitter::gap_from_time(int64_t t_ns, ReturnMode mode) {
         ++backsteps_;
         return 0;
     }
+    // A jump of more than a second is the sensor clock being set (GPS, UCWP), not loss.
+    if (dt > kMaxGapNs) {
+        ++time_jumps_;
+        return 0;
+    }
     const int64_t dur = packet_duration_ns(mode);
     // Half a packet of slack: header jitter is µs, a lost packet is 666 or 1332 µs.
-    if (dt * 2 <= dur * 3) return 0;
+    if (dt <= dur + dur / 2) return 0;
     return static_cast<uint32_t>((dt + dur / 2) / dur - 1);
 }
 

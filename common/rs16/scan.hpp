@@ -14,6 +14,9 @@ struct ScanSplitParams {
     double split_azimuth_deg = 0.0;  // RSD default SPLIT_BY_ANGLE at 0°
 };
 
+// Header-time steps longer than this are clock jumps, not lost packets (750 packets).
+inline constexpr int64_t kMaxGapNs = 1000000000;
+
 struct SplitResult {
     // Block index (0..11) of the first block of a new scan in this packet, or -1 when the
     // whole packet continues the current scan.
@@ -34,6 +37,7 @@ public:
     uint64_t gaps() const { return gaps_; }                  // gap events
     uint64_t missing_packets() const { return missing_; }    // packets lost, summed
     uint64_t time_backsteps() const { return backsteps_; }  // header time did not advance
+    uint64_t time_jumps() const { return time_jumps_; }      // advanced by more than kMaxGapNs
     void reset();
 
 private:
@@ -46,7 +50,7 @@ private:
     uint16_t prev_last_az_ = 0;
     std::optional<int64_t> prev_t_ns_;
     uint64_t scan_ = 0;
-    uint64_t packets_ = 0, gaps_ = 0, missing_ = 0, backsteps_ = 0;
+    uint64_t packets_ = 0, gaps_ = 0, missing_ = 0, backsteps_ = 0, time_jumps_ = 0;
 };
 
 // §2.1: 24 sequences (1332 µs) in single return, 12 (666 µs) in dual.

@@ -152,6 +152,18 @@ TEST(PcapNg, BinaryResolutionAndOffset) {
     EXPECT_EQ(p.ts_ns, 105500000000);
 }
 
+TEST(PcapNg, TimestampsPast2262Saturate) {
+    Builder b;
+    b.shb();
+    b.idb(kLinkEthernet, -1, INT64_MAX / 2);  // absurd if_tsoffset
+    b.epb(0, UINT64_MAX, udp_frame(1, 1));
+    Reader r;
+    ASSERT_TRUE(r.open(b.f));
+    Packet p;
+    ASSERT_EQ(r.next(p), ReadStatus::kOk);
+    EXPECT_EQ(p.ts_ns, INT64_MAX);
+}
+
 TEST(PcapNg, SecondSectionResetsInterfaces) {
     Builder b;
     b.shb();

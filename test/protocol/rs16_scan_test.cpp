@@ -61,7 +61,11 @@ TEST(Rs16Scan, CountsMissingPacketsByTime) {
     EXPECT_EQ(s.missing_packets(), 3u);
     s.feed(packet(480 * 7), kT0, ReturnMode::kStrongest);  // time went backwards
     EXPECT_EQ(s.time_backsteps(), 1u);
-    EXPECT_EQ(s.packets(), 6u);
+    // The clock set 100 years ahead (GPS, UCWP): a jump, not 2e12 lost packets.
+    r = s.feed(packet(480 * 8), kT0 + 100LL * 365 * 86400 * 1000000000, ReturnMode::kStrongest);
+    EXPECT_EQ(r.missing_packets, 0u);
+    EXPECT_EQ(s.time_jumps(), 1u);
+    EXPECT_EQ(s.packets(), 7u);
 }
 
 TEST(Rs16Scan, CountsMissingPacketsByAzimuthWithoutTime) {

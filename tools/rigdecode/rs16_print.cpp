@@ -125,6 +125,7 @@ public:
             .num("missing_packets", splitter_.missing_packets())
             .num("scans", scans_)
             .num("time_backsteps", splitter_.time_backsteps())
+            .num("time_jumps", splitter_.time_jumps())
             .num("skipped_blocks", r.skipped_blocks());
     }
 
