@@ -1,0 +1,78 @@
+// The VN-100 as a fake (rigreplay, tests, the bench): answers ASCII commands as the device
+// does (imu.md §2.2: the echo of a write or command, RRG replies, $VNERR for a bad command or
+// checksum), switches the line rate after replying to a register-5 write (imu.md §2.1), and
+// in streaming turns each recorded binary packet into the binary output the host configured
+// (register 75: fields, and rate 800/divisor by decimation). Fields the recording lacks are
+// sent as zeros, except TimeStartup, which the emulator keeps from the replay clock as the
+// device's own. No I/O: host bytes in, device bytes out.
+#pragma once
+
+#include <algorithm>
+#include <array>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "vn100/vn_ascii.hpp"
+#include "vn100/vn_binary.hpp"
+#include "vn100/vn_framer.hpp"
+
+namespace tumble::emulate {
+
+struct Vn100EmulatorParams {
+    uint32_t baud_bps = 115200;
+    double source_rate_hz = 100.0;  // rate of the recorded packets
+    bool answer_config = true;      // false: a mute device
+};
+
+struct Vn100EmulatorCounters {
+    uint64_t commands = 0;
+    uint64_t errors_sent = 0;  // $VNERR replies
+    uint64_t ignored = 0;
+    uint64_t sent_packets = 0;
+    uint64_t decimated = 0;
+};
+
+class Vn100Emulator {
+public:
+    explicit Vn100Emulator(const Vn100EmulatorParams& p = {});
+
+    void on_host_bytes(std::span<const uint8_t> bytes);
+    // A recorded packet (whole, sync..CRC) reaches its time `now_ns` on the replay clock.
+    bool on_recorded_packet(std::span<const uint8_t> packet, int64_t now_ns);
+    std::span<const uint8_t> output() const {
+        return std::span<const uint8_t>(out_).first(std::min(out_.size(), switch_at_));
+    }
+    void consume(size_t n);
+
+    bool async_on() const { return async_on_; }
+    uint32_t line_baud_bps() const { return line_baud_; }
+    const vn100::BinaryOutputConfig& binary_output() const { return bin_; }
+    bool configured_by_host() const { return configured_; }
+    const Vn100EmulatorCounters& counters() const { return counters_; }
+    void set_mute(bool mute) { p_.answer_config = !mute; }
+
+private:
+    void handle(const vn100::Frame& f);
+    void send_sentence(std::string_view body);
+    void send_error(int code);
+
+    Vn100EmulatorParams p_;
+    vn100::Framer host_framer_;
+    std::vector<uint8_t> out_;
+    bool async_on_ = true;
+    uint32_t line_baud_;
+    size_t switch_at_ = static_cast<size_t>(-1);
+    uint32_t next_baud_ = 0;
+    vn100::BinaryOutputConfig bin_;
+    bool configured_ = false;
+    double phase_ = 0.0;
+    bool have_t0_ = false;
+    int64_t t0_ns_ = 0;
+    vn100::Packet in_{};
+    vn100::Packet outp_{};
+    std::array<uint8_t, 700> tx_{};
+    Vn100EmulatorCounters counters_;
+};
+
+}  // namespace tumble::emulate
