@@ -86,7 +86,8 @@ void BM_XbusFramerDecoder(benchmark::State& state) {
         benchmark::Counter(static_cast<double>(frames), benchmark::Counter::kIsRate);
     // How many 400 Hz MTi-30 streams one core could lex and decode (bytes/s over 21.6 kB/s).
     state.counters["x_mti30_400hz"] = benchmark::Counter(
-        static_cast<double>(bytes) / (kMti30FrameBytes * kMti30RateHz), benchmark::Counter::kIsRate);
+        static_cast<double>(bytes) / (kMti30FrameBytes * kMti30RateHz),
+        benchmark::Counter::kIsRate);
     state.counters["allocs_per_frame"] =
         frames ? static_cast<double>(allocs) / static_cast<double>(frames) : 0.0;
     if (framer.counters().checksum_errors || framer.counters().resync_bytes)

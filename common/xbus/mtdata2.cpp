@@ -364,7 +364,8 @@ size_t put_reals(std::span<uint8_t> out, uint16_t data_id, std::span<const doubl
     if (size > 0xFF || out.size() < 3 + size) return 0;
     store_be16(out.data(), data_id);
     out[2] = static_cast<uint8_t>(size);
-    for (size_t k = 0; k < values.size(); ++k) store_real(out.data() + 3 + k * step, values[k], prec);
+    for (size_t k = 0; k < values.size(); ++k)
+        store_real(out.data() + 3 + k * step, values[k], prec);
     return 3 + size;
 }
 

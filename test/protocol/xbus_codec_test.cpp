@@ -146,7 +146,8 @@ TEST(XbusMessages, BaudCodesRoundTrip) {
         uint32_t back = 0;
         ASSERT_TRUE(decode_baudrate(p.payload, back)) << bps;
         EXPECT_EQ(back, bps);
-        const Parsed ack = parse_one(make([bps](auto o) { return encode_req_baudrate_ack(bps, o); }));
+        const Parsed ack =
+            parse_one(make([bps](auto o) { return encode_req_baudrate_ack(bps, o); }));
         EXPECT_EQ(ack.mid, mid::kSetBaudrateAck);
         ASSERT_TRUE(decode_baudrate(ack.payload, back));
         EXPECT_EQ(back, bps);

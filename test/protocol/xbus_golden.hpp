@@ -98,7 +98,9 @@ inline std::vector<ConfigLine> read_config_golden(const std::string& path) {
 }
 
 // The golden's status strings are the word in binary, MSB first.
-inline uint32_t parse_binary(const std::string& s) { return static_cast<uint32_t>(std::stoul(s, nullptr, 2)); }
+inline uint32_t parse_binary(const std::string& s) {
+    return static_cast<uint32_t>(std::stoul(s, nullptr, 2));
+}
 
 // Golden GNSS PVT keys in payload order.
 inline const std::vector<std::string>& pvt_keys() {

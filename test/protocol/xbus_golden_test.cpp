@@ -187,7 +187,8 @@ TEST_P(XbusGolden, EveryValueMatchesOutputGolden) {
     }
     // Every value line of the golden file was compared.
     size_t value_lines = 0;
-    for (const auto& l : golden::read_lines(dir + "/output.golden")) value_lines += l.rfind("  ", 0) == 0;
+    for (const auto& l : golden::read_lines(dir + "/output.golden"))
+        value_lines += l.rfind("  ", 0) == 0;
     EXPECT_EQ(values_checked, value_lines);
     EXPECT_GT(value_lines, 2500u);
 }

@@ -137,7 +137,8 @@ RunResult run_rigdecode(const std::string& args) {
 std::string write_file(const std::string& name, const std::vector<uint8_t>& bytes) {
     const std::string p = tmp_path(name);
     std::ofstream f(p, std::ios::binary);
-    f.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+    f.write(reinterpret_cast<const char*>(bytes.data()),
+            static_cast<std::streamsize>(bytes.size()));
     return p;
 }
 
@@ -237,7 +238,9 @@ TEST_P(RigdecodeXbusGolden, PrintsEveryFrameAndEveryGoldenValue) {
         EXPECT_FALSE(o.count("error"));
         for (const auto& b : msgs[i]) expect_block(o, b, GetParam().tol);
         if (o.count("status_word")) {
-            EXPECT_EQ(o.at("gyro_clip").items, (std::vector<std::string>{"false", "false", "false"}));
+            const std::vector<std::string> none = {"false", "false", "false"};
+            EXPECT_EQ(o.at("gyro_clip").items, none);
+            EXPECT_EQ(o.at("accel_clip").items, none);
         }
     }
     EXPECT_EQ(as_u64(r.summary, "frames"), 100u);
