@@ -287,7 +287,8 @@ TEST(Vn100Binary, SamplePrefersImuGroup) {
 }
 
 double norm3(const float* v) {
-    const double x = v[0], y = v[1], z = v[2];
+    const auto x = static_cast<double>(v[0]), y = static_cast<double>(v[1]),
+               z = static_cast<double>(v[2]);
     return std::sqrt(x * x + y * y + z * z);
 }
 
