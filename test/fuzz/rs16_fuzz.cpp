@@ -40,11 +40,13 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
                 std::abort();
         }
         splitter.feed(raw, pts.header_utc_ns, model.mode);
+        // Re-encoding keeps every modelled field: decoding it again gives the same raw struct.
         std::array<uint8_t, kPacketBytes> again{};
         encode_msop(raw, again);
-        if (!std::equal(again.begin(), again.end(), pkt.begin())) {
-            // Re-encoding may differ only in the reserved bytes the struct does not keep.
-        }
+        MsopRaw raw2;
+        if (decode_msop(again, raw2) != DecodeStatus::kOk || raw2.distance_raw != raw.distance_raw ||
+            raw2.azimuth_cdeg != raw.azimuth_cdeg)
+            std::abort();
     }
     Ucwp u;
     if (decode_ucwp(pkt, u) == DecodeStatus::kOk) {
