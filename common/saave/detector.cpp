@@ -15,7 +15,8 @@ Detection Detector::detect(const std::array<double, 3>& gyro_radps,
         const double gyro_limit = imu_.gyro_saturation_radps[i] - params_.gyro_margin_radps;
         d.gyro_saturated[i] = gyro_clip[i] || std::abs(gyro_radps[i]) >= gyro_limit;
         if (d.gyro_saturated[i]) ++d.saturated_count;
-        d.accel_clipped = d.accel_clipped || accel_clip[i] || std::abs(accel_mps2[i]) >= accel_limit;
+        d.accel_clipped =
+            d.accel_clipped || accel_clip[i] || std::abs(accel_mps2[i]) >= accel_limit;
     }
     return d;
 }

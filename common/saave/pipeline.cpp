@@ -66,7 +66,8 @@ PipelineStatus Pipeline::step(const PipelineInput& in, PipelineOutput& out) {
         ++counters_.time_errors;
         return PipelineStatus::kTimeNotIncreasing;
     }
-    const Detection det = detector_.detect(in.gyro_radps, in.gyro_clip, in.accel_mps2, in.accel_clip);
+    const Detection det =
+        detector_.detect(in.gyro_radps, in.gyro_clip, in.accel_mps2, in.accel_clip);
     episodes_.update(in.t_s, det, in.gyro_radps);
 
     EstimatorInput ein;

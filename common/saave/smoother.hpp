@@ -169,7 +169,9 @@ public:
 
     std::size_t size() const { return knots_.size(); }
     double time_s(std::size_t k) const { return knots_[k].t_s; }
-    RateEstimate at(std::size_t k) const { return to_rate_estimate(knots_[k].t_s, knots_[k].smoothed); }
+    RateEstimate at(std::size_t k) const {
+        return to_rate_estimate(knots_[k].t_s, knots_[k].smoothed);
+    }
     RateEstimate filtered_at(std::size_t k) const {
         return to_rate_estimate(knots_[k].t_s, knots_[k].filtered);
     }
