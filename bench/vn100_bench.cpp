@@ -105,13 +105,12 @@ void report(benchmark::State& state, uint64_t bytes, uint64_t packets, uint64_t 
         frames ? static_cast<double>(allocs) / static_cast<double>(frames) : 0.0;
 }
 
-void BM_Vn100FieldLog(benchmark::State& state) {
-    const auto data = field_log();
-    const size_t read_bytes = static_cast<size_t>(state.range(0));
+// Frames `data` over and over in reads of `read_bytes` and reports the figures.
+void bench_stream(benchmark::State& state, const std::vector<uint8_t>& data, size_t read_bytes) {
     Framer f;
     float sink = 0;
     uint64_t bytes = 0, packets = 0;
-    const uint64_t frames0 = f.counters().frames, allocs0 = g_allocs.load();
+    const uint64_t allocs0 = g_allocs.load();
     const auto t0 = std::chrono::steady_clock::now();
     for (auto _ : state) {
         packets += run_once(f, data, read_bytes, sink);
@@ -121,26 +120,16 @@ void BM_Vn100FieldLog(benchmark::State& state) {
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const uint64_t allocs = g_allocs.load() - allocs0;
     benchmark::DoNotOptimize(sink);
-    report(state, bytes, packets, f.counters().frames - frames0, allocs, wall_s);
+    report(state, bytes, packets, f.counters().frames, allocs, wall_s);
+}
+
+void BM_Vn100FieldLog(benchmark::State& state) {
+    bench_stream(state, field_log(), static_cast<size_t>(state.range(0)));
 }
 BENCHMARK(BM_Vn100FieldLog)->Arg(64)->Arg(4096);
 
 void BM_Vn100RigStream(benchmark::State& state) {
-    const auto data = rig_stream(4000);  // 10 s at 400 Hz
-    Framer f;
-    float sink = 0;
-    uint64_t bytes = 0, packets = 0;
-    const uint64_t frames0 = f.counters().frames, allocs0 = g_allocs.load();
-    const auto t0 = std::chrono::steady_clock::now();
-    for (auto _ : state) {
-        packets += run_once(f, data, 64, sink);
-        bytes += data.size();
-    }
-    const double wall_s =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    const uint64_t allocs = g_allocs.load() - allocs0;
-    benchmark::DoNotOptimize(sink);
-    report(state, bytes, packets, f.counters().frames - frames0, allocs, wall_s);
+    bench_stream(state, rig_stream(4000), 64);  // 10 s at 400 Hz
 }
 BENCHMARK(BM_Vn100RigStream);
 

@@ -165,10 +165,18 @@ void store_part(const FieldPart& part, const Packet& p, uint8_t* out) {
     for (size_t i = 0; i < part.count; ++i) {
         switch (part.kind) {
             case PartKind::kU8: out[i] = static_cast<const uint8_t*>(src)[i]; break;
-            case PartKind::kU16: store_le16(out + 2 * i, static_cast<const uint16_t*>(src)[i]); break;
-            case PartKind::kU32: store_le32(out + 4 * i, static_cast<const uint32_t*>(src)[i]); break;
-            case PartKind::kU64: store_le64(out + 8 * i, static_cast<const uint64_t*>(src)[i]); break;
-            case PartKind::kF32: store_le_f32(out + 4 * i, static_cast<const float*>(src)[i]); break;
+            case PartKind::kU16:
+                store_le16(out + 2 * i, static_cast<const uint16_t*>(src)[i]);
+                break;
+            case PartKind::kU32:
+                store_le32(out + 4 * i, static_cast<const uint32_t*>(src)[i]);
+                break;
+            case PartKind::kU64:
+                store_le64(out + 8 * i, static_cast<const uint64_t*>(src)[i]);
+                break;
+            case PartKind::kF32:
+                store_le_f32(out + 4 * i, static_cast<const float*>(src)[i]);
+                break;
         }
     }
 }
@@ -318,7 +326,9 @@ VpeStatus decode_vpe_status(uint16_t w) {
 
 ImuSample to_sample(const Packet& p) {
     ImuSample s;
-    const auto copy3 = [](float* dst, const float* src) { std::memcpy(dst, src, 3 * sizeof(float)); };
+    const auto copy3 = [](float* dst, const float* src) {
+        std::memcpy(dst, src, 3 * sizeof(float));
+    };
     if (p.sel.has(kImu, imu::kAngularRate)) {
         copy3(s.angular_rate_radps, p.imu.angular_rate_radps);
         s.has_angular_rate = true;

@@ -129,9 +129,15 @@ void randomise(Packet& p, std::mt19937& rng) {
         void* v = part.at(p);
         for (size_t i = 0; i < part.count; ++i) {
             switch (part.kind) {
-                case PartKind::kU8: static_cast<uint8_t*>(v)[i] = static_cast<uint8_t>(rng()); break;
-                case PartKind::kU16: static_cast<uint16_t*>(v)[i] = static_cast<uint16_t>(rng()); break;
-                case PartKind::kU32: static_cast<uint32_t*>(v)[i] = static_cast<uint32_t>(rng()); break;
+                case PartKind::kU8:
+                    static_cast<uint8_t*>(v)[i] = static_cast<uint8_t>(rng());
+                    break;
+                case PartKind::kU16:
+                    static_cast<uint16_t*>(v)[i] = static_cast<uint16_t>(rng());
+                    break;
+                case PartKind::kU32:
+                    static_cast<uint32_t*>(v)[i] = static_cast<uint32_t>(rng());
+                    break;
                 case PartKind::kU64:
                     static_cast<uint64_t*>(v)[i] = (uint64_t{rng()} << 32) | rng();
                     break;
@@ -184,7 +190,7 @@ TEST(Vn100Binary, RoundTripAllFieldsAndRandomSelections) {
     std::mt19937 rng(7);
     Packet all;
     for (int g = 0; g < kNumGroups; ++g)
-        if (kVn100Fields[static_cast<size_t>(g)]) all.sel.add(g, kVn100Fields[static_cast<size_t>(g)]);
+        if (const uint16_t f = kVn100Fields[static_cast<size_t>(g)]) all.sel.add(g, f);
     randomise(all, rng);
     EXPECT_EQ(packet_size(all.sel), 2u + 6 + 146 + 152 + 126 + 2);
     expect_round_trip(all);
@@ -226,7 +232,8 @@ TEST(Vn100Binary, NanPayloadSurvivesBitExact) {
 
 TEST(Vn100Binary, SensSatAndVpeStatusBits) {
     // Gyro Y (bit 7), accel Z (bit 5), mag X (bit 0), pressure (bit 9).
-    const SensSat s = decode_sens_sat(static_cast<uint16_t>((1u << 7) | (1u << 5) | 1u | (1u << 9)));
+    const SensSat s =
+        decode_sens_sat(static_cast<uint16_t>((1u << 7) | (1u << 5) | 1u | (1u << 9)));
     EXPECT_FALSE(s.gyro[0]);
     EXPECT_TRUE(s.gyro[1]);
     EXPECT_FALSE(s.gyro[2]);
@@ -308,7 +315,8 @@ TEST(Vn100Binary, RealCapturePhysicalSanity) {
         const double g = norm3(p.imu.uncomp_accel_mps2);
         // Static logger: |a| within 0.1 m/s² of standard gravity (observed 9.74..9.77).
         EXPECT_NEAR(g, 9.80665, 0.1) << off;
-        // Indoors at about 19.6 °C and 102.1 kPa (imu.md §3.3); observed spread < 0.3 °C, 0.04 kPa.
+        // Indoors at about 19.6 °C and 102.1 kPa (imu.md §3.3); observed spread < 0.3 °C and
+        // 0.04 kPa.
         EXPECT_NEAR(p.imu.temp_degc, 19.6, 0.5) << off;
         EXPECT_NEAR(p.imu.pres_kpa, 102.1, 0.1) << off;
         // The DCM is a rotation: unit rows (float32 rounding, 1e-5).
