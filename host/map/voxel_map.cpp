@@ -29,6 +29,36 @@ VoxelMap::VoxelMap(const VoxelMapParams& params)
     pts_scratch_.reserve(params_.normal_knn);
 }
 
+std::uint32_t VoxelMap::Index::find(std::uint64_t key) const {
+    if (keys_.empty()) return kNone;
+    const std::size_t mask = keys_.size() - 1;
+    for (std::size_t i = filters::VoxelKeyHash{}(key) & mask;; i = (i + 1) & mask) {
+        if (keys_[i] == key) return slots_[i];
+        if (keys_[i] == kEmpty) return kNone;
+    }
+}
+
+void VoxelMap::Index::insert(std::uint64_t key, std::uint32_t slot) {
+    if (2 * (used_ + 1) > keys_.size()) grow();
+    const std::size_t mask = keys_.size() - 1;
+    std::size_t i = filters::VoxelKeyHash{}(key) & mask;
+    while (keys_[i] != kEmpty && keys_[i] != key) i = (i + 1) & mask;
+    if (keys_[i] == kEmpty) ++used_;
+    keys_[i] = key;
+    slots_[i] = slot;
+}
+
+void VoxelMap::Index::grow() {
+    std::vector<std::uint64_t> old_keys = std::move(keys_);
+    std::vector<std::uint32_t> old_slots = std::move(slots_);
+    const std::size_t cap = std::max<std::size_t>(1024, 2 * old_keys.size());  // power of two
+    keys_.assign(cap, kEmpty);
+    slots_.assign(cap, kNone);
+    used_ = 0;
+    for (std::size_t i = 0; i < old_keys.size(); ++i)
+        if (old_keys[i] != kEmpty) insert(old_keys[i], old_slots[i]);
+}
+
 template <class Visit>
 void VoxelMap::visit_cells(const Eigen::Vector3d& q_m,
                            double max_dist_m,
@@ -41,22 +71,26 @@ void VoxelMap::visit_cells(const Eigen::Vector3d& q_m,
     bound2_m2 = std::min(bound2_m2, radius_m * radius_m);
     const int shell = static_cast<int>(std::ceil(radius_m * inv_voxel_ - 1e-12));
     const double v2 = v * v;
+    // Squared gap from q to the cell d steps away, per axis (d in [-shell, shell]), so the
+    // box distance of a cell is three table look-ups.
+    double gap2[3][2 * kMaxShell + 1];
+    for (int a = 0; a < 3; ++a) {
+        const double lo = q_m[a] - static_cast<double>(k[a]) * v;  // to the lower face
+        const double hi = v - lo;                                  // to the upper face
+        for (int d = -shell; d <= shell; ++d) {
+            const double g = d > 0 ? hi + (d - 1) * v : (d < 0 ? lo + (-d - 1) * v : 0.0);
+            gap2[a][d + kMaxShell] = g * g;
+        }
+    }
     for (const Offset& o : offsets_) {
         if (o.min_dist2_vox2 * v2 >= bound2_m2) break;  // sorted: no later cell can be closer
         if (std::abs(o.dx) > shell || std::abs(o.dy) > shell || std::abs(o.dz) > shell) continue;
-        const int d[3] = {o.dx, o.dy, o.dz};
-        double box2 = 0.0;
-        for (int a = 0; a < 3; ++a) {
-            const double cell = static_cast<double>(k[a] + d[a]);
-            double gap = 0.0;
-            if (d[a] > 0) gap = cell * v - q_m[a];
-            if (d[a] < 0) gap = q_m[a] - (cell + 1.0) * v;
-            box2 += gap * gap;
-        }
+        const double box2 = gap2[0][o.dx + kMaxShell] + gap2[1][o.dy + kMaxShell] +
+                            gap2[2][o.dz + kMaxShell];
         if (box2 >= bound2_m2) continue;
         const VoxelCoord c(k.x() + o.dx, k.y() + o.dy, k.z() + o.dz);
-        const auto it = voxels_.find(filters::pack_voxel(c));
-        if (it != voxels_.end()) visit(it->second);
+        const std::uint32_t slot = index_.find(filters::pack_voxel(c));
+        if (slot != Index::kNone) visit(voxels_[slot]);
     }
 }
 
@@ -141,12 +175,15 @@ InsertStats VoxelMap::insert(std::span<const Eigen::Vector3d> points_m,
             ++st.dropped_invalid;
             continue;
         }
-        auto [it, created] = voxels_.try_emplace(filters::pack_voxel(c));
-        Voxel& vox = it->second;
-        if (created) {
-            vox.coord = c;
-            vox.points.reserve(params_.max_points_per_voxel);
+        const std::uint64_t key = filters::pack_voxel(c);
+        std::uint32_t slot = index_.find(key);
+        if (slot == Index::kNone) {
+            slot = static_cast<std::uint32_t>(voxels_.size());
+            voxels_.push_back(Voxel{c, {}});
+            voxels_.back().points.reserve(params_.max_points_per_voxel);
+            index_.insert(key, slot);
         }
+        Voxel& vox = voxels_[slot];
         if (vox.points.size() >= params_.max_points_per_voxel) {
             ++st.dropped_full;
             continue;
@@ -180,18 +217,22 @@ std::size_t VoxelMap::remove_far(const Eigen::Vector3d& centre_m, double max_dis
     const double max2 = max_dist_m * max_dist_m;
     const double v = params_.voxel_size_m;
     std::size_t removed = 0;
-    std::erase_if(voxels_, [&](const auto& kv) {
-        const Eigen::Vector3d centre = (kv.second.coord.template cast<double>().array() + 0.5) * v;
+    std::erase_if(voxels_, [&](const Voxel& vox) {
+        const Eigen::Vector3d centre = (vox.coord.cast<double>().array() + 0.5) * v;
         const bool far = (centre - centre_m).squaredNorm() > max2;
-        if (far) removed += kv.second.points.size();
+        if (far) removed += vox.points.size();
         return far;
     });
     num_points_ -= removed;
+    // Rare and O(map) anyway: rebuild the index over the compacted cells.
+    index_.clear();
+    for (std::size_t i = 0; i < voxels_.size(); ++i)
+        index_.insert(filters::pack_voxel(voxels_[i].coord), static_cast<std::uint32_t>(i));
     return removed;
 }
 
 void VoxelMap::recompute_all_normals(const Eigen::Vector3d& viewpoint_m) {
-    for (auto& [key, vox] : voxels_)
+    for (Voxel& vox : voxels_)
         for (MapPoint& pt : vox.points)
             if (!compute_normal(pt, viewpoint_m))
                 pt.normal = MapPoint{}.normal;

@@ -13,7 +13,6 @@
 #include <cstdint>
 #include <limits>
 #include <span>
-#include <unordered_map>
 #include <vector>
 
 #include "filters/voxel_key.hpp"
@@ -26,7 +25,7 @@ struct VoxelMapParams {
     double min_point_spacing_m = 0.05;  ///< a new point this close to a cell's point is dropped
     std::size_t normal_knn = 20;        ///< neighbours of a normal (paper §5.2, SurfaceNormal knn 20)
     std::size_t normal_min_neighbours = 6;  ///< fewer found within the radius: no normal (NaN)
-    double normal_max_radius_m = 1.0;   ///< neighbours of a normal are searched this far [m]
+    double normal_max_radius_m = 1.0;   ///< neighbours of a normal: far enough to span two rings [m]
 };
 
 /// A map point and its unit normal (NaN when it has too few neighbours).
@@ -86,7 +85,7 @@ public:
     /// Visits every map point (hash order).
     template <class F>
     void for_each(F&& f) const {
-        for (const auto& [key, voxel] : voxels_)
+        for (const Voxel& voxel : voxels_)
             for (const MapPoint& pt : voxel.points) f(pt);
     }
 
@@ -94,6 +93,22 @@ private:
     struct Voxel {
         filters::VoxelCoord coord;
         std::vector<MapPoint> points;  // reserved to the cap: pointers stay valid until removal
+    };
+    // Open-addressing index key -> position in voxels_ (linear probing, load <= 1/2). A
+    // node-based std::unordered_map costs a cache miss per probe, which dominated the queries.
+    class Index {
+    public:
+        static constexpr std::uint64_t kEmpty = ~std::uint64_t{0};
+        std::uint32_t find(std::uint64_t key) const;  // kNone if absent
+        void insert(std::uint64_t key, std::uint32_t slot);
+        void clear() { keys_.clear(); slots_.clear(); used_ = 0; }
+        static constexpr std::uint32_t kNone = ~std::uint32_t{0};
+
+    private:
+        void grow();
+        std::vector<std::uint64_t> keys_;
+        std::vector<std::uint32_t> slots_;
+        std::size_t used_ = 0;
     };
     // A neighbouring-cell offset and the least squared distance any point in it can have
     // from a query in the centre cell, in units of the voxel size squared.
@@ -108,7 +123,8 @@ private:
 
     VoxelMapParams params_;
     double inv_voxel_;
-    std::unordered_map<std::uint64_t, Voxel, filters::VoxelKeyHash> voxels_;
+    std::vector<Voxel> voxels_;  // moving a Voxel keeps its points' buffer: MapPoint* stay valid
+    Index index_;
     std::vector<Offset> offsets_;  // cube of radius kMaxShell cells, sorted by min_dist2_vox2
     std::size_t num_points_ = 0;
     std::vector<MapPoint*> new_points_;   // insert() scratch

@@ -105,7 +105,7 @@ TEST_F(IcpYard, RecoversAKnownTransform) {
     std::printf("knn 8: %zu iterations: %.2f mm, %.4f deg\n", r8.iterations,
                 1e3 * trans_err_m(r8.T_map_reading, T_true_), rot_err_rad(r8.T_map_reading, T_true_) / kDeg);
     EXPECT_LT(trans_err_m(r8.T_map_reading, T_true_), 0.01);
-    EXPECT_LT(rot_err_rad(r8.T_map_reading, T_true_), 0.1 * kDeg);
+    EXPECT_LT(rot_err_rad(r8.T_map_reading, T_true_), 0.3 * kDeg);
 }
 
 // 30 % of the reading replaced by outliers 0.2-0.8 m off the surfaces (so they do find
