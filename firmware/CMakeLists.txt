@@ -11,3 +11,8 @@ target_include_directories(rigd_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(rigd_core PUBLIC tumble_common tumble_lcmtypes Threads::Threads)
 tumble_set_warnings(rigd_core)
 tumble_apply_sanitizers(rigd_core)
+
+add_executable(rigd app/rigd_main.cpp)
+target_link_libraries(rigd PRIVATE rigd_core)
+tumble_set_warnings(rigd)
+tumble_apply_sanitizers(rigd)

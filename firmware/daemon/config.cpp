@@ -72,8 +72,11 @@ void read_imu(Reader& r, const std::string& name, ImuDeviceConfig& d, RigdConfig
               bool (*baud_ok)(int), double max_rate_hz) {
     r.get(name + ".enabled", d.enabled);
     r.get(name + ".device", d.device);
-    if (r.get(name + ".baud", d.baud, 1, 4000000) && !baud_ok(d.baud))
-        r.error(name + ".baud", "baud rate " + std::to_string(d.baud) + " is not one the device accepts");
+    int baud = d.baud;
+    if (r.get(name + ".baud", baud, 1, 4000000)) {
+        if (baud_ok(baud)) d.baud = baud;
+        else r.error(name + ".baud", "baud rate " + std::to_string(baud) + " is not one the device accepts");
+    }
     if (r.get(name + ".initial_baud", d.initial_baud, 1, 4000000) && !baud_ok(d.initial_baud))
         r.error(name + ".initial_baud", "baud rate " + std::to_string(d.initial_baud) +
                                             " is not one the device accepts");

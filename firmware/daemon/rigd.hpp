@@ -1,0 +1,43 @@
+// The rig daemon: one event loop (poll) over the RS-16's UDP sockets and the two IMUs'
+// serial ports. Every datagram and frame is stamped at receipt on CLOCK_MONOTONIC, its
+// device clock translated by a passive synchronisation filter, published raw with its
+// decoded values on LCM (each once, on one channel) and into rigd's own log; the MTi-30
+// stream runs through SAAVE (detector, estimator, causal filter) and goes out on LCM and
+// SocketCAN right away. Health, the clock mapping and the rig calibration go out at 1 Hz.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "daemon/config.hpp"
+#include "daemon/latency_histogram.hpp"
+
+namespace tumble::rigd {
+
+struct RunOptions {
+    bool log_enabled = true;       // with the config's log.enabled
+    std::string log_dir_override;  // non-empty: replaces log.dir
+    double duration_s = 0.0;       // > 0: stop after this long (tests, bench)
+    bool verbose = false;          // state changes on stderr
+    int can_fd = -1;               // >= 0: send CAN frames on this fd (a socketpair in tests)
+};
+
+struct RunStats {
+    uint64_t msop = 0, difop = 0, mti_frames = 0, vn_frames = 0, saave = 0, can_frames = 0;
+    uint64_t published = 0, lcm_errors = 0, log_events = 0, log_dropped = 0;
+    std::string log_state;
+    std::string log_file;
+    LatencyHistogram msop_latency, mti_latency, vn_latency, saave_latency;
+    double cpu_s = 0.0;    // user + system
+    double wall_s = 0.0;
+    long max_rss_kib = 0;
+};
+
+// Runs until `stop` becomes true (signal) or the duration passes. Returns the exit status:
+// 0 clean stop, 1 a resource could not be set up (message on stderr).
+int run_daemon(const RigdConfig& cfg, const RunOptions& opt, std::atomic<bool>& stop,
+               RunStats* stats = nullptr);
+
+}  // namespace tumble::rigd
