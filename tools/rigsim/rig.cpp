@@ -28,9 +28,11 @@ std::vector<Vec3> cage_contact_points(const RigParams& rig) {
                 if (rig.cage == CageShape::kSphere) {
                     pts.push_back(h * p.normalized());
                 } else {
-                    // corners (3 nonzero) inset, edge midpoints (2) slightly inset, faces (1)
-                    const double s = nz == 3 ? rig.corner_inset : nz == 2 ? 0.5 * (1.0 + rig.corner_inset) : 1.0;
-                    pts.push_back(h * s * p);
+                    // Flat faces (centre and edge midpoints in one plane at h_f) with
+                    // chamfered corners (inset): a box that lies still on a face but rolls
+                    // over its rounded edges.
+                    const double hf = h * 0.5 * (1.0 + rig.corner_inset);
+                    pts.push_back(nz == 3 ? Vec3(h * rig.corner_inset * p) : Vec3(hf * p));
                 }
             }
     return pts;

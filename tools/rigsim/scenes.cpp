@@ -349,7 +349,10 @@ Scenario make_hrmc(uint64_t seed, double duration_s) {
     const double t_end = duration_s > 0 ? std::min(duration_s, P.duration_s) : P.duration_s;
     const size_t n = static_cast<size_t>(std::llround(t_end / sc.dt_s)) + 1;
     sc.traj.resize(n);
-    Quat q(Eigen::AngleAxisd(rng.uniform(0, 2 * M_PI), Vec3::UnitZ()));
+    // hanging on its ropes: any heading, a small tilt
+    Quat q = Quat(Eigen::AngleAxisd(rng.uniform(0, 2 * M_PI), Vec3::UnitZ())) *
+             Quat(Eigen::AngleAxisd(rng.uniform(-0.12, 0.12), Vec3::UnitX())) *
+             Quat(Eigen::AngleAxisd(rng.uniform(-0.12, 0.12), Vec3::UnitY()));
     const auto wat = [&](double t) {
         Vec3 y, y1, y2;
         rot.eval(t, &y, &y1, &y2);
