@@ -2,6 +2,7 @@
 
 #include <arpa/inet.h>
 #include <poll.h>
+#include <sys/time.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -24,14 +25,21 @@ bool make_sockaddr(const std::string& address, uint16_t port, sockaddr_in* out) 
     return parse_ipv4(address, &out->sin_addr);
 }
 
-// The SCM_TIMESTAMPNS control message, or 0.
+// The SCM_TIMESTAMPNS or SCM_TIMESTAMP control message (CLOCK_REALTIME), or 0.
 int64_t kernel_stamp_ns(msghdr& hdr) {
     for (cmsghdr* c = CMSG_FIRSTHDR(&hdr); c != nullptr; c = CMSG_NXTHDR(&hdr, c)) {
-        if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_TIMESTAMPNS &&
-            c->cmsg_len >= CMSG_LEN(sizeof(timespec))) {
+        if (c->cmsg_level != SOL_SOCKET) {
+            continue;
+        }
+        if (c->cmsg_type == SCM_TIMESTAMPNS && c->cmsg_len >= CMSG_LEN(sizeof(timespec))) {
             timespec ts{};
             std::memcpy(&ts, CMSG_DATA(c), sizeof ts);
             return int64_t{ts.tv_sec} * 1'000'000'000 + int64_t{ts.tv_nsec};
+        }
+        if (c->cmsg_type == SCM_TIMESTAMP && c->cmsg_len >= CMSG_LEN(sizeof(timeval))) {
+            timeval tv{};
+            std::memcpy(&tv, CMSG_DATA(c), sizeof tv);
+            return int64_t{tv.tv_sec} * 1'000'000'000 + int64_t{tv.tv_usec} * 1000;
         }
     }
     return 0;
@@ -70,8 +78,12 @@ IoStatus UdpReceiver::open() {
     socklen_t len = sizeof rcvbuf_granted_;
     ::getsockopt(fd.get(), SOL_SOCKET, SO_RCVBUF, &rcvbuf_granted_, &len);
     const int on = 1;
-    if (::setsockopt(fd.get(), SOL_SOCKET, SO_TIMESTAMPNS, &on, sizeof on) != 0) {
-        return IoStatus::kError;
+    if (::setsockopt(fd.get(), SOL_SOCKET, SO_TIMESTAMPNS, &on, sizeof on) == 0) {
+        stamp_mode_ = StampMode::kNanoseconds;
+    } else if (::setsockopt(fd.get(), SOL_SOCKET, SO_TIMESTAMP, &on, sizeof on) == 0) {
+        stamp_mode_ = StampMode::kMicroseconds;
+    } else {
+        stamp_mode_ = StampMode::kNone;  // every datagram counts in no_timestamp
     }
     if (::bind(fd.get(), reinterpret_cast<const sockaddr*>(&local), sizeof local) != 0) {
         return errno == EADDRINUSE ? IoStatus::kBusy : IoStatus::kError;

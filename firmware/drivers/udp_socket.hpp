@@ -50,6 +50,10 @@ struct UdpDatagram {
     uint16_t source_port = 0;
 };
 
+// Which kernel receive stamp the socket got: SO_TIMESTAMPNS (ns), else SO_TIMESTAMP (us; e.g.
+// under qemu-user, which refuses SO_TIMESTAMPNS), else none (user-space time, counted).
+enum class StampMode : uint8_t { kNanoseconds, kMicroseconds, kNone };
+
 // Parses a dotted IPv4 address; false if it is not one.
 bool parse_ipv4(const std::string& text, in_addr* out);
 
@@ -78,6 +82,7 @@ public:
     // Accepted ones go to `out` in arrival order; *count says how many. kTimeout if none came.
     IoStatus receive(std::span<UdpDatagram> out, int timeout_ms, std::size_t* count);
 
+    StampMode stamp_mode() const { return stamp_mode_; }
     int rcvbuf_granted_bytes() const { return rcvbuf_granted_; }  // as getsockopt reports it
     bool rcvbuf_forced() const { return rcvbuf_forced_; }         // SO_RCVBUFFORCE took
     uint16_t bound_port() const { return bound_port_; }           // the real port if 0 asked
@@ -91,6 +96,7 @@ private:
     bool filter_source_ = false;
     int rcvbuf_granted_ = 0;
     bool rcvbuf_forced_ = false;
+    StampMode stamp_mode_ = StampMode::kNone;
     uint16_t bound_port_ = 0;
     time::RealtimeMonoMap clock_map_;
     int64_t last_stamp_mono_ns_ = 0;

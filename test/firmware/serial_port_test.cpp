@@ -186,6 +186,20 @@ TEST(SerialPort, AllByteValuesBothWaysUntranslated) {
     EXPECT_EQ(port.counters().bytes_out, bytes.size());
 }
 
+// Whether the tty layer keeps a speed at all, probed with raw termios calls.
+bool tty_holds_speed(int fd, speed_t speed) {
+    termios t{};
+    if (::tcgetattr(fd, &t) != 0) return false;
+    const termios saved = t;
+    ::cfsetospeed(&t, speed);
+    ::cfsetispeed(&t, speed);
+    ::tcsetattr(fd, TCSANOW, &t);
+    termios back{};
+    const bool held = ::tcgetattr(fd, &back) == 0 && ::cfgetospeed(&back) == speed;
+    ::tcsetattr(fd, TCSANOW, &saved);
+    return held;
+}
+
 TEST(SerialPort, BaudTableAndChangeWhileOpen) {
     speed_t s{};
     for (uint32_t ok : {9600u, 57600u, 115200u, 230400u, 460800u, 921600u, 2000000u, 4000000u}) {
@@ -200,6 +214,12 @@ TEST(SerialPort, BaudTableAndChangeWhileOpen) {
     d.point_at(pty.slave_path);
     SerialPort port(config_for(d));
     ASSERT_EQ(port.open(), IoStatus::kOk);
+    if (!tty_holds_speed(port.fd(), B921600)) {
+        // qemu-user 7.2 translates termios between guest and host and maps speeds above
+        // B230400 to B0; the driver's read-back catches that, which is checked here.
+        EXPECT_EQ(port.set_baud(921600), IoStatus::kUnsupported);
+        GTEST_SKIP() << "this tty layer cannot hold 921600 baud (qemu-user?)";
+    }
     for (uint32_t baud : {921600u, 460800u, 230400u}) {
         ASSERT_EQ(port.set_baud(baud), IoStatus::kOk) << baud;
         termios t{};

@@ -91,7 +91,10 @@ TEST(UdpReceiver, BatchesArriveWholeAndInOrder) {
     EXPECT_LE(rx->counters().batches, 2u);
     EXPECT_EQ(rx->counters().datagrams, 50u);
     EXPECT_EQ(rx->counters().bytes, 50u * 1248u);
-    // SO_TIMESTAMPNS delivered a stamp for every datagram.
+    // SO_TIMESTAMPNS (or SO_TIMESTAMP where only that exists, e.g. qemu-user) delivered a
+    // stamp for every datagram.
+    EXPECT_NE(rx->stamp_mode(), tumble::drivers::StampMode::kNone);
+    RecordProperty("stamp_mode_ns", rx->stamp_mode() == tumble::drivers::StampMode::kNanoseconds);
     EXPECT_EQ(rx->counters().no_timestamp, 0u);
 }
 
