@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
@@ -351,6 +352,12 @@ TEST_F(IcpYard, TimeWeightsFollowTheEndOfTheScan) {
 
 // ---- cost ----
 
+double thread_cpu_ms() {
+    timespec ts{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
+}
+
 // One core: ICP of a ~15-20 k point scan (0.15 m voxel) against a map of 10 scans. Printed.
 TEST(IcpCost, RegistrationTimePerScanAndIteration) {
     const auto scene = testing::big_yard_scene();
@@ -362,25 +369,34 @@ TEST(IcpCost, RegistrationTimePerScanAndIteration) {
         m.insert(pts, T.translation());
     }
     const Eigen::Isometry3d T_true = pose(1.2, 0.3, 1.02, 0.01, 0.02, 1.1);
-    const filters::Scan reading = filtered_scan(scene, T_true, 300);
     // A typical inter-scan prediction error: 5 cm, 1 deg.
     const Eigen::Isometry3d T0 = pose(0.03, -0.03, 0.02, 0.3 * kDeg, -0.5 * kDeg, 0.8 * kDeg) * T_true;
-    Icp icp;
-    IcpResult r;
-    const int reps = 5;
-    std::size_t iters = 0;
-    const auto t0 = std::chrono::steady_clock::now();
-    for (int k = 0; k < reps; ++k) {
-        r = icp.register_scan({reading, 0.1}, m, T0);
-        iters += r.iterations;
+    // The scan keeps ~10 k points after the voxel grid in this yard; two scans of the same pose
+    // (independent noise) make the ~20 k of a busier scene.
+    filters::Scan reading = filtered_scan(scene, T_true, 300);
+    for (int size = 0; size < 2; ++size) {
+        if (size == 1) {
+            const filters::Scan second = filtered_scan(scene, T_true, 301);
+            reading.insert(reading.end(), second.begin(), second.end());
+        }
+        Icp icp;
+        IcpResult r;
+        const int reps = 5;
+        std::size_t iters = 0;
+        // Thread CPU time, not wall time: the build machine is shared, and one core is the unit.
+        const double t0 = thread_cpu_ms();
+        for (int k = 0; k < reps; ++k) {
+            r = icp.register_scan({reading, 0.1}, m, T0);
+            iters += r.iterations;
+        }
+        const double ms = (thread_cpu_ms() - t0) / reps;
+        EXPECT_TRUE(r.converged);
+        EXPECT_LT(trans_err_m(r.T_map_reading, T_true), 0.01);
+        std::printf("ICP cost: reading %zu pts, map %zu pts / %zu voxels: %.2f ms per registration, "
+                    "%.1f iterations, %.2f ms per iteration\n",
+                    reading.size(), m.size(), m.voxel_count(), ms, static_cast<double>(iters) / reps,
+                    ms * reps / static_cast<double>(iters));
     }
-    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() / reps;
-    EXPECT_TRUE(r.converged);
-    EXPECT_LT(trans_err_m(r.T_map_reading, T_true), 0.01);
-    std::printf("ICP cost: reading %zu pts, map %zu pts / %zu voxels: %.2f ms per registration, "
-                "%.1f iterations, %.2f ms per iteration\n",
-                reading.size(), m.size(), m.voxel_count(), ms, static_cast<double>(iters) / reps,
-                ms * reps / static_cast<double>(iters));
 }
 
 }  // namespace

@@ -154,7 +154,7 @@ TEST_F(MapOracle, NormalsMatchPclOnTheSame20Neighbours) {
         ASSERT_TRUE(mp.has_normal());
         worst_double = std::max(worst_double, angle_up_to_sign(mp.normal, n_pcl));
         const auto& nf = pcl_normals[i];
-        worst_float = std::max(worst_float, angle_up_to_sign(mp.normal, Eigen::Vector3d(nf.normal_x, nf.normal_y, nf.normal_z)));
+        worst_float = std::max(worst_float, angle_up_to_sign(mp.normal, Eigen::Vector3f(nf.normal_x, nf.normal_y, nf.normal_z).cast<double>()));
         ++compared;
     }
     EXPECT_GT(compared, 500);
