@@ -1,6 +1,7 @@
 // rigdecode rs16 run as a user runs it, on a pcap the library writes: exit codes, counts, and
 // printed points equal to the library's.
 #include <gtest/gtest.h>
+#include <unistd.h>
 #include <sys/wait.h>
 
 #include <array>
@@ -17,6 +18,9 @@
 #include "rs16/ucwp.hpp"
 
 namespace {
+
+// Per process: CTest runs the cases of this file in parallel processes.
+std::string tmp_dir() { return ::testing::TempDir() + "rd_" + std::to_string(::getpid()) + "_"; }
 
 using namespace tumble;
 using namespace tumble::rs16;
@@ -37,7 +41,7 @@ std::string slurp(const std::string& path) {
 }
 
 ToolRun rigdecode(const std::string& args) {
-    const std::string dir = ::testing::TempDir();
+    const std::string dir = tmp_dir();
     const std::string o = dir + "rd_rs16.out", e = dir + "rd_rs16.err";
     const int st = std::system((kRigdecode + " " + args + " >" + o + " 2>" + e).c_str());
     ToolRun r;
@@ -115,7 +119,7 @@ protected:
         const auto u = ucwp_from_difop(test_difop(), 1200);
         encode_ucwp(*u, b);
         w.append_udp(kT0 + 9300000, difop_spec, b);
-        path_ = ::testing::TempDir() + "rd_rs16.pcap";
+        path_ = tmp_dir() + "rd_rs16.pcap";
         write_file(path_, w.bytes());
     }
     std::string path_;
@@ -175,7 +179,7 @@ TEST_F(RigdecodeRs16, PrintedPointsEqualTheLibrary) {
 }
 
 TEST(RigdecodeRs16Errors, ExitCodes) {
-    const std::string dir = ::testing::TempDir();
+    const std::string dir = tmp_dir();
     EXPECT_EQ(rigdecode("rs16 " + dir + "does_not_exist.pcap").rc, 1);
     write_file(dir + "rd_empty.pcap", {});
     EXPECT_EQ(rigdecode("rs16 " + dir + "rd_empty.pcap").rc, 1);
@@ -194,7 +198,7 @@ TEST(RigdecodeRs16Errors, TruncatedFileWarnsAndKeepsRecords) {
     w.append_udp(kT0 + 1332000, pcap::UdpFrameSpec{}, b);
     auto bytes = w.bytes();
     bytes.resize(bytes.size() - 100);
-    const std::string path = ::testing::TempDir() + "rd_trunc.pcap";
+    const std::string path = tmp_dir() + "rd_trunc.pcap";
     write_file(path, bytes);
     const ToolRun r = rigdecode("rs16 " + path);
     EXPECT_EQ(r.rc, 0);

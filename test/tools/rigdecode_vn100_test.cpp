@@ -1,6 +1,7 @@
 // rigdecode vn100 run as a user runs it: on the real SD-card log and its packets-only file, on
 // a stamped capture, on synthetic ASCII and rig packets (key names), and for its exit codes.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <sys/wait.h>
 
@@ -86,7 +87,8 @@ struct RunResult {
 };
 
 std::string tmp(const std::string& name) {
-    return ::testing::TempDir() + "rigdecode_vn100_" + name;
+    // Per test: CTest runs the cases of this file in parallel processes.
+    return ::testing::TempDir() + "rigdecode_vn100_" + std::to_string(::getpid()) + "_" + name;
 }
 
 std::string write_file(const std::string& name, const Bytes& b) {

@@ -1,6 +1,7 @@
 // rigdecode xbus run as a user runs it: on the real captures (every frame and every golden
 // value), on a stamped capture, and for its exit codes.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <sys/wait.h>
 
@@ -112,7 +113,8 @@ struct RunResult {
 };
 
 std::string tmp_path(const std::string& name) {
-    return ::testing::TempDir() + "rigdecode_xbus_" + name;
+    // Per test: CTest runs the cases of this file in parallel processes.
+    return ::testing::TempDir() + "rigdecode_xbus_" + std::to_string(::getpid()) + "_" + name;
 }
 
 RunResult run_rigdecode(const std::string& args) {
