@@ -5,7 +5,6 @@
 #include <sstream>
 
 #include "rng.hpp"
-#include <cstdlib>
 
 namespace tumble::rigsim {
 namespace {
@@ -90,10 +89,6 @@ TigsParams tigs_params(uint64_t seed) {
     p.push_yaw_rad = r.uniform(-0.15, 0.15);
     p.start_static_s = r.uniform(2.0, 2.6);
     p.contact.mu = r.uniform(0.55, 0.75);
-    if (const char* e = std::getenv("TK")) p.contact.k_Npm = std::atof(e);
-    if (const char* e = std::getenv("TC")) p.contact.c_Nspm = std::atof(e);
-    if (const char* e = std::getenv("TS")) p.slope_deg += std::atof(e);
-    if (const char* e = std::getenv("TP")) p.push_N *= std::atof(e);
     return p;
 }
 
@@ -103,7 +98,6 @@ Scenario make_tigs(uint64_t seed, double duration_s) {
     sc.suite = "tigs";
     sc.seed = seed;
     sc.rig = RigParams::tigs();
-    if (const char* e = std::getenv("TI")) sc.rig.corner_inset = std::atof(e);
     sc.dt_s = 1.0 / P.physics_hz;
     std::ostringstream desc;
     desc << "  slope_deg: " << P.slope_deg << "\n  slope_len_m: " << P.slope_len_m
