@@ -288,10 +288,10 @@ TEST(VarTrimmed, ClampsToMinAndMaxRatio) {
 
 // ---- time weights ----
 
-// Point-to-plane pairs constrain only x (normals +x). Points at t_i = (i + 0.5)/N T; those
-// with t < T/2 sit d ahead of their plane, the late ones on it. Least squares gives
-// t_x = -d * sum_early w / sum w: with w = 1, -d/2; with w = (t/T)^2, -d * (1/8)/(1/3) =
-// -3d/8... in the continuum: integral_0^1/2 f^2 / integral_0^1 f^2 = 1/8. So -d/8.
+// Point-to-plane pairs on the plane x = 3 (normals +x). Points at t_i = (i + 0.5)/N T; those
+// with t < T/2 sit d off their plane, the late ones on it. Least squares moves the plane's
+// points by -d * sum_early w / sum w: with w = 1 that is -d/2; with w = (t/T)^2 it is
+// -d * (1/24)/(1/3) = -d/8 in the continuum (the discrete sums are used below).
 TEST(TimeWeights, MinimiserClosedForm) {
     const double d = 0.05;
     const int N = 2000;
@@ -305,15 +305,11 @@ TEST(TimeWeights, MinimiserClosedForm) {
         uniform.add(p, q, Eigen::Vector3d::UnitX(), 1.0);
         quadratic.add(p, q, Eigen::Vector3d::UnitX(), f * f);
     }
-    // Only x is constrained (rank 1); the truncated solve returns exactly the 1-D solution
-    // when the rotation columns carry no information along x... they do (p x n), so check
-    // the translation of points: apply the step and read the mean residual per group.
+    // x, and the rotations about y and z (lever arms in the plane), are constrained; y, z and
+    // the rotation about x are not (rank 3, truncated solve). The offsets do not depend on y, z,
+    // so the optimum is a pure shift along x: read it at the plane's centre (3, 0, 0).
     const PlaneStep su = solve_point_to_plane(uniform, 1e-5);
     const PlaneStep sq = solve_point_to_plane(quadratic, 1e-5);
-    const auto weighted_shift = [](const PlaneStep& s) { return s.dT.translation().x() + 3.0 * 0.0; };
-    (void)weighted_shift;
-    // The residual of a point after the step is r + (w x p + t).n; its weighted mean over all
-    // points is zero at the optimum. Evaluate the shift at the plane's centre (3, 0, 0).
     const double shift_u = (su.dT * Eigen::Vector3d(3, 0, 0)).x() - 3.0;
     const double shift_q = (sq.dT * Eigen::Vector3d(3, 0, 0)).x() - 3.0;
     double sum_w = 0, sum_w_early = 0;
