@@ -1,2 +1,4 @@
 add_subdirectory(rigdecode)
 add_subdirectory(rigsim)
+add_subdirectory(rigreplay)
+add_subdirectory(rigsaave)

@@ -1,0 +1,118 @@
+// rigsaave's core (docs/saave.md, docs/saave-evaluation.md): read an LCM log, take the rig from
+// its calibration message (a TOML file overrides it), run SAAVE with the full RTS smoother over
+// the MTi-30 stream, and write the corrected stream as CSV and as an LCM log. rigeval links the
+// same code, so the evaluation measures exactly what the tool writes.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "rig/calibration_t.hpp"
+#include "rig/imu_sample_t.hpp"
+#include "rig/rig.hpp"
+#include "saave/estimator.hpp"
+#include "saave/params.hpp"
+
+namespace tumble::rigsaave {
+
+/// What SAAVE needs from a log: the first calibration message and both IMU streams in log order.
+struct LogData {
+    std::optional<rig::calibration_t> calibration;
+    std::vector<rig::imu_sample_t> mti30;
+    std::vector<rig::imu_sample_t> vn100;
+    std::size_t events = 0;          // events read
+    std::size_t decode_errors = 0;   // events on a known channel that did not decode
+    bool truncated = false;          // bytes after the last complete event
+    std::uint64_t bytes_read = 0;    // end of the last complete event
+    std::uint64_t file_bytes = 0;
+};
+
+/// Reads `path`. Throws std::runtime_error when the file cannot be opened or is not an LCM log
+/// (no complete event). A truncated tail sets `truncated` and keeps what was read.
+LogData read_log(const std::string& path);
+
+/// Where the lever arm came from (for the summary line and the tests).
+enum class LeverArmSource { kCalibration, kConfigCom, kConfigLeverArm };
+const char* lever_arm_source_name(LeverArmSource s);
+
+/// The SAAVE set-up of one run: parameters and the rig they came from.
+struct Setup {
+    saave::PipelineParams params;
+    std::optional<rigspec::Rig> rig;  // when the log had a calibration message
+    LeverArmSource lever_arm_source = LeverArmSource::kCalibration;
+    std::vector<std::string> warnings;
+};
+
+/// The SAAVE parameters of the MTi-30 from a rig: saturation point and accelerometer range,
+/// lever arm t = R_rig_imuᵀ (p_rig_imu − com_rig) (paper Eq. 3), gyro variance N²·f_s
+/// (docs/saave.md "Parameters"). The lever arm stays zero when the rig has no MTi-30 pose.
+saave::PipelineParams params_from_rig(const rigspec::Rig& rig);
+
+/// Builds the set-up from the calibration message (may be null) and the text of a TOML config
+/// file (may be empty; `file` names it in errors). Throws ConfigError with one line per
+/// problem (file:line: key ...) for a bad or unknown key, or when neither the calibration nor
+/// the config gives the MTi-30 lever arm.
+struct ConfigError {
+    std::vector<std::string> lines;
+};
+Setup make_setup(const rig::calibration_t* calibration, const std::string& config_text,
+                 const std::string& file);
+
+/// One smoothed MTi-30 sample (the content of one CSV row and one saave_state_t).
+struct SmoothedSample {
+    std::int64_t t_ns = 0;     // measurement instant on the log's clock
+    std::int64_t recv_ns = 0;
+    std::int32_t packet_counter = -1;
+    std::size_t input_index = 0;  // index into LogData::mti30
+    std::array<double, 3> omega_radps{};       // RTS smoothed, IMU frame
+    std::array<double, 9> cov_rad2ps2{};       // row-major, diagonal
+    std::array<double, 3> raw_radps{};         // gyro reading, or the estimate (Eq. 6)
+    std::array<double, 3> gyro_radps{};        // the reading as logged (clipped)
+    std::array<bool, 3> saturated{false, false, false};
+    std::array<saave::AxisSource, 3> source{saave::AxisSource::kGyro, saave::AxisSource::kGyro,
+                                            saave::AxisSource::kGyro};
+    saave::RejectReason reason = saave::RejectReason::kNone;
+};
+
+struct SmoothCounters {
+    std::size_t samples = 0;            // smoothed
+    std::size_t saturated = 0;          // with at least one saturated axis
+    std::size_t estimated = 0;          // saturated and estimated (no rejection)
+    std::size_t dropped_time = 0;       // measurement instant not after the previous one
+    std::size_t dropped_nonfinite = 0;  // NaN or infinity in the sample
+    std::size_t recv_time_used = 0;     // t_ns was 0: recv_ns taken as the instant
+    std::array<std::size_t, saave::kRejectReasonCount> rejected{};
+};
+
+struct SmoothResult {
+    std::vector<SmoothedSample> samples;
+    SmoothCounters counters;
+};
+
+/// Detector → estimator → RTS smoother over the whole stream (DESIGN.md "SAAVE": the host runs
+/// the full smoother). The instant is t_ns (recv_ns when t_ns is 0); samples out of time order
+/// or with non-finite values are dropped and counted.
+SmoothResult smooth_stream(const std::vector<rig::imu_sample_t>& mti30,
+                           const saave::PipelineParams& params);
+
+/// The CSV of docs/saave-evaluation.md: header row, one row per smoothed sample.
+std::string csv_header();
+std::string csv_row(const SmoothedSample& s);
+
+/// Copies every event of `in_path` to `out_path` and writes one saave_state_t on
+/// `channels::kSaaveSmoothed` right after each MTi-30 event that was smoothed (same event
+/// timestamp). Events already on that channel are not copied (they would be stale); their
+/// count is returned in `replaced`. Reads only as far as read_log did (`bytes_limit`).
+struct WriteCounts {
+    std::size_t copied = 0;
+    std::size_t smoothed = 0;
+    std::size_t replaced = 0;
+};
+WriteCounts write_lcm(const std::string& in_path, const std::string& out_path,
+                      const SmoothResult& result, std::uint64_t bytes_limit);
+
+}  // namespace tumble::rigsaave
