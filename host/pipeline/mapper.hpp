@@ -1,0 +1,148 @@
+// The scan-to-map loop of rigmap (DESIGN.md data flow "rigmap offline"; paper §3.2): LCM events
+// in, in log order, to registered scans, the map and the continuous trajectory out. The same
+// sequence of events gives the same result whether it comes from a log file or live LCM: every
+// decision depends on the events' contents and order only, never on wall time
+// (docs/rigmap.md "Determinism"). No I/O: the app reads events and writes files.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "filters/filters.hpp"
+#include "map/voxel_map.hpp"
+#include "pipeline/config.hpp"
+#include "pipeline/diagnostics.hpp"
+#include "pipeline/imu_buffer.hpp"
+#include "pipeline/registration.hpp"
+#include "pipeline/scan_assembler.hpp"
+#include "rig/rig.hpp"
+
+namespace tumble::pipeline {
+
+/// One state of the lidar frame (docs/rigmap.md "trajectory.tum", "twist.csv").
+struct LidarState {
+    double t_s = 0.0;  ///< CLOCK_MONOTONIC [s]
+    Eigen::Quaterniond q_map_lidar = Eigen::Quaterniond::Identity();
+    Eigen::Vector3d p_map_lidar_m = Eigen::Vector3d::Zero();
+    Eigen::Vector3d v_map_mps = Eigen::Vector3d::Zero();          ///< lidar origin, map frame
+    Eigen::Vector3d omega_lidar_radps = Eigen::Vector3d::Zero();  ///< lidar frame
+    Eigen::Matrix3d cov_v_m2ps2 = Eigen::Matrix3d::Zero();
+    Eigen::Matrix3d cov_omega_rad2ps2 = Eigen::Matrix3d::Zero();
+};
+
+struct ScanReport {
+    uint64_t scan = 0;         ///< index among processed scans, from 0
+    uint64_t lidar_scan = 0;   ///< index from the scan assembler (counts dropped scans too)
+    double t_start_s = 0.0;    ///< the previous scan's end (the first: its first point)
+    double t_end_s = 0.0;      ///< last point
+    std::vector<LidarState> states;  ///< every intra-scan state, first = previous last
+    std::size_t points_raw = 0;
+    filters::PreprocessCounts filter;
+    uint32_t missing_packets = 0;
+    bool ran_icp = false;
+    bool accepted = true;
+    std::string failure;  ///< empty when accepted
+    icp::IcpResult icp;
+    int stretch_solves = 0;
+    int stretch_iterations = 0;
+    double stretch_time_s = 0.0;
+    double max_stretch_end_error_m = 0.0;
+    std::size_t map_points = 0;
+    std::size_t imu_samples = 0;
+    double time_preprocess_s = 0.0, time_imu_s = 0.0, time_register_s = 0.0, time_map_s = 0.0;
+};
+
+struct MapperTotals {
+    uint64_t events = 0, msop = 0, difop = 0, imu = 0, calibration = 0, other = 0;
+    uint64_t scans_assembled = 0, scans_processed = 0, scans_failed = 0, scans_dropped = 0;
+    uint64_t icp_iterations = 0;
+    double first_data_s = 0.0, last_data_s = 0.0;  ///< data span (lidar and IMU times)
+    double time_register_s = 0.0, time_preprocess_s = 0.0, time_map_s = 0.0, time_imu_s = 0.0;
+    bool rig_from_message = false;
+    std::string rig_source;  ///< "calibration message", "default", "+ config"
+    std::optional<StaticInit> static_init;
+    uint64_t saave_saturated = 0, saave_estimates = 0;
+    uint64_t missing_packets = 0;
+    uint64_t msop_from_recv = 0;  ///< packets timed by recv_ns (no t_ns)
+};
+
+class Mapper {
+public:
+    using ScanCallback = std::function<void(const ScanReport&)>;
+    Mapper(const MapperConfig& cfg, const RigOverrides& rig_overrides, Diagnostics& diag);
+    ~Mapper();
+
+    /// One LCM event (log or live). `event_num` and `log_time_us` only name it in warnings.
+    void on_event(std::string_view channel, std::span<const uint8_t> data, int64_t event_num,
+                  int64_t log_time_us);
+    /// End of input: the waiting scans are processed with the data there is. Returns false
+    /// (with errors in Diagnostics) when nothing could be mapped (no lidar, no IMU).
+    bool finish();
+
+    void set_scan_callback(ScanCallback cb) { on_scan_ = std::move(cb); }
+    const map::VoxelMap& map() const { return map_; }
+    const MapperTotals& totals() const { return totals_; }
+    const rigspec::Rig& rig() const { return rig_; }
+    const MapperConfig& config() const { return cfg_; }
+
+private:
+    struct PendingMsop {
+        std::vector<uint8_t> data;
+        int64_t t_ns, recv_ns, event;
+    };
+    std::string where(std::string_view channel, int64_t event, double t_s) const;
+    void on_calibration(std::span<const uint8_t> data, const std::string& at);
+    void on_difop(std::span<const uint8_t> data, const std::string& at);
+    void on_msop(std::span<const uint8_t> data, int64_t event, const std::string& at);
+    void feed_msop(std::span<const uint8_t> data, int64_t t_ns, int64_t recv_ns, int64_t event);
+    void on_imu(std::span<const uint8_t> data, int64_t event, const std::string& at);
+    void flush_msop();
+    void see_time(double t_s);
+    void settle_rig(bool final_call);
+    void configure_from_rig();
+    void pump(bool final_call);
+    bool initial_state(const RawScan& scan, imu::NavState& x);
+    void process(RawScan& scan);
+    void to_lidar_states(const RegistrationOutput& out, std::span<const imu::ImuSample> samples,
+                         std::vector<LidarState>& states) const;
+
+    MapperConfig cfg_;
+    RigOverrides overrides_;
+    Diagnostics& diag_;
+    ScanCallback on_scan_;
+    std::string ch_msop_, ch_difop_, ch_imu_, ch_calib_;
+
+    rigspec::Rig rig_;
+    bool rig_ready_ = false;
+    Eigen::Isometry3d T_imu_lidar_ = Eigen::Isometry3d::Identity();
+    ScanAssembler assembler_;
+    std::vector<PendingMsop> msop_wait_;  // held until the first DIFOP
+    bool msop_flushed_ = false;
+    double first_msop_s_ = 0.0;
+    ImuBuffer imu_;
+    std::deque<RawScan> pending_;
+    RawScan done_;
+    std::unique_ptr<Registration> reg_;
+    map::VoxelMap map_;
+    std::optional<imu::NavState> prev_end_;
+    bool have_time_ = false;
+
+    // Per-scan working memory, reused.
+    filters::Scan work_, filtered_;
+    filters::VoxelScratch voxel_scratch_;
+    std::vector<imu::ImuSample> samples_;
+    RegistrationOutput reg_out_;
+    ScanReport report_;
+    MapperTotals totals_;
+};
+
+}  // namespace tumble::pipeline
