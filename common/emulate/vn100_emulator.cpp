@@ -125,4 +125,29 @@ bool Vn100Emulator::on_recorded_packet(std::span<const uint8_t> packet, int64_t 
     return true;
 }
 
+size_t Vn100Emulator::on_recorded_bytes(std::span<const uint8_t> bytes, int64_t now_ns) {
+    if (!have_t0_) {
+        t0_ns_ = now_ns;
+        have_t0_ = true;
+    }
+    const bool passthrough = async_on_ && !configured_;
+    if (passthrough) {
+        out_.insert(out_.end(), bytes.begin(), bytes.end());
+        counters_.passthrough_bytes += bytes.size();
+    }
+    size_t sent = 0;
+    recorded_framer_.feed(bytes, [&](const Frame& f) {
+        if (f.kind != FrameKind::kBinary) return;
+        if (passthrough) {
+            ++counters_.sent_packets;
+            ++sent;
+        } else if (on_recorded_packet(f.bytes, now_ns)) {
+            ++sent;
+        } else if (!async_on_) {
+            ++counters_.recorded_dropped;
+        }
+    });
+    return sent;
+}
+
 }  // namespace tumble::emulate

@@ -31,6 +31,8 @@ struct Vn100EmulatorCounters {
     uint64_t ignored = 0;
     uint64_t sent_packets = 0;
     uint64_t decimated = 0;
+    uint64_t passthrough_bytes = 0;  // recorded bytes sent as recorded (host never configured)
+    uint64_t recorded_dropped = 0;   // recorded packets not sent (async off)
 };
 
 class Vn100Emulator {
@@ -40,6 +42,11 @@ public:
     void on_host_bytes(std::span<const uint8_t> bytes);
     // A recorded packet (whole, sync..CRC) reaches its time `now_ns` on the replay clock.
     bool on_recorded_packet(std::span<const uint8_t> packet, int64_t now_ns);
+    // A piece of the recorded byte stream reaches its time: sent as recorded, byte for byte,
+    // until the host configures binary output (the bench mode's byte-exact replay of a real
+    // capture, logger text and all); afterwards each binary packet in it is re-encoded by
+    // on_recorded_packet(). Returns the packets sent.
+    size_t on_recorded_bytes(std::span<const uint8_t> bytes, int64_t now_ns);
     std::span<const uint8_t> output() const {
         return std::span<const uint8_t>(out_).first(std::min(out_.size(), switch_at_));
     }
@@ -59,6 +66,7 @@ private:
 
     Vn100EmulatorParams p_;
     vn100::Framer host_framer_;
+    vn100::Framer recorded_framer_;
     std::vector<uint8_t> out_;
     bool async_on_ = true;
     uint32_t line_baud_;

@@ -173,4 +173,29 @@ bool XsensEmulator::on_recorded_sample(std::span<const uint8_t> payload) {
     return true;
 }
 
+size_t XsensEmulator::on_recorded_bytes(std::span<const uint8_t> bytes) {
+    const bool passthrough = measuring_ && !configured_by_host_;
+    if (passthrough) {
+        out_.insert(out_.end(), bytes.begin(), bytes.end());
+        counters_.passthrough_bytes += bytes.size();
+    }
+    // The framer runs in every state, so a frame cut across chunks is whole when the mode
+    // changes between them.
+    recorded_framer_.feed(bytes);
+    size_t sent = 0;
+    FrameView f;
+    while (recorded_framer_.next(f)) {
+        if (f.mid != mid::kMtData2) continue;
+        if (passthrough) {
+            ++counters_.sent_frames;
+            ++sent;
+        } else if (on_recorded_sample(f.payload)) {
+            ++sent;
+        } else if (!measuring_) {
+            ++counters_.recorded_dropped;
+        }
+    }
+    return sent;
+}
+
 }  // namespace tumble::emulate

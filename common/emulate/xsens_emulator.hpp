@@ -33,6 +33,8 @@ struct XsensEmulatorCounters {
     uint64_t sent_frames = 0;    // MTData2 streamed
     uint64_t decimated = 0;      // recorded samples not sent (rate below the source's)
     uint64_t resets = 0;
+    uint64_t passthrough_bytes = 0;  // recorded bytes sent as recorded (host never configured)
+    uint64_t recorded_dropped = 0;   // recorded frames not sent (config state, decode failure)
 };
 
 class XsensEmulator {
@@ -44,6 +46,11 @@ public:
     // One recorded MTData2 payload reaches its time: in measurement it becomes a frame in the
     // configured output (or nothing when decimated). Returns whether a frame was appended.
     bool on_recorded_sample(std::span<const uint8_t> mtdata2_payload);
+    // A piece of the recorded byte stream (a capture chunk, any cut) reaches its time. Until
+    // the host configures the output it goes out as recorded, byte for byte (the bench mode's
+    // byte-exact replay of a real capture); afterwards each MTData2 frame in it is re-encoded
+    // by on_recorded_sample(). Returns the frames sent.
+    size_t on_recorded_bytes(std::span<const uint8_t> bytes);
     // Device bytes waiting to go to the host at line_baud_bps(); call consume() with what was
     // written. After a Reset the reply still leaves at the old rate: output() stops at the
     // switch, and consuming up to it moves the line to the new rate.
@@ -66,6 +73,7 @@ private:
 
     XsensEmulatorParams p_;
     xbus::Framer host_framer_;
+    xbus::Framer recorded_framer_;
     std::vector<uint8_t> out_;
     std::array<uint8_t, 2048> tx_{};
     bool measuring_ = true;
