@@ -85,6 +85,8 @@ void read_imu(Reader& r, const std::string& name, ImuDeviceConfig& d, RigdConfig
     r.get(name + ".config_retries", d.config_retries, 1, 1000);
     r.get(name + ".retry_period_s", d.retry_period_s, 0.01, 10.0);
     r.get(name + ".backoff_max_s", d.backoff_max_s, 0.1, 600.0);
+    r.get(name + ".reopen_max_s", d.reopen_max_s, 0.01, 60.0);
+    if (name == "mti30") r.get(name + ".require_mti10_id", d.require_mti10_id);
     read_pose(r, name, c.rig, name);
     for (auto& i : c.rig.imus) {
         if (i.name != name) continue;

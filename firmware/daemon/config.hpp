@@ -33,7 +33,13 @@ struct ImuDeviceConfig {
     double stale_after_s = 0.2;
     int config_retries = 10;   // GoToConfig / register write attempts before backing off
     double retry_period_s = 0.2;      // imu.md §4: about 200 ms per try
-    double backoff_max_s = 5.0;       // reconnect back-off ceiling
+    double backoff_max_s = 5.0;       // configuration back-off ceiling (no answer)
+    // Reopen attempts of a lost port: bounded so a replugged device streams again within
+    // about this long of its return (an open() of a missing path costs nothing).
+    double reopen_max_s = 0.5;
+    // MTi-30 only: accept only MTi 10-series device ids (imu.md §1.3). Off to drive another
+    // Xsens family speaking the same Xbus (the MTi-G-710 of the test captures).
+    bool require_mti10_id = true;
 };
 
 struct LcmConfig {

@@ -156,6 +156,7 @@ private:
     std::array<uint8_t, 4096> serial_buf_{};
 
     int64_t next_health_ns_ = 0, next_watchdog_ns_ = 0;
+    bool ready_sent_ = false;
     int64_t start_ns_ = 0;
     RunStats stats_;
     const char* last_state_[3] = {nullptr, nullptr, nullptr};
@@ -220,7 +221,8 @@ int Daemon::setup() {
     }
     start_ns_ = drivers::mono_now_ns();
     next_health_ns_ = start_ns_ + kSecond;
-    notifier_.send("READY=1");
+    // READY=1 waits for every enabled sensor to be fresh (periodic()): systemd's start
+    // timeout then catches a rig that never comes up.
     return 0;
 }
 
@@ -257,7 +259,7 @@ void Daemon::setup_devices() {
         drivers::SerialConfig sc;
         sc.path = d.device;
         sc.baud_bps = static_cast<uint32_t>(d.initial_baud);
-        sc.reopen_max_ns = to_ns(d.backoff_max_s);
+        sc.reopen_max_ns = to_ns(d.reopen_max_s);
         return std::make_unique<drivers::SerialPort>(sc);
     };
     if (cfg_.mti30.enabled) {
@@ -270,7 +272,8 @@ void Daemon::setup_devices() {
                                  .baud_bps = static_cast<uint32_t>(d.baud),
                                  .initial_baud_bps = static_cast<uint32_t>(d.initial_baud),
                                  .stale_ns = to_ns(d.stale_after_s),
-                                 .retry = retry(d)},
+                                 .retry = retry(d),
+                                 .require_mti10_id = d.require_mti10_id},
             mti_io_);
     }
     if (cfg_.vn100.enabled) {
@@ -513,6 +516,10 @@ void Daemon::periodic(int64_t now) {
         publish_health(now);
         publish_clock(now);
         publish_calibration(now);
+    }
+    if (!ready_sent_ && sensors_fresh(now)) {
+        notifier_.send("READY=1");
+        ready_sent_ = true;
     }
     const int64_t ping = notifier_.ping_period_ns();
     if (cfg_.watchdog.enabled && ping > 0 && now >= next_watchdog_ns_ && sensors_fresh(now)) {
