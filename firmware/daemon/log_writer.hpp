@@ -27,7 +27,7 @@ struct LogWriterParams {
     std::string prefix = "rigd";
     int64_t rotate_bytes = 512ll << 20;
     int64_t sync_period_ns = 1'000'000'000;
-    size_t ring_bytes = 32u << 20;  // ~30 s of the full sensor rate (~1 MB/s)
+    size_t ring_bytes = 8u << 20;  // ~8 s of the full sensor rate (~1 MB/s) if the disk stalls
 };
 
 enum class LogState : uint8_t { kDisabled, kOk, kDiskFull, kError };

@@ -6,6 +6,7 @@
 #include <atomic>
 #include <cstdint>
 #include <cstring>
+#include <memory>
 #include <span>
 #include <vector>
 
@@ -17,7 +18,9 @@ public:
     explicit SpscRing(size_t capacity_bytes) {
         size_t c = 1;
         while (c < capacity_bytes) c <<= 1;
-        buf_.resize(c);
+        // Default-initialised: pages are touched (and count in RSS) only as the ring fills.
+        buf_.reset(new uint8_t[c]);
+        size_ = c;
         mask_ = c - 1;
     }
 
@@ -27,7 +30,7 @@ public:
         const size_t need = sizeof len + len;
         const uint64_t head = head_.load(std::memory_order_relaxed);
         const uint64_t tail = tail_.load(std::memory_order_acquire);
-        if (need > buf_.size() - (head - tail)) return false;
+        if (need > size_ - (head - tail)) return false;
         copy_in(head, &len, sizeof len);
         copy_in(head + sizeof len, a.data(), a.size());
         copy_in(head + sizeof len + a.size(), b.data(), b.size());
@@ -53,15 +56,15 @@ public:
         return static_cast<size_t>(head_.load(std::memory_order_acquire) -
                                    tail_.load(std::memory_order_acquire));
     }
-    size_t capacity() const { return buf_.size(); }
+    size_t capacity() const { return size_; }
 
 private:
     void copy_in(uint64_t at, const void* src, size_t n) {
         const auto* s = static_cast<const uint8_t*>(src);
         while (n > 0) {
             const size_t off = static_cast<size_t>(at & mask_);
-            const size_t k = std::min(n, buf_.size() - off);
-            std::memcpy(buf_.data() + off, s, k);
+            const size_t k = std::min(n, size_ - off);
+            std::memcpy(buf_.get() + off, s, k);
             s += k;
             at += k;
             n -= k;
@@ -71,15 +74,16 @@ private:
         auto* d = static_cast<uint8_t*>(dst);
         while (n > 0) {
             const size_t off = static_cast<size_t>(at & mask_);
-            const size_t k = std::min(n, buf_.size() - off);
-            std::memcpy(d, buf_.data() + off, k);
+            const size_t k = std::min(n, size_ - off);
+            std::memcpy(d, buf_.get() + off, k);
             d += k;
             at += k;
             n -= k;
         }
     }
 
-    std::vector<uint8_t> buf_;
+    std::unique_ptr<uint8_t[]> buf_;
+    size_t size_ = 0;
     size_t mask_ = 0;
     alignas(64) std::atomic<uint64_t> head_{0};
     alignas(64) std::atomic<uint64_t> tail_{0};
