@@ -27,6 +27,18 @@ void ScanAssembler::set_range_resolution(double resolution_m) {
 
 void ScanAssembler::append(const rs16::MsopPoints& pts, int64_t base_ns, size_t first_block,
                            size_t end_block) {
+    // The firing times the blocks cover, valid returns or not: an empty scan still has a span.
+    if (first_block < end_block) {
+        const int64_t a = base_ns + pts.points[first_block * rs16::kRecordsPerBlock].time_offset_ns;
+        const int64_t b = base_ns + pts.points[end_block * rs16::kRecordsPerBlock - 1].time_offset_ns;
+        if (span_empty_) {
+            span_first_ns_ = a;
+            span_last_ns_ = b;
+            span_empty_ = false;
+        }
+        span_first_ns_ = std::min(span_first_ns_, a);
+        span_last_ns_ = std::max(span_last_ns_, b);
+    }
     for (size_t b = first_block; b < end_block; ++b) {
         for (size_t r = 0; r < rs16::kRecordsPerBlock; ++r) {
             const rs16::Point& p = pts.points[b * rs16::kRecordsPerBlock + r];
@@ -51,13 +63,14 @@ void ScanAssembler::close(RawScan& done, bool& completed) {
         current_.index = next_index_++;
         std::swap(done.points, current_.points);
         done.index = current_.index;
-        done.t_first_ns = current_.t_first_ns;
-        done.t_last_ns = current_.t_last_ns;
+        done.t_first_ns = done.points.empty() ? span_first_ns_ : current_.t_first_ns;
+        done.t_last_ns = done.points.empty() ? span_last_ns_ : current_.t_last_ns;
         done.packets = current_.packets;
         done.missing_packets = current_.missing_packets;
         completed = true;
     }
     started_ = true;
+    span_empty_ = true;
     current_.points.clear();
     current_.packets = 0;
     current_.missing_packets = 0;

@@ -91,6 +91,8 @@ private:
     rs16::MsopPoints pts_{};
     RawScan current_;
     bool started_ = false;  // the first split has been seen
+    bool span_empty_ = true;
+    int64_t span_first_ns_ = 0, span_last_ns_ = 0;  // firing times covered by the scan
     std::optional<int64_t> last_base_ns_;
     uint64_t next_index_ = 0;
     uint64_t packets_ = 0;
