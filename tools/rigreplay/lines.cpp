@@ -1,6 +1,7 @@
 #include "lines.hpp"
 
 #include <fcntl.h>
+#include <sys/ioctl.h>
 #include <stdlib.h>
 #include <termios.h>
 #include <unistd.h>
@@ -83,6 +84,13 @@ IoResult PtyLine::write(std::span<const uint8_t> buf) {
     }
     if (errno == EAGAIN || errno == EINTR) return {IoStatus::kWouldBlock, 0, 0};
     return {IoStatus::kError, 0, errno};
+}
+
+size_t PtyLine::unread_bytes() const {
+    int n = 0;
+    // FIONREAD on our own slave fd: what waits in the slave's input queue for the host.
+    if (!slave_ || !slave_->is_open() || ::ioctl(slave_->fd(), FIONREAD, &n) != 0) return 0;
+    return n > 0 ? static_cast<size_t>(n) : 0;
 }
 
 uint32_t PtyLine::host_baud_bps() {

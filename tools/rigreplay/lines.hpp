@@ -30,6 +30,8 @@ public:
     // The emulated device switched its line rate (a real port follows it).
     virtual void set_device_baud(uint32_t bps) = 0;
     virtual std::string describe() const = 0;
+    // Bytes written but not yet read by the host (a pty throws them away when it closes).
+    virtual size_t unread_bytes() const { return 0; }
 };
 
 // openpty-style pair: the fake holds the master and one slave fd (opened through SerialPort,
@@ -49,6 +51,7 @@ public:
     void set_device_baud(uint32_t bps) override { baud_ = bps; }
     std::string describe() const override { return link_ + " -> " + slave_path_; }
     const std::string& slave_path() const { return slave_path_; }
+    size_t unread_bytes() const override;
 
 private:
     std::string link_;

@@ -166,6 +166,7 @@ struct Rs16Device {
     Rs16Stats st;
     std::array<uint8_t, rs16::kPacketBytes> buf{}, held{};
     bool held_valid = false, held_is_difop = false;
+    uint64_t pending_reorders = 0;  // reorders decided while one was held: the next units'
     bool done() const { return next >= stream->size() && !held_valid; }
     explicit Rs16Device(const emulate::Rs16EmulatorParams& p) : emu(p) {}
 };
@@ -569,7 +570,10 @@ void Replay::send_rs16(bool is_difop, std::span<const uint8_t> b, int64_t r) {
         ++d.st.corrupted;
         log_.event(t, "corrupt", "rs16", is_difop ? "difop" : "msop", static_cast<int64_t>(pos));
     }
-    if (f.reorder && !d.held_valid) {
+    const bool reorder = (f.reorder || d.pending_reorders > 0) && !d.held_valid;
+    if (f.reorder && !reorder) ++d.pending_reorders;  // one is held: this one goes later
+    if (reorder) {
+        if (!f.reorder) --d.pending_reorders;
         // Held back and sent after the next datagram: the two arrive swapped.
         d.held = d.buf;
         d.held_valid = true;
@@ -792,6 +796,17 @@ int Replay::run() {
             std::fprintf(f, "%s\n", s.c_str());
             std::fclose(f);
         }
+    }
+    // A pty discards what the host has not read when it closes: give the host time to read.
+    // Written bytes reach the slave's queue asynchronously (the tty flip buffer), so "empty"
+    // must hold for a while before it is believed.
+    const int64_t drain_until = drivers::mono_now_ns() + 1'000'000'000;
+    int64_t quiet_since = drivers::mono_now_ns();
+    while (drivers::mono_now_ns() < drain_until &&
+           drivers::mono_now_ns() - quiet_since < 60'000'000) {
+        for (auto& d : serial_)
+            if (d->line->plugged() && d->line->unread_bytes() > 0) quiet_since = drivers::mono_now_ns();
+        ::usleep(2000);
     }
     for (auto& d : serial_) d->line->unplug();  // removes the symlinks
     if (!bench_.dir.empty()) {
