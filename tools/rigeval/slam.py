@@ -32,6 +32,7 @@ FAILURE_OUTLIER_FRACTION = 0.15  # paper §6.3
 DENSITY_VOXEL_M = 0.15       # density filter on the map before measuring (rigmap's own voxel)
 ALONG_RUN_RATE_HZ = 100.0    # DESIGN.md "speed error along the run at >= 100 Hz"
 LARGE_LINEAR_ERROR_MPS = 3.0  # paper §6.4, Fig. 14
+REPEATED_TIME_S = 1e-9      # times closer than this are one instant (printed with 1 ns)
 SCENE_MARGIN_M = 1.0         # map points this close to the scene's coverage edge are not judged
 
 # config name -> (rigmap arguments, label as in the paper)
@@ -43,15 +44,19 @@ CONFIGS = {
 }
 DEFAULT_CONFIGS = ["icp", "saave-icp", "saave-stretch", "kiss"]
 
-# Paper §6.1, §6.3-6.4 (TIGS for localization and maps, HRMC for speeds).
+# Paper §6.1, §6.3-6.4, per suite: localization and maps on TIGS, speeds at boundaries on HRMC.
 PAPER = {
-    "icp": {"overlap_mean": 0.772, "failures": "12/32"},
-    "saave-icp": {"overlap_mean": 0.921, "failures": "0/32",
-                  "boundary_linear_median_mps": 4.51, "boundary_angular_median_radps": 1.80},
-    "saave-stretch": {"boundary_linear_median_mps": 0.24,
-                      "boundary_angular_median_radps": 0.10},
-    "kiss": {"failures": "32/32 (diverged)"},
-    "point-lio": {"overlap_mean": 0.713, "failures": "19/32"},
+    "tigs": {
+        "icp": {"overlap_mean": 0.772, "failures": "12/32"},
+        "saave-icp": {"overlap_mean": 0.921, "failures": "0/32"},
+        "kiss": {"failures": "32/32 (diverged)"},
+        "point-lio": {"overlap_mean": 0.713, "failures": "19/32"},
+    },
+    "hrmc": {
+        "saave-icp": {"boundary_linear_median_mps": 4.51, "boundary_angular_median_radps": 1.80},
+        "saave-stretch": {"boundary_linear_median_mps": 0.24,
+                          "boundary_angular_median_radps": 0.10},
+    },
 }
 
 
@@ -133,10 +138,11 @@ class Trajectory:
         """One pose per time: at a repeated time (a scan boundary in trajectory.tum: the previous
         scan's last state, then the new scan's first) the LAST pose is kept, the scan's start
         pose, so a jump at the boundary shows in the interval that ends there."""
-        keep = np.ones(len(self.t), dtype=bool)
-        keep[:-1] = self.t[1:] > self.t[:-1]
-        if np.any(self.t[1:] < self.t[:-1]):
+        step = np.diff(self.t)
+        if np.any(step < -REPEATED_TIME_S):
             raise ValueError("trajectory times go backwards")
+        keep = np.ones(len(self.t), dtype=bool)
+        keep[:-1] = step > REPEATED_TIME_S
         return Trajectory(self.t[keep], self.p[keep], self.q[keep])
 
     def at(self, times):
@@ -539,7 +545,7 @@ def table_markdown(agg, configs):
         for c in configs:
             if c not in per:
                 continue
-            a, p = per[c], PAPER.get(c, {})
+            a, p = per[c], PAPER.get(suite, {}).get(c, {})
             po = f" ({p['overlap_mean'] * 100:.1f} %)" if "overlap_mean" in p else ""
             pf = f" ({p['failures']})" if "failures" in p else ""
             pbl = f" ({p['boundary_linear_median_mps']})" if "boundary_linear_median_mps" in p else ""

@@ -1,0 +1,101 @@
+// rigeval_scans: the RS-16 scans of an LCM log as point clouds with per-point times, for
+// feeding another odometry (KISS-ICP) the same scans rigmap sees (docs/slam-evaluation.md
+// "KISS-ICP"). Scans are cut and timed by rigmap's own ScanAssembler (rs16.md §2.2, the
+// firing schedule of §2), so both methods get identical points and stamps.
+//
+//   rigeval_scans LOG OUT.bin
+// OUT.bin: "RGSCANS1", then per scan: uint64 index, uint64 point count n, n × float64
+// (x, y, z [m] in the lidar frame, t [s] CLOCK_MONOTONIC); little-endian.
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "lcm/channels.hpp"
+#include "lcm_log.hpp"
+#include "pipeline/scan_assembler.hpp"
+#include "rig/lidar_packet_t.hpp"
+#include "rs16/difop.hpp"
+
+namespace {
+
+using namespace tumble;
+
+bool decode(const std::vector<uint8_t>& data, rig::lidar_packet_t& m) {
+    return m.decode(data.data(), 0, static_cast<int>(data.size())) >= 0;
+}
+
+// The first DIFOP of the log gives the sensor model (vertical angles, resolution), as rigmap
+// waits for one before cutting scans.
+bool first_difop(const std::string& path, rs16::Difop& d) {
+    rigmap::LogReader r;
+    if (!r.open(path)) return false;
+    rigmap::LogEvent ev;
+    rig::lidar_packet_t m{};
+    while (r.next(ev)) {
+        if (ev.channel != channels::kRs16Difop || !decode(ev.data, m)) continue;
+        if (rs16::decode_difop(std::span<const uint8_t>(m.data.data(), m.data.size()), d) ==
+            rs16::DecodeStatus::kOk)
+            return true;
+    }
+    return false;
+}
+
+bool write_scan(std::FILE* f, const pipeline::RawScan& s) {
+    const uint64_t head[2] = {s.index, static_cast<uint64_t>(s.points.size())};
+    if (std::fwrite(head, sizeof head, 1, f) != 1) return false;
+    std::vector<double> rows;
+    rows.reserve(4 * s.points.size());
+    for (const pipeline::TimedPoint& p : s.points) {
+        rows.insert(rows.end(), {p.p_lidar_m.x(), p.p_lidar_m.y(), p.p_lidar_m.z(),
+                                 static_cast<double>(p.t_ns) * 1e-9});
+    }
+    return rows.empty() || std::fwrite(rows.data(), sizeof(double), rows.size(), f) == rows.size();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    if (argc != 3) {
+        std::fprintf(stderr, "usage: rigeval_scans LOG OUT.bin\n");
+        return 1;
+    }
+    const std::string log = argv[1];
+    pipeline::ScanAssembler assembler;
+    rs16::Difop difop;
+    if (first_difop(log, difop)) {
+        assembler.set_difop(difop);
+    } else {
+        std::fprintf(stderr, "rigeval_scans: %s: no DIFOP, nominal sensor model\n", log.c_str());
+    }
+    rigmap::LogReader reader;
+    if (!reader.open(log)) {
+        std::fprintf(stderr, "rigeval_scans: %s\n", reader.error().c_str());
+        return 2;
+    }
+    std::FILE* out = std::fopen(argv[2], "wb");
+    if (!out || std::fwrite("RGSCANS1", 8, 1, out) != 1) {
+        std::fprintf(stderr, "rigeval_scans: cannot write %s\n", argv[2]);
+        return 3;
+    }
+    rigmap::LogEvent ev;
+    rig::lidar_packet_t m{};
+    pipeline::RawScan done;
+    uint64_t scans = 0;
+    bool ok = true;
+    while (ok && reader.next(ev)) {
+        if (ev.channel != channels::kRs16Msop || !decode(ev.data, m)) continue;
+        bool completed = false;
+        assembler.add(std::span<const uint8_t>(m.data.data(), m.data.size()), m.t_ns, m.recv_ns,
+                      done, completed);
+        if (completed) {
+            ok = write_scan(out, done);
+            ++scans;
+        }
+    }
+    if (std::fclose(out) != 0 || !ok) {
+        std::fprintf(stderr, "rigeval_scans: write error in %s\n", argv[2]);
+        return 3;
+    }
+    std::fprintf(stderr, "rigeval_scans: %llu scans\n", static_cast<unsigned long long>(scans));
+    return scans > 0 ? 0 : 2;
+}
