@@ -87,7 +87,10 @@ bool LogWriter::submit(std::string_view channel, int64_t timestamp_us,
         dropped_full_.fetch_add(1, std::memory_order_relaxed);
         return false;
     }
-    cv_.notify_one();
+    // The writer wakes on its own every 20 ms (run()); waking it per event cost a futex
+    // wake and two context switches per datagram, most of rigd's CPU time at 750 MSOP/s
+    // (docs/rigd.md "Figures"). Wake it early only when the ring fills up.
+    if (ring_.used_bytes() > ring_.capacity() / 8) cv_.notify_one();
     return true;
 }
 
