@@ -380,6 +380,10 @@ def evaluate_output(run_dir, out_dir, scene=None, along_samples=True):
         return res
     truth = read_tum(os.path.join(run_dir, "truth.tum"))
     est = read_tum(traj_path)
+    if not (np.all(np.isfinite(est.p)) and np.all(np.isfinite(est.q))):
+        res["reason"] = "diverged (non-finite poses)"
+        res["map"] = {"overlap": 0.0, "outlier_fraction": 1.0, "failure": True, "points": 0}
+        return res
     trans, rot = start_end_error(est, truth)
     res.update(ok=True, start_end_translation_m=trans, start_end_rotation_rad=rot,
                t_start_s=float(est.t[0]), t_end_s=float(est.t[-1]))
