@@ -417,8 +417,10 @@ bool Replay::write_all(SerialDevice& d, std::span<const uint8_t> b) {
         if (res.status != IoStatus::kWouldBlock && res.status != IoStatus::kOk) break;
         // A paced device transmits whether or not anyone listens: what the line does not
         // take is lost. As fast as possible means as fast as the reader takes it.
+        if (!fast_) break;
+        if (opt_.bench) bench_drain();  // the bench's reader is this thread: make room
         short revents = 0;
-        if (!fast_ || drivers::poll_fd(d.line->fd(), POLLOUT, kFastWriteWaitMs, &revents) != IoStatus::kOk)
+        if (drivers::poll_fd(d.line->fd(), POLLOUT, kFastWriteWaitMs, &revents) != IoStatus::kOk)
             break;
     }
     d.st.overflow_bytes += b.size();
