@@ -338,7 +338,7 @@ TEST(RigreplayTool, BadArgumentsExitTwoNamingThem) {
     EXPECT_NE(err.find("drop:rs16:rate=7"), std::string::npos) << err;
     EXPECT_EQ(run_tool(run.dir + " --frobnicate", &err), 2);
     EXPECT_NE(err.find("--frobnicate"), std::string::npos) << err;
-    EXPECT_EQ(run_tool(run.dir + " --fault stall:mti30:at=1s:for=1s", &err), 2);
+    EXPECT_EQ(run_tool(run.dir + " --ucwp-port 0 --fault stall:mti30:at=1s:for=1s", &err), 2);
     EXPECT_NE(err.find("not being replayed"), std::string::npos) << err;
     EXPECT_EQ(run_tool("/nonexistent-run", &err), 2);
 }
