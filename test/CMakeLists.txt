@@ -58,6 +58,19 @@ if(TARGET rigmap_core)
   endforeach()
 endif()
 
+# Tests that run the programs as a user does need them built first, also when only the
+# test target is asked for.
+foreach(exe rigdecode rigsim rigreplay rigsaave rigd rigmap rigeval_saave rigeval_scans)
+  if(TARGET ${exe})
+    foreach(t ${TUMBLE_TOOL_TESTS} ${TUMBLE_FIRMWARE_TESTS} ${TUMBLE_HOST_TESTS} ${TUMBLE_SIM_TESTS})
+      get_filename_component(name ${t} NAME_WE)
+      if(TARGET ${name})
+        add_dependencies(${name} ${exe})
+      endif()
+    endforeach()
+  endif()
+endforeach()
+
 if(TUMBLE_FUZZ)
   add_subdirectory(fuzz)
 endif()

@@ -156,3 +156,24 @@ TEST(Mti30Device, PacketCounterGapsAreCounted) {
 }
 
 }  // namespace
+
+namespace {
+
+// Health counts over the device's life: a reconnect must not wipe the framer's history.
+TEST(Mti30Device, FramerCountersSurviveAReconnect) {
+    Bench b({.rate_hz = 100.0});
+    b.mti.on_open(b.now);
+    b.run(500'000'000);
+    const uint8_t junk[] = {0xFA, 0xFF, 0x36, 0x02, 0x00, 0x00, 0x00};  // bad checksum
+    b.mti.on_bytes(junk, b.now, b.now);
+    const auto before = b.mti.framer_counters();
+    ASSERT_GE(before.checksum_errors, 1u);
+    b.mti.on_lost(b.now);
+    b.mti.on_open(b.now);
+    b.run(500'000'000);
+    const auto after = b.mti.framer_counters();
+    EXPECT_GE(after.checksum_errors, before.checksum_errors);
+    EXPECT_GT(after.frames, before.frames);
+}
+
+}  // namespace

@@ -65,14 +65,19 @@ Mti30Device::Mti30Device(const Mti30Params& p, Mti30Io& io)
 }
 
 void Mti30Device::on_open(int64_t now_ns) {
-    framer_.reset();
+    reset_framer();
     line_baud_ = p_.initial_baud_bps;
     io_.set_baud(line_baud_);
     restart_configuration(now_ns);
 }
 
-void Mti30Device::on_lost(int64_t now_ns) {
+void Mti30Device::reset_framer() {
+    framer_history_ = framer_history_ + framer_.counters();
     framer_.reset();
+}
+
+void Mti30Device::on_lost(int64_t now_ns) {
+    reset_framer();
     enter(Mti30State::kClosed, now_ns);
 }
 

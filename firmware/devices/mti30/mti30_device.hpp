@@ -92,7 +92,8 @@ public:
 
     Mti30State state() const { return state_; }
     const Mti30Counters& counters() const { return counters_; }
-    const FramerCounters& framer_counters() const { return framer_.counters(); }
+    // Over the device's whole life: a reconnect resets the framer, not the history.
+    FramerCounters framer_counters() const { return framer_history_ + framer_.counters(); }
     uint64_t device_id() const { return device_id_; }
     uint32_t line_baud_bps() const { return line_baud_; }
     int64_t last_sample_ns() const { return last_sample_ns_; }
@@ -107,11 +108,13 @@ private:
     bool reply_advances(const xbus::FrameView& f, int64_t now_ns);
     void step_failed(int64_t now_ns);
     void restart_configuration(int64_t now_ns);
+    void reset_framer();
     bool output_matches(std::span<const uint8_t> payload) const;
 
     Mti30Params p_;
     Mti30Io& io_;
     xbus::Framer framer_;
+    FramerCounters framer_history_;
     StepTimer timer_;
     Mti30State state_ = Mti30State::kClosed;
     xbus::OutputConfiguration requested_;

@@ -84,6 +84,7 @@ public:
 
     Vn100State state() const { return state_; }
     const Vn100Counters& counters() const { return counters_; }
+    // Over the device's whole life (vn100::Framer::reset keeps its counters).
     const FramerCounters& framer_counters() const { return framer_.counters(); }
     const vn100::BinaryOutputConfig& requested_output() const { return requested_; }
     int64_t last_sample_ns() const { return last_sample_ns_; }
