@@ -74,23 +74,38 @@ bool ImuBuffer::try_init(bool final_call) {
     if (raw_.empty()) return false;
     const StaticParams& p = params_.stat;
     const double t0 = raw_.front().t_s;
-    std::size_t moving = raw_.size();
+    // The first run of still samples lasting min_duration_s, anywhere in the first
+    // search_s of the stream (an IMU's own filters may start from zero: a transient first).
+    std::size_t run_begin = 0;
+    bool in_run = false;
     for (std::size_t i = 0; i < raw_.size(); ++i) {
-        if (!is_still(raw_[i], p)) {
-            moving = i;
-            break;
+        const RawImu& x = raw_[i];
+        if (is_still(x, p)) {
+            if (!in_run) run_begin = i;
+            in_run = true;
+            const double len = x.t_s - raw_[run_begin].t_s;
+            if (len >= p.max_duration_s) return settle(run_begin, i + 1, true);
+            continue;
         }
+        if (in_run && x.t_s - p.settle_s - raw_[run_begin].t_s >= p.min_duration_s) {
+            std::size_t end = i;  // drop the samples of the motion onset
+            while (end > run_begin + 1 && raw_[end - 1].t_s > x.t_s - p.settle_s) --end;
+            return settle(run_begin, end, true);
+        }
+        in_run = false;
+        if (x.t_s - t0 > p.search_s) break;
     }
-    const bool covered = raw_.back().t_s - t0 >= p.max_duration_s;
-    if (moving == raw_.size() && !covered && !final_call) return false;
-    // The static samples: before the onset (minus the settle time), at most max_duration_s.
-    const double t_stop = moving < raw_.size() ? raw_[moving].t_s - p.settle_s
-                                               : t0 + p.max_duration_s;
+    const bool searched = raw_.back().t_s - t0 > p.search_s;
+    if (!searched && !final_call) return false;
+    if (in_run && raw_.size() - run_begin >= 2) return settle(run_begin, raw_.size(), false);
+    // Moving from the start: the first min_duration_s, flagged (a rough guess).
     std::size_t n = 0;
-    while (n < moving && raw_[n].t_s <= std::min(t_stop, t0 + p.max_duration_s)) ++n;
-    bool found = n >= 2 && raw_[n - 1].t_s - t0 >= p.min_duration_s;
-    if (n < 2) n = std::min<std::size_t>(raw_.size(), 10);  // moving from the start: best effort
-    StaticInit r = average(std::span<const RawImu>(raw_.data(), n));
+    while (n < raw_.size() && raw_[n].t_s - t0 <= p.min_duration_s) ++n;
+    return settle(0, std::max<std::size_t>(n, 1), false);
+}
+
+bool ImuBuffer::settle(std::size_t begin, std::size_t end, bool found) {
+    StaticInit r = average(std::span<const RawImu>(raw_.data() + begin, end - begin));
     r.found_static = found;
     init_ = r;
     return true;
@@ -144,7 +159,7 @@ void ImuBuffer::samples_for(double t_a_s, double t_b_s, std::vector<imu::ImuSamp
     out.clear();
     if (raw_.empty() || !init_) return;
     const std::size_t i0 = index_at_or_before(t_a_s);
-    std::size_t i1 = index_at_or_before(t_b_s);
+    std::size_t i1 = std::max(index_at_or_before(t_b_s), i0);
     if (i1 + 1 < raw_.size()) ++i1;
     out.reserve(i1 - i0 + 1);
     for (std::size_t i = i0; i <= i1; ++i) {

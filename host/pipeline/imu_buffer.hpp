@@ -39,6 +39,7 @@ struct StaticParams {
     double min_duration_s = 0.5;      ///< shorter static start: warned, best effort
     double max_duration_s = 2.0;      ///< the average uses at most this much
     double settle_s = 0.1;            ///< dropped before the first moving sample (onset)
+    double search_s = 5.0;            ///< the static interval is looked for this long
 };
 
 struct StaticInit {
@@ -76,8 +77,9 @@ public:
     /// Appends one sample (kGap: appended, but a gap precedes it; others: refused).
     ImuStatus push(const RawImu& s, double* gap_s = nullptr);
 
-    /// Tries to settle gravity and bias; true once done (then stays). Decides when the first
-    /// moving sample arrives or max_duration_s is covered; `final_call` forces a decision.
+    /// Tries to settle gravity and bias; true once done (then stays). Decides when a still run
+    /// of min_duration_s ends (motion) or reaches max_duration_s, or when search_s has passed
+    /// without one (then the first min_duration_s, flagged); `final_call` forces a decision.
     bool try_init(bool final_call);
     const std::optional<StaticInit>& init() const { return init_; }
 
@@ -99,6 +101,7 @@ public:
     uint64_t saave_saturated() const { return saave_saturated_; }
 
 private:
+    bool settle(std::size_t begin, std::size_t end, bool found);
     void run_estimator();  // SAAVE detector + estimator over the new samples (causal, in order)
     std::size_t index_at_or_before(double t_s) const;
 

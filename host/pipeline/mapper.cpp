@@ -320,7 +320,9 @@ bool Mapper::initial_state(const RawScan& scan, imu::NavState& x) {
     imu::NavState s0;
     s0.t_s = si.t_begin_s;
     s0.q_w_b = si.q_w_imu();
-    imu_.samples_for(si.t_begin_s, t0, samples_);
+    // From the static interval to the scan (a scan before the interval: the rig was at rest
+    // there too, or the guess is as good as any).
+    if (t0 > s0.t_s) imu_.samples_for(si.t_begin_s, t0, samples_);
     x = t0 > s0.t_s ? imu::propagate(s0, samples_, t0, si.g_w_mps2(), imu::Biases{},
                                      cfg_.reg.stretcher.prior.noise)
                     : s0;

@@ -26,6 +26,7 @@
 #include "rs16/difop.hpp"
 #include "rs16/msop.hpp"
 #include "rs16/points.hpp"
+#include "rs16/scan.hpp"
 #include "synthetic_scene.hpp"
 
 namespace tumble::testing {
