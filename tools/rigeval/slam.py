@@ -477,8 +477,15 @@ def run_kiss(opts, run_dir, out_dir):
     return f"ran (exit {r.returncode})"
 
 
+def run_key(run_dir):
+    """parent/run (e.g. tigs/run_000): rigsim names every suite's runs run_000 ..., so the run
+    folder's name alone would mix suites up."""
+    path = os.path.normpath(os.path.abspath(run_dir))
+    return os.path.join(os.path.basename(os.path.dirname(path)), os.path.basename(path))
+
+
 def map_one(opts, run_dir, config):
-    out_dir = os.path.join(opts.out, os.path.basename(os.path.normpath(run_dir)), config)
+    out_dir = os.path.join(opts.out, run_key(run_dir), config)
     os.makedirs(os.path.dirname(out_dir), exist_ok=True)
     try:
         if config == "kiss":
@@ -739,12 +746,12 @@ def main(argv=None):
     with concurrent.futures.ThreadPoolExecutor(max_workers=max(1, o.jobs)) as ex:
         for run_dir, c, out_dir, how, err in ex.map(lambda rc: map_one(o, *rc), jobs):
             outputs[(run_dir, c)] = (out_dir, how, err)
-            print(f"rigeval slam: {os.path.basename(run_dir)} {c}: {how}"
+            print(f"rigeval slam: {run_key(run_dir)} {c}: {how}"
                   + (f" ({err})" if err else ""), file=sys.stderr)
     per_run = []
     for r in runs:
         scene = read_pcd(os.path.join(r, "scene.pcd"))
-        entry = {"run": os.path.basename(os.path.normpath(r)), "path": os.path.abspath(r),
+        entry = {"run": run_key(r), "path": os.path.abspath(r),
                  "suite": run_suite_name(r), "configs": {}}
         for c in o.configs:
             out_dir, how, err = outputs[(r, c)]
