@@ -3,3 +3,9 @@
 add_executable(rigmap main.cpp lcm_log.cpp live.cpp outputs.cpp)
 target_link_libraries(rigmap PRIVATE rigmap_core Threads::Threads)
 tumble_set_warnings(rigmap)
+
+# rigmap_bench: the cost figures (docs/rigmap.md "Figures"): scans/s on one core per method,
+# per-stage time, peak RSS, the Stretch/ICP cost ratio.
+add_executable(rigmap_bench bench_main.cpp lcm_log.cpp)
+target_link_libraries(rigmap_bench PRIVATE rigmap_core)
+tumble_set_warnings(rigmap_bench)

@@ -92,7 +92,12 @@ void Outputs::scan(const pipeline::ScanReport& r) {
         .num("time_preprocess_s", r.time_preprocess_s)
         .num("time_imu_s", r.time_imu_s)
         .num("time_register_s", r.time_register_s)
-        .num("time_map_s", r.time_map_s);
+        .num("time_deskew_s", r.time_deskew_s)
+        .num("time_match_s", r.icp.time_match_s)
+        .num("time_minimise_s", r.icp.time_minimise_s)
+        .num("time_place_s", r.icp.time_place_s)
+        .num("time_map_s", r.time_map_s)
+        .num("time_map_insert_s", r.time_map_insert_s);
     scan_json_.push_back(j.finish());
     std::fflush(traj_);
 }
@@ -140,6 +145,12 @@ bool Outputs::finish(const pipeline::Mapper& m, const pipeline::Diagnostics& d, 
         .num("time_imu_s", t.time_imu_s)
         .num("time_register_s", t.time_register_s)
         .num("time_map_s", t.time_map_s)
+        .num("time_deskew_s", t.time_deskew_s)
+        .num("time_match_s", t.time_match_s)
+        .num("time_minimise_s", t.time_minimise_s)
+        .num("time_place_s", t.time_place_s)
+        .num("time_stretch_s", t.time_stretch_s)
+        .num("time_map_insert_s", t.time_map_insert_s)
         .num("peak_rss_kb", int64_t{info.peak_rss_kb});
     if (t.static_init) {
         const auto& s = *t.static_init;

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include "icp/cpu_time.hpp"
+
 namespace tumble::icp {
 
 const char* to_string(StopReason r) {
@@ -110,9 +112,15 @@ IcpResult Icp::register_scan(const Reading& reading,
     IterationState state;
     state.T_map_reading = T_init;
     const auto place = [&]() -> bool {
-        if (update) return update(state, points_map_);
-        for (std::size_t j = 0; j < n; ++j) points_map_[j] = state.T_map_reading * reading.points[j].p_m;
-        return true;
+        const double t0 = thread_cpu_s();
+        bool ok = true;
+        if (update) {
+            ok = update(state, points_map_);
+        } else {
+            for (std::size_t j = 0; j < n; ++j) points_map_[j] = state.T_map_reading * reading.points[j].p_m;
+        }
+        res.time_place_s += thread_cpu_s() - t0;
+        return ok;
     };
     if (!place()) {
         res.reason = StopReason::kUpdateFailed;
@@ -122,11 +130,11 @@ IcpResult Icp::register_scan(const Reading& reading,
     DifferentialChecker differential(params_.checks);
     PlaneSystem sys;
     TrimResult trim;
-    for (std::size_t it = 1; it <= params_.checks.max_iterations; ++it) {
-        match(map);
+    // Trimming, the normal equations and their solve; false (with res.reason) stops the ICP.
+    const auto minimise = [&](PlaneStep& step) -> bool {
         if (!var_trimmed_threshold(dist2_, params_.trim, trim_scratch_, trim)) {
             res.reason = StopReason::kTooFewMatches;
-            return res;
+            return false;
         }
         Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
         for (const auto& q : points_map_) centroid += q;
@@ -145,15 +153,26 @@ IcpResult Icp::register_scan(const Reading& reading,
             sys.weight_sum > 0.0 ? std::sqrt(sys.weighted_r2_m2 / sys.weight_sum) : 0.0;
         if (inliers < params_.min_matches) {
             res.reason = StopReason::kTooFewMatches;
-            return res;
+            return false;
         }
-        const PlaneStep step = solve_point_to_plane(sys, params_.min_eigen_ratio);
+        step = solve_point_to_plane(sys, params_.min_eigen_ratio);
         res.min_rank = std::min(res.min_rank, step.rank);
         res.min_eigen_ratio = std::min(res.min_eigen_ratio, step.min_eigen_ratio);
         if (!step.ok) {
             res.reason = StopReason::kTooFewMatches;
-            return res;
+            return false;
         }
+        return true;
+    };
+    for (std::size_t it = 1; it <= params_.checks.max_iterations; ++it) {
+        const double t_match = thread_cpu_s();
+        match(map);
+        const double t_min = thread_cpu_s();
+        res.time_match_s += t_min - t_match;
+        PlaneStep step;
+        const bool ok = minimise(step);
+        res.time_minimise_s += thread_cpu_s() - t_min;
+        if (!ok) return res;
         state.iteration = it;
         state.last_dT = step.dT;
         state.correction = step.dT * state.correction;

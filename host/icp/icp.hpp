@@ -108,6 +108,13 @@ struct IcpResult {
     double rms_residual_m = 0.0;  ///< weighted RMS point-to-plane residual, last iteration
     int min_rank = 6;             ///< lowest rank of the normal equations over the iterations
     double min_eigen_ratio = 1.0;  ///< lowest smallest/largest eigenvalue ratio (scaled system)
+    // Thread CPU time per stage over the whole registration [s] (the cost figures of
+    // docs/rigmap.md): nearest-neighbour matching; outlier trimming, the normal equations and
+    // their solve; placing the reading (rigid transform, or the ReadingUpdate callback: the
+    // Data Stretcher's solve and re-deskew).
+    double time_match_s = 0.0;
+    double time_minimise_s = 0.0;
+    double time_place_s = 0.0;
     bool rank_deficient() const { return min_rank < 6; }
 };
 

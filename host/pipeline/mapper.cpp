@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "icp/cpu_time.hpp"
 #include "lcm/channels.hpp"
 #include "rig/calibration_t.hpp"
 #include "rig/imu_sample_t.hpp"
@@ -16,10 +17,7 @@ namespace tumble::pipeline {
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double since(Clock::time_point t0) {
-    return std::chrono::duration<double>(Clock::now() - t0).count();
-}
+using icp::thread_cpu_s;
 
 std::string fmt_s(double t_s) {
     char b[48];
@@ -363,7 +361,7 @@ void Mapper::to_lidar_states(const RegistrationOutput& out, std::span<const imu:
 }
 
 void Mapper::process(RawScan& scan) {
-    const auto t_begin = Clock::now();
+    const double t_begin = thread_cpu_s();
     ScanReport& rep = report_;
     rep = ScanReport{};
     rep.lidar_scan = scan.index;
@@ -406,12 +404,12 @@ void Mapper::process(RawScan& scan) {
                                      " points after the filters: the IMU prior carries the trajectory");
         filtered_.clear();
     }
-    const auto t_imu = Clock::now();
-    rep.time_preprocess_s = std::chrono::duration<double>(t_imu - t_begin).count();
+    const double t_imu = thread_cpu_s();
+    rep.time_preprocess_s = t_imu - t_begin;
     imu_.samples_for(start.t_s, t_end, samples_);
     rep.imu_samples = samples_.size();
-    const auto t_reg = Clock::now();
-    rep.time_imu_s = std::chrono::duration<double>(t_reg - t_imu).count();
+    const double t_reg = thread_cpu_s();
+    rep.time_imu_s = t_reg - t_imu;
 
     RegistrationInput in;
     in.points = filtered_;
@@ -434,8 +432,9 @@ void Mapper::process(RawScan& scan) {
         ++totals_.scans_dropped;
         return;
     }
-    rep.time_register_s = since(t_reg);
-    const auto t_map = Clock::now();
+    rep.time_register_s = thread_cpu_s() - t_reg;
+    rep.time_deskew_s = reg_out_.time_deskew_s;
+    const double t_map = thread_cpu_s();
     rep.ran_icp = reg_out_.ran_icp;
     rep.accepted = reg_out_.accepted;
     rep.failure = reg_out_.failure;
@@ -456,9 +455,10 @@ void Mapper::process(RawScan& scan) {
         map_.insert(reg_out_.points_map_m, viewpoint);
         if (totals_.scans_processed % 10 == 9) map_.remove_far(viewpoint, cfg_.map_keep_radius_m);
     }
+    rep.time_map_insert_s = thread_cpu_s() - t_map;
     rep.map_points = map_.size();
     to_lidar_states(reg_out_, samples_, rep.states);
-    rep.time_map_s = since(t_map);
+    rep.time_map_s = thread_cpu_s() - t_map;
     prev_end_ = reg_out_.states.back().nav();
     imu_.forget_before(prev_end_->t_s);
 
@@ -468,6 +468,12 @@ void Mapper::process(RawScan& scan) {
     totals_.time_imu_s += rep.time_imu_s;
     totals_.time_register_s += rep.time_register_s;
     totals_.time_map_s += rep.time_map_s;
+    totals_.time_deskew_s += rep.time_deskew_s;
+    totals_.time_match_s += rep.icp.time_match_s;
+    totals_.time_minimise_s += rep.icp.time_minimise_s;
+    totals_.time_place_s += rep.icp.time_place_s;
+    totals_.time_stretch_s += rep.stretch_time_s;
+    totals_.time_map_insert_s += rep.time_map_insert_s;
     if (on_scan_) on_scan_(rep);
 }
 

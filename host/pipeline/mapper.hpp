@@ -58,7 +58,11 @@ struct ScanReport {
     double max_stretch_end_error_m = 0.0;
     std::size_t map_points = 0;
     std::size_t imu_samples = 0;
+    // Thread CPU time per stage [s] (docs/rigmap.md "summary.json"). register includes
+    // deskew and icp.time_{match,minimise,place}_s; map includes map_insert (the new points,
+    // their normals and far-cell removal) and the output states.
     double time_preprocess_s = 0.0, time_imu_s = 0.0, time_register_s = 0.0, time_map_s = 0.0;
+    double time_deskew_s = 0.0, time_map_insert_s = 0.0;
 };
 
 struct MapperTotals {
@@ -67,6 +71,8 @@ struct MapperTotals {
     uint64_t icp_iterations = 0;
     double first_data_s = 0.0, last_data_s = 0.0;  ///< data span (lidar and IMU times)
     double time_register_s = 0.0, time_preprocess_s = 0.0, time_map_s = 0.0, time_imu_s = 0.0;
+    double time_deskew_s = 0.0, time_match_s = 0.0, time_minimise_s = 0.0, time_place_s = 0.0;
+    double time_stretch_s = 0.0, time_map_insert_s = 0.0;
     bool rig_from_message = false;
     std::string rig_source;  ///< "calibration message", "default", "+ config"
     std::optional<StaticInit> static_init;

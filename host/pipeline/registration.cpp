@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <chrono>
 
+#include "icp/cpu_time.hpp"
+
 namespace tumble::pipeline {
 
 std::vector<Eigen::Matrix3d> prior_velocity_covariance(const stretch::PriorTrajectory& prior,
@@ -58,7 +60,9 @@ public:
         // Deskew into the frame of the predicted end pose of the lidar (S1).
         const Eigen::Isometry3d T_end = lidar_pose(prior.states.back().pose(), p_.T_imu_lidar);
         out.points_map_m.resize(in.points.size());
+        const double t_deskew = icp::thread_cpu_s();
         deskew_to_map(in.points, in.prev_end.t_s, prior.states, p_.T_imu_lidar, out.points_map_m);
+        out.time_deskew_s = icp::thread_cpu_s() - t_deskew;
         if (map.size() == 0) {
             out.states = prior.states;
             return;

@@ -43,6 +43,9 @@ struct RegistrationOutput {
     int stretch_iterations = 0;
     double stretch_time_s = 0.0;
     double max_stretch_end_error_m = 0.0;
+    /// Thread CPU time of the deskew outside the ICP loop (ICP-SLAM's S1 deskew; the first
+    /// scan's) [s]. Stretch-ICP's per-iteration re-deskew is in icp.time_place_s.
+    double time_deskew_s = 0.0;
     /// Prior covariance of each state's velocity, world frame [m^2/s^2] (docs/rigmap.md).
     std::vector<Eigen::Matrix3d> cov_v_m2ps2;
 };
