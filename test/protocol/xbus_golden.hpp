@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include "util/hex.hpp"
+
 namespace tumble::xbus::golden {
 
 inline std::string data_dir() { return std::string(TUMBLE_TEST_DATA) + "/imu/"; }
@@ -28,15 +30,7 @@ inline std::vector<std::string> read_lines(const std::string& path) {
     return out;
 }
 
-inline std::string to_hex(const uint8_t* p, size_t n) {
-    static constexpr char kHex[] = "0123456789abcdef";
-    std::string s;
-    for (size_t i = 0; i < n; ++i) {
-        s.push_back(kHex[p[i] >> 4]);
-        s.push_back(kHex[p[i] & 15]);
-    }
-    return s;
-}
+inline std::string to_hex(const uint8_t* p, size_t n) { return tumble::to_hex({p, n}); }
 
 // One "Name:" block: "EulerAngles(EastNorthUp,Float32)" splits into name "EulerAngles" and
 // qualifiers "EastNorthUp,Float32".

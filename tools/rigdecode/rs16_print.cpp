@@ -14,6 +14,7 @@
 #include "rs16/points.hpp"
 #include "rs16/scan.hpp"
 #include "rs16/ucwp.hpp"
+#include "util/hex.hpp"
 
 namespace tumble::rigdecode {
 namespace {
@@ -39,17 +40,6 @@ std::string iso_time(const YmdTime& t) {
                   unsigned{t.hour}, unsigned{t.minute}, unsigned{t.second},
                   unsigned{t.millisecond}, unsigned{t.microsecond});
     return b;
-}
-
-template <size_t N>
-std::string hex(const std::array<uint8_t, N>& a) {
-    std::string s;
-    char b[3];
-    for (uint8_t v : a) {
-        std::snprintf(b, sizeof b, "%02x", unsigned{v});
-        s += b;
-    }
-    return s;
 }
 
 std::string ip_string(const std::array<uint8_t, 4>& a) {
@@ -207,14 +197,14 @@ private:
             .num("fov_start_deg", f.fov_start_cdeg * 0.01)
             .num("fov_end_deg", f.fov_end_cdeg * 0.01)
             .num("motor_phase_deg", uint32_t{f.motor_phase_deg})
-            .str("top_firmware", hex(f.top_frm))
-            .str("bottom_firmware", hex(f.bot_frm))
-            .str("serial", hex(f.serial))
+            .str("top_firmware", to_hex(f.top_frm))
+            .str("bottom_firmware", to_hex(f.bot_frm))
+            .str("serial", to_hex(f.serial))
             .str("return_mode", return_mode_name(model_.mode))
             .num("resolution_m", model_.range_resolution_m)
             .str("lidar_ip", ip_string(e.lidar_ip))
             .str("dest_ip", ip_string(e.dest_ip))
-            .str("mac", hex(e.mac))
+            .str("mac", to_hex(e.mac))
             .array("ports", std::span<const uint16_t>(e.ports))
             .boolean("angles_flashed", model_.angles.calibrated)
             .array("vertical_angles_deg", std::span<const double>(model_.angles.elevation_deg));

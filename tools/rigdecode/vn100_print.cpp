@@ -6,6 +6,7 @@
 #include <string>
 
 #include "rigdecode.hpp"
+#include "util/hex.hpp"
 #include "vn100/vn_ascii.hpp"
 #include "vn100/vn_binary.hpp"
 #include "vn100/vn_framer.hpp"
@@ -15,17 +16,6 @@ namespace tumble::rigdecode {
 namespace {
 
 using namespace tumble::vn100;
-
-std::string hex(std::span<const uint8_t> b) {
-    static constexpr char kHex[] = "0123456789abcdef";
-    std::string s;
-    s.reserve(2 * b.size());
-    for (uint8_t c : b) {
-        s.push_back(kHex[c >> 4]);
-        s.push_back(kHex[c & 15]);
-    }
-    return s;
-}
 
 const char* group_prefix(int g) {
     switch (g) {
@@ -47,7 +37,7 @@ void put_part(JsonLine& j, const FieldPart& part, Packet& p) {
     const void* v = part.at(p);
     switch (part.kind) {
         case PartKind::kU8:
-            j.str(key, hex({static_cast<const uint8_t*>(v), part.count}));
+            j.str(key, to_hex({static_cast<const uint8_t*>(v), part.count}));
             break;
         case PartKind::kU16: j.num(key, uint32_t{*static_cast<const uint16_t*>(v)}); break;
         case PartKind::kU32: j.num(key, *static_cast<const uint32_t*>(v)); break;
@@ -122,7 +112,7 @@ void print_frame(const Frame& fr, const std::optional<int64_t>& recv_ns, std::FI
     if (recv_ns) j.num("recv_ns", *recv_ns);
     if (fr.kind == FrameKind::kBinary) {
         put_binary(j, fr, st);
-        j.str("hex", hex(fr.bytes));
+        j.str("hex", to_hex(fr.bytes));
     } else {
         put_ascii(j, fr, st);
     }

@@ -3,6 +3,7 @@
 #include <string>
 
 #include "rigdecode.hpp"
+#include "util/hex.hpp"
 #include "xbus/mtdata2.hpp"
 #include "xbus/xbus_framer.hpp"
 #include "xbus/xbus_messages.hpp"
@@ -12,17 +13,6 @@ namespace tumble::rigdecode {
 namespace {
 
 using namespace tumble::xbus;
-
-std::string hex(std::span<const uint8_t> b) {
-    static constexpr char kHex[] = "0123456789abcdef";
-    std::string s;
-    s.reserve(2 * b.size());
-    for (uint8_t c : b) {
-        s.push_back(kHex[c >> 4]);
-        s.push_back(kHex[c & 15]);
-    }
-    return s;
-}
 
 std::string_view frame_name(CoordFrame f) {
     switch (f) {
@@ -128,7 +118,7 @@ void put_payload(JsonLine& j, const FrameView& v, Stats& st) {
             uint64_t id = 0;
             if (decode_device_id(v.payload, id)) {
                 j.num("device_id", id);
-                j.str("device_id_hex", hex(v.payload));
+                j.str("device_id_hex", to_hex(v.payload));
             } else {
                 ++st.payload_errors;
                 j.str("error", "bad_payload");
@@ -152,7 +142,7 @@ void put_payload(JsonLine& j, const FrameView& v, Stats& st) {
             if (decode_error(v.payload, e)) {
                 j.num("error_code", uint32_t{e.code});
                 j.str("error_name", error_name(e.code));
-                if (!e.extra.empty()) j.str("error_extra_hex", hex(e.extra));
+                if (!e.extra.empty()) j.str("error_extra_hex", to_hex(e.extra));
             } else {
                 ++st.payload_errors;
                 j.str("error", "bad_payload");
@@ -160,7 +150,7 @@ void put_payload(JsonLine& j, const FrameView& v, Stats& st) {
             return;
         }
         default:
-            if (!v.payload.empty()) j.str("payload_hex", hex(v.payload));
+            if (!v.payload.empty()) j.str("payload_hex", to_hex(v.payload));
             return;
     }
 }
@@ -175,7 +165,7 @@ void print_frame(const FrameView& v, const std::optional<int64_t>& recv_ns, std:
     j.num("bid", uint32_t{v.bid});
     j.num("length", uint64_t{v.payload.size()});
     put_payload(j, v, st);
-    j.str("hex", hex(v.frame));
+    j.str("hex", to_hex(v.frame));
     ++st.per_mid[v.mid];
     st.last_len[v.mid] = v.payload.size();
     std::fputs(j.finish().c_str(), out);
