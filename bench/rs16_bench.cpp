@@ -1,6 +1,6 @@
 // RS-16 MSOP decode to points (XYZ + time) and pcap reading, on one core. Reports points/s,
 // MB/s, the ratio to the sensor's 288 k points/s (rs16.md §2.3) and heap allocations per
-// packet (operator new is replaced below to count them).
+// packet (test/support/alloc_counter.hpp counts operator new).
 //   build/bench/rs16_bench --benchmark_min_time=2
 #include <benchmark/benchmark.h>
 
@@ -14,19 +14,7 @@
 #include "rs16/msop.hpp"
 #include "rs16/points.hpp"
 
-namespace {
-uint64_t g_allocs = 0;
-// Out of line so gcc does not pair the inlined free() with a new-expression and warn.
-[[gnu::noinline]] void release(void* p) noexcept { std::free(p); }
-}  // namespace
-
-void* operator new(std::size_t n) {
-    ++g_allocs;
-    if (void* p = std::malloc(n ? n : 1)) return p;
-    throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { release(p); }
-void operator delete(void* p, std::size_t) noexcept { release(p); }
+#include "../test/support/alloc_counter.hpp"
 
 namespace {
 
@@ -56,7 +44,7 @@ void BM_MsopDecodeToPoints(benchmark::State& state) {
     static MsopPoints pts;
     size_t i = 0;
     uint64_t points = 0;
-    const uint64_t allocs0 = g_allocs;
+    const uint64_t allocs0 = tumble::test::allocations();
     for (auto _ : state) {
         const auto& p = pkts[i++ & 255];
         if (decode_msop(p, raw) != DecodeStatus::kOk) state.SkipWithError("decode");
@@ -71,7 +59,8 @@ void BM_MsopDecodeToPoints(benchmark::State& state) {
         benchmark::Counter(static_cast<double>(points), benchmark::Counter::kIsRate);
     state.counters["x_sensor_rate"] = benchmark::Counter(
         static_cast<double>(points) / kSensorPointsPerS, benchmark::Counter::kIsRate);
-    state.counters["allocs_per_packet"] = static_cast<double>(g_allocs - allocs0) / n;
+    state.counters["allocs_per_packet"] =
+        static_cast<double>(tumble::test::allocations() - allocs0) / n;
 }
 BENCHMARK(BM_MsopDecodeToPoints);
 
@@ -82,7 +71,7 @@ void BM_PcapReadUdp(benchmark::State& state) {
         w.append_udp(static_cast<int64_t>(k) * 1332000, pcap::UdpFrameSpec{}, pkts[k]);
     const std::vector<uint8_t>& file = w.bytes();
     uint64_t records = 0;
-    const uint64_t allocs0 = g_allocs;
+    const uint64_t allocs0 = tumble::test::allocations();
     for (auto _ : state) {
         pcap::Reader r;
         if (!r.open(file)) state.SkipWithError("open");
@@ -96,7 +85,8 @@ void BM_PcapReadUdp(benchmark::State& state) {
     state.SetBytesProcessed(state.iterations() * static_cast<int64_t>(file.size()));
     state.SetItemsProcessed(static_cast<int64_t>(records));
     state.counters["allocs_per_packet"] =
-        static_cast<double>(g_allocs - allocs0) / static_cast<double>(records ? records : 1);
+        static_cast<double>(tumble::test::allocations() - allocs0) /
+        static_cast<double>(records ? records : 1);
 }
 BENCHMARK(BM_PcapReadUdp);
 

@@ -15,17 +15,7 @@
 
 #include "saave/pipeline.hpp"
 
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-#endif
-static std::atomic<std::uint64_t> g_allocations{0};
-void* operator new(std::size_t n) {
-    g_allocations.fetch_add(1, std::memory_order_relaxed);
-    if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-    throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#include "../test/support/alloc_counter.hpp"
 
 namespace {
 using namespace tumble::saave;
@@ -82,7 +72,7 @@ void BM_CausalPipeline(benchmark::State& state) {
     PipelineOutput out;
     std::size_t k = 0;
     double t_s = 0.0;
-    const std::uint64_t before = g_allocations.load();
+    const std::uint64_t before = tumble::test::allocations();
     for (auto _ : state) {
         PipelineInput in = inputs[k];
         in.t_s = t_s;
@@ -91,7 +81,7 @@ void BM_CausalPipeline(benchmark::State& state) {
         k = (k + 1) % inputs.size();
         t_s += 0.01;
     }
-    const std::uint64_t allocs = g_allocations.load() - before;
+    const std::uint64_t allocs = tumble::test::allocations() - before;
     set_rate_counters(state, static_cast<double>(state.iterations()), allocs);
     state.counters["estimated_frac"] =
         static_cast<double>(pipe.counters().estimates) / static_cast<double>(pipe.counters().samples);
@@ -122,7 +112,7 @@ void BM_FixedLag(benchmark::State& state) {
     RateEstimate out;
     std::size_t k = 0;
     double t_s = 0.0;
-    const std::uint64_t before = g_allocations.load();
+    const std::uint64_t before = tumble::test::allocations();
     for (auto _ : state) {
         SampleMeasurement m = meas[k];
         m.t_s = t_s;
@@ -131,7 +121,7 @@ void BM_FixedLag(benchmark::State& state) {
         t_s += 0.01;
     }
     set_rate_counters(state, static_cast<double>(state.iterations()),
-                      g_allocations.load() - before);
+                      tumble::test::allocations() - before);
 }
 BENCHMARK(BM_FixedLag)->Arg(10)->Arg(50)->ArgName("lag");
 

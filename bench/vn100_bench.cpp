@@ -17,24 +17,7 @@
 #include "vn100/vn_binary.hpp"
 #include "vn100/vn_framer.hpp"
 
-namespace {
-std::atomic<uint64_t> g_allocs{0};
-}
-// gcc flags free() of operator new's memory as mismatched even in the replacement pair itself.
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-#endif
-void* operator new(std::size_t n) {
-    g_allocs.fetch_add(1, std::memory_order_relaxed);
-    if (void* p = std::malloc(n ? n : 1)) return p;
-    throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic pop
-#endif
+#include "../test/support/alloc_counter.hpp"
 
 namespace {
 
@@ -110,7 +93,7 @@ void bench_stream(benchmark::State& state, const std::vector<uint8_t>& data, siz
     Framer f;
     float sink = 0;
     uint64_t bytes = 0, packets = 0;
-    const uint64_t allocs0 = g_allocs.load();
+    const uint64_t allocs0 = tumble::test::allocations();
     const auto t0 = std::chrono::steady_clock::now();
     for (auto _ : state) {
         packets += run_once(f, data, read_bytes, sink);
@@ -118,7 +101,7 @@ void bench_stream(benchmark::State& state, const std::vector<uint8_t>& data, siz
     }
     const double wall_s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    const uint64_t allocs = g_allocs.load() - allocs0;
+    const uint64_t allocs = tumble::test::allocations() - allocs0;
     benchmark::DoNotOptimize(sink);
     report(state, bytes, packets, f.counters().frames, allocs, wall_s);
 }

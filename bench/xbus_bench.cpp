@@ -15,24 +15,7 @@
 #include "xbus/xbus_framer.hpp"
 #include "xbus/xbus_messages.hpp"
 
-// GCC sees the replaced operator delete call free() on memory from operator new and warns;
-// here both are ours and both use malloc/free, so the pairing is right.
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-#endif
-
-namespace {
-std::atomic<uint64_t> g_allocs{0};
-}  // namespace
-
-// Counting replacements of the global allocation functions (the rest forward to these).
-void* operator new(std::size_t n) {
-    g_allocs.fetch_add(1, std::memory_order_relaxed);
-    if (void* p = std::malloc(n ? n : 1)) return p;
-    throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#include "../test/support/alloc_counter.hpp"
 
 namespace {
 
@@ -61,7 +44,7 @@ void BM_XbusFramerDecoder(benchmark::State& state) {
     MtData2 m;
     uint64_t frames = 0, bytes = 0;
     double sink = 0;
-    const uint64_t allocs_before = g_allocs.load();
+    const uint64_t allocs_before = tumble::test::allocations();
     if (allocs_before == 0) {  // loading the capture allocated: the counter must have seen it
         state.SkipWithError("allocation counter not wired");
         return;
@@ -80,7 +63,7 @@ void BM_XbusFramerDecoder(benchmark::State& state) {
         bytes += cap.size();
     }
     benchmark::DoNotOptimize(sink);
-    const uint64_t allocs = g_allocs.load() - allocs_before;
+    const uint64_t allocs = tumble::test::allocations() - allocs_before;
     state.SetBytesProcessed(static_cast<int64_t>(bytes));
     state.counters["frames_per_s"] =
         benchmark::Counter(static_cast<double>(frames), benchmark::Counter::kIsRate);
@@ -122,7 +105,7 @@ void BM_XbusMti30Frame(benchmark::State& state) {
     MtData2 d;
     uint64_t frames = 0;
     double sink = 0;
-    const uint64_t allocs_before = g_allocs.load();
+    const uint64_t allocs_before = tumble::test::allocations();
     for (auto _ : state) {
         for (size_t i = 0; i < stream.size(); i += 64) {
             framer.feed(std::span(stream).subspan(i, std::min<size_t>(64, stream.size() - i)));
@@ -134,7 +117,7 @@ void BM_XbusMti30Frame(benchmark::State& state) {
         }
     }
     benchmark::DoNotOptimize(sink);
-    const uint64_t allocs = g_allocs.load() - allocs_before;
+    const uint64_t allocs = tumble::test::allocations() - allocs_before;
     state.SetBytesProcessed(static_cast<int64_t>(state.iterations()) *
                             static_cast<int64_t>(stream.size()));
     state.counters["frames_per_s"] =

@@ -15,25 +15,7 @@
 #include "vn100/crc16.hpp"
 #include "vn100/vn_framer.hpp"
 
-// Counts heap allocations so the test can assert the framer makes none.
-namespace {
-std::atomic<uint64_t> g_allocs{0};
-}
-// gcc flags free() of operator new's memory as mismatched even in the replacement pair itself.
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-#endif
-void* operator new(std::size_t n) {
-    g_allocs.fetch_add(1, std::memory_order_relaxed);
-    if (void* p = std::malloc(n ? n : 1)) return p;
-    throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic pop
-#endif
+#include "../support/alloc_counter.hpp"
 
 namespace tumble::vn100 {
 namespace {
@@ -292,13 +274,13 @@ TEST(Vn100Framer, NoAllocationPerFrame) {
     const Bytes raw = read_data("imu/vn100-field-log/F00294");
     Framer f;
     uint64_t frames = 0;
-    const uint64_t before = g_allocs.load();
+    const uint64_t before = tumble::test::allocations();
     for (int loop = 0; loop < 10; ++loop) {
         for (size_t at = 0; at < raw.size(); at += 64)
             f.feed(std::span<const uint8_t>(raw).subspan(at, std::min<size_t>(64, raw.size() - at)),
                    [&](const Frame&) { ++frames; });
     }
-    EXPECT_EQ(g_allocs.load() - before, 0u);
+    EXPECT_EQ(tumble::test::allocations() - before, 0u);
     EXPECT_EQ(frames, 1200u);
 }
 

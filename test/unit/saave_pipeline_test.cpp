@@ -14,19 +14,7 @@
 
 #include "saave/pipeline.hpp"
 
-// Counting replacement of the global allocator: the real-time path must not call it. gcc flags
-// malloc/free inside replaced new/delete as mismatched once inlined; they are the pair here.
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-#endif
-static std::atomic<std::uint64_t> g_allocations{0};
-void* operator new(std::size_t n) {
-    g_allocations.fetch_add(1, std::memory_order_relaxed);
-    if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-    throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#include "../support/alloc_counter.hpp"
 
 namespace tumble::saave {
 namespace {
@@ -196,7 +184,7 @@ TEST(SaavePipeline, RealTimePathDoesNotAllocate) {
     PipelineOutput out;
     RateEstimate lag_out;
     std::uint64_t steps = 0;
-    const std::uint64_t before = g_allocations.load();
+    const std::uint64_t before = tumble::test::allocations();
     for (int rep = 0; rep < 10; ++rep) {
         for (const PipelineInput& in0 : tr.in) {
             PipelineInput in = in0;
@@ -206,13 +194,13 @@ TEST(SaavePipeline, RealTimePathDoesNotAllocate) {
             ++steps;
         }
     }
-    const std::uint64_t after = g_allocations.load();
+    const std::uint64_t after = tumble::test::allocations();
     EXPECT_EQ(after - before, 0U) << "over " << steps << " samples";
     EXPECT_EQ(pipe.counters().samples, steps);
     // The counter does see allocations (the check above could not pass vacuously).
     std::vector<int> probe(4, 1);
     EXPECT_EQ(probe.size(), 4U);
-    EXPECT_GE(g_allocations.load() - after, 1U);
+    EXPECT_GE(tumble::test::allocations() - after, 1U);
 }
 
 }  // namespace
