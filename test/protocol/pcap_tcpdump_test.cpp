@@ -41,7 +41,9 @@ TEST_P(Tcpdump, ReadsOurFile) {
     s.dst_port = 7788;
     s.src_port = 7788;
     w.append_udp(1709294400LL * 1000000000LL + 2000, s, payload);
+    // Per process: CTest runs the two resolutions, and other build trees, in parallel.
     const std::string path = ::testing::TempDir() + "tumble_tcpdump_" +
+                             std::to_string(::getpid()) + "_" +
                              std::to_string(static_cast<int>(GetParam())) + ".pcap";
     std::ofstream(path, std::ios::binary)
         .write(reinterpret_cast<const char*>(w.bytes().data()),

@@ -148,7 +148,10 @@ TEST(LcmTypes, FingerprintRejectsWrongType) {
 }
 
 TEST(LcmTypes, LogFileWriteAndReadBack) {
-    const std::string path = ::testing::TempDir() + "/lcm_types_test.lcm";
+    // CTest runs each case as its own process, and two build trees may test at once: the pid
+    // keeps the file this process's own.
+    const std::string path =
+        ::testing::TempDir() + "/lcm_types_test_" + std::to_string(::getpid()) + ".lcm";
     std::mt19937 rng(11);
     std::vector<rig::lidar_packet_t> sent;
     {
