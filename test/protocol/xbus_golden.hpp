@@ -4,15 +4,18 @@
 // lines; messages separated by a blank line). Shared by the library and rigdecode tests.
 #pragma once
 
+#include <cctype>
 #include <cstdint>
 #include <fstream>
 #include <iterator>
 #include <map>
 #include <sstream>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "util/hex.hpp"
+#include "xbus/mtdata2.hpp"
 
 namespace tumble::xbus::golden {
 
@@ -31,6 +34,22 @@ inline std::vector<std::string> read_lines(const std::string& path) {
 }
 
 inline std::string to_hex(const uint8_t* p, size_t n) { return tumble::to_hex({p, n}); }
+
+// Names compared the way the golden files spell them: letters and digits only, any case.
+inline std::string norm(std::string_view s) {
+    std::string o;
+    for (char c : s)
+        if (std::isalnum(static_cast<unsigned char>(c)))
+            o.push_back(static_cast<char>(std::tolower(static_cast<unsigned char>(c))));
+    return o;
+}
+
+// The decoder field a golden block names ("UTCTime" vs "UtcTime", "GNSSPVTData"), or null.
+inline const FieldInfo* field_for_block(const std::string& name) {
+    for (const FieldInfo& fi : field_table())
+        if (norm(fi.name) == norm(name)) return &fi;
+    return nullptr;
+}
 
 // One "Name:" block: "EulerAngles(EastNorthUp,Float32)" splits into name "EulerAngles" and
 // qualifiers "EastNorthUp,Float32".

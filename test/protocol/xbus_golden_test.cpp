@@ -2,7 +2,6 @@
 // decoder printed (test/data/imu/PROVENANCE.md). Library level; rigdecode has its own test.
 #include <gtest/gtest.h>
 
-#include <cctype>
 #include <cmath>
 #include <functional>
 
@@ -15,6 +14,8 @@ namespace tumble::xbus {
 namespace {
 
 using golden::Block;
+using golden::field_for_block;
+using golden::norm;
 
 struct Decoded {
     std::vector<std::vector<uint8_t>> frames;
@@ -33,21 +34,6 @@ Decoded lex(const std::vector<uint8_t>& bytes, size_t chunk) {
     while (f.next(v)) d.frames.emplace_back(v.frame.begin(), v.frame.end());
     d.counters = f.counters();
     return d;
-}
-
-std::string norm(std::string_view s) {
-    std::string o;
-    for (char c : s)
-        if (std::isalnum(static_cast<unsigned char>(c)))
-            o.push_back(static_cast<char>(std::tolower(static_cast<unsigned char>(c))));
-    return o;
-}
-
-// The golden's block name for a decoder field ("UTCTime" vs "UtcTime", "GNSSPVTData").
-const FieldInfo* field_for_block(const std::string& name) {
-    for (const FieldInfo& fi : field_table())
-        if (norm(fi.name) == norm(name)) return &fi;
-    return nullptr;
 }
 
 int64_t pvt_value(const GnssPvt& g, size_t k) {
