@@ -128,7 +128,8 @@ void PassiveSync::fit() {
         }
     }
     if (!std::isfinite(best_cost)) {
-        // Only when every pair's slope was clamped: keep the clamp bound and go under all.
+        // No feasible line (every pair's slope was clamped and the clamped lines cut through
+        // some minimum): fall back to no drift, under every minimum.
         best_s = 0.0;
         best_b = std::numeric_limits<double>::infinity();
         for (std::size_t k = 0; k < count_; ++k) {
