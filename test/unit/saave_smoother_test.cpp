@@ -238,6 +238,8 @@ TEST(SaaveSmoother, FilterRefusesTimeGoingBackAndTakesEqualTimes) {
     EXPECT_EQ(filter.time_s(), 1.0);
     m.t_s = 1.0;  // a second measurement at the same instant halves the variance (≈)
     ASSERT_EQ(filter.step(m), StepStatus::kOk);
+    // Not exact: v1 = r·P/(P + r) with prior P = 1e2 and r = 1e-2 is r·(1 - 1e-4), so the
+    // second update gives v1·r/(v1 + r) = (v1/2)·(1 + 5e-5); 1e-3 of v1 holds that with margin.
     EXPECT_NEAR(filter.current().omega_var_rad2ps2[0], v1 / 2.0, v1 * 1e-3);
 }
 
