@@ -191,6 +191,16 @@ class BoundarySpeed(unittest.TestCase):
         self.assertLess(np.max(ang[[i for i in range(9) if i != 5]]), 1e-6)
         self.assertLess(np.max(lin[5]), 1e-6)
 
+    def test_jump_at_the_repeated_time(self):
+        truth = spin_truth()
+        est, _ = jumpy_estimate(truth, 3, np.array([0.0, 0.05, 0.0]), 6, 0.02)
+        lin, ang = slam.boundary_jumps(est)
+        self.assertEqual(len(lin), 9)
+        self.assertAlmostEqual(lin[2], 0.05, places=9)
+        self.assertAlmostEqual(ang[5], 0.02, places=9)
+        self.assertLess(np.max(np.delete(lin, 2)), 1e-9)
+        self.assertLess(np.max(np.delete(ang, 5)), 1e-9)
+
     def test_repeated_time_keeps_the_scan_start_pose(self):
         truth = spin_truth()
         est, _ = jumpy_estimate(truth, 3, np.array([0.0, 0.05, 0.0]), 99, 0.0)

@@ -329,6 +329,17 @@ def boundary_speed_errors(est, scan_start_times, truth):
     return np.array(lin), np.array(ang), np.array(times)
 
 
+def boundary_jumps(est):
+    """Discontinuity at each repeated time of the raw trajectory (previous scan's last state,
+    then the new scan's first): position [m] and rotation [rad] jump. Unlike the boundary speed
+    error it does not depend on how close the neighbouring IMU state is."""
+    d = np.diff(est.t)
+    k = np.nonzero(np.abs(d) <= REPEATED_TIME_S)[0]
+    lin = np.linalg.norm(est.p[k + 1] - est.p[k], axis=1)
+    ang = quat_angle(quat_mul(quat_conj(est.q[k]), est.q[k + 1]))
+    return lin, ang
+
+
 def along_run_speed_errors(est, truth, rate_hz=ALONG_RUN_RATE_HZ):
     """Speed errors over a uniform grid at rate_hz across the estimate's span (the estimate
     interpolated on it), so every method gets the same number of samples per second."""
@@ -401,7 +412,9 @@ def evaluate_output(run_dir, out_dir, scene=None, along_samples=True):
     if os.path.exists(scans_path) and os.path.getsize(scans_path) > 0:
         starts = read_tum(scans_path).t
         lin, ang, _ = boundary_speed_errors(est, starts, truth)
-        res["boundary"] = {"linear_mps": lin.tolist(), "angular_radps": ang.tolist()}
+        jl, ja = boundary_jumps(est)
+        res["boundary"] = {"linear_mps": lin.tolist(), "angular_radps": ang.tolist(),
+                           "jump_m": jl.tolist(), "jump_rad": ja.tolist()}
     lin_e, ang_e, lin_t, ang_t = along_run_speed_errors(est, truth)
     res["along_run"] = {
         "linear_error_median_mps": float(np.median(lin_e)) if len(lin_e) else None,
@@ -487,6 +500,9 @@ def run_key(run_dir):
 def map_one(opts, run_dir, config):
     out_dir = os.path.join(opts.out, run_key(run_dir), config)
     os.makedirs(os.path.dirname(out_dir), exist_ok=True)
+    done = os.path.join(out_dir, "trajectory.tum" if config == "kiss" else "summary.json")
+    if opts.no_run and not os.path.exists(done):
+        return run_dir, config, out_dir, "skipped", "not mapped (--no-run)"
     try:
         if config == "kiss":
             how = run_kiss(opts, run_dir, out_dir)
@@ -518,6 +534,8 @@ def aggregate(per_run, configs):
             ok = [x for x in res if x.get("ok")]
             bl = [v for x in ok for v in x.get("boundary", {}).get("linear_mps", [])]
             ba = [v for x in ok for v in x.get("boundary", {}).get("angular_radps", [])]
+            jl = [v for x in ok for v in x.get("boundary", {}).get("jump_m", [])]
+            ja = [v for x in ok for v in x.get("boundary", {}).get("jump_rad", [])]
             al = [v for x in ok for v in x["along_run"].get("linear_error_mps", [])]
             aa = [v for x in ok for v in x["along_run"].get("angular_error_radps", [])]
             out[suite][c] = {
@@ -532,6 +550,8 @@ def aggregate(per_run, configs):
                 "boundary_linear_median_mps": median_or_none(bl),
                 "boundary_angular_median_radps": median_or_none(ba),
                 "boundaries": len(bl),
+                "boundary_jump_median_m": median_or_none(jl),
+                "boundary_jump_median_rad": median_or_none(ja),
                 "along_linear_median_mps": median_or_none(al),
                 "along_angular_median_radps": median_or_none(aa),
                 "along_linear_above_3mps": int(sum(v > LARGE_LINEAR_ERROR_MPS for v in al)),
@@ -544,15 +564,19 @@ def fmt(v, f="%.3f"):
     return "-" if v is None else f % v
 
 
+def jump_mm(v):
+    return fmt(None if v is None else 1e3 * v, "%.1f")
+
+
 def table_markdown(agg, configs):
     lines = []
     for suite, per in agg.items():
         lines.append(f"### {suite} ({max((a['runs'] for a in per.values()), default=0)} runs)\n")
         lines.append("| method | start-end trans. median [m] | rot. median [rad] | map overlap "
                      "mean (paper) | failures (paper) | boundary lin. median [m/s] (paper) | "
-                     "boundary ang. median [rad/s] (paper) | along-run lin. > 3 m/s | along-run "
-                     "lin./ang. median |")
-        lines.append("|---|---|---|---|---|---|---|---|---|")
+                     "boundary ang. median [rad/s] (paper) | boundary jump median [mm / mrad] | "
+                     "along-run lin. > 3 m/s | along-run lin./ang. median |")
+        lines.append("|---|---|---|---|---|---|---|---|---|---|")
         for c in configs:
             if c not in per:
                 continue
@@ -566,6 +590,7 @@ def table_markdown(agg, configs):
                 f"{fmt(a['start_end_rotation_median_rad'])} | {a['overlap_mean'] * 100:.1f} %{po} | "
                 f"{a['failures']}/{a['runs']}{pf} | {fmt(a['boundary_linear_median_mps'], '%.2f')}{pbl} | "
                 f"{fmt(a['boundary_angular_median_radps'], '%.2f')}{pba} | "
+                f"{jump_mm(a['boundary_jump_median_m'])} / {jump_mm(a['boundary_jump_median_rad'])} | "
                 f"{a['along_linear_above_3mps']}/{a['along_samples']} | "
                 f"{fmt(a['along_linear_median_mps'], '%.2f')} / {fmt(a['along_angular_median_radps'], '%.2f')} |")
         lines.append("")
@@ -727,6 +752,8 @@ def parse_args(argv):
     ap.add_argument("--kiss-python", default=os.environ.get(
         "RIGEVAL_KISS_PYTHON", default_binary("rigeval-kiss-venv", "bin", "python")))
     ap.add_argument("--no-figures", action="store_true")
+    ap.add_argument("--no-run", action="store_true",
+                    help="only evaluate outputs already in OUT (a missing one is skipped)")
     o = ap.parse_args(argv)
     o.configs = [c for c in o.configs.split(",") if c]
     for c in o.configs:
