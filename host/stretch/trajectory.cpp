@@ -53,7 +53,7 @@ PriorTrajectory build_prior(const imu::NavState& prev_end,
     const std::vector<double> t = node_times(prev_end.t_s, samples, t_end_s,
                                              params.min_node_spacing_s);
     auto omega_at = [&](double t_s) {
-        return Eigen::Vector3d(samples[imu::held_sample(samples, t_s)].omega_radps -
+        return Eigen::Vector3d(samples[imu::held_sample(samples, t_s, params.hold)].omega_radps -
                                params.bias.gyro_radps);
     };
     PriorTrajectory out;
@@ -68,7 +68,7 @@ PriorTrajectory build_prior(const imu::NavState& prev_end,
     out.states.push_back(first);
     for (std::size_t k = 1; k < t.size(); ++k) {
         imu::Preintegrator pre(params.bias, params.noise);
-        imu::integrate_interval(pre, samples, t[k - 1], t[k]);
+        imu::integrate_interval(pre, samples, t[k - 1], t[k], params.hold);
         const imu::NavState x = imu::predict(out.states.back().nav(), pre.result(), g_w_mps2);
         out.intervals.push_back(pre.result());
         out.states.push_back({t[k], x.q_w_b, x.p_w_m, x.v_w_mps, omega_at(t[k])});

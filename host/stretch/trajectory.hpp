@@ -44,6 +44,9 @@ struct PriorParams {
     // node of its own (it is integrated through): a factor over a few microseconds would carry
     // a near-zero covariance and dominate the normal equations.
     double min_node_spacing_s = 2e-4;
+    // Window-centred stamps (rigsim's IMUs, docs/rigsim.md): a forward hold would lag the
+    // prior by half a sample period (imu/samples.hpp).
+    imu::SampleHold hold = imu::SampleHold::kCentred;
 };
 
 // S1: nodes at the previous scan's end time (the first state, copied bit for bit), at every
