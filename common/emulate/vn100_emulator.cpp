@@ -52,6 +52,7 @@ void Vn100Emulator::handle(const Frame& f) {
         return send_sentence(echo);
     }
     if (r.command == "WRG") {
+        if (r.reg == p_.refuse_register) return send_error(7);  // invalid parameter
         switch (r.reg) {
             case kRegBaudRate: {
                 uint32_t baud = 0;

@@ -23,6 +23,7 @@ struct Vn100EmulatorParams {
     uint32_t baud_bps = 115200;
     double source_rate_hz = 100.0;  // rate of the recorded packets
     bool answer_config = true;      // false: a mute device
+    int refuse_register = -1;       // >= 0: answer writes of this register with $VNERR,07
 };
 
 struct Vn100EmulatorCounters {

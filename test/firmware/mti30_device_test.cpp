@@ -177,3 +177,24 @@ TEST(Mti30Device, FramerCountersSurviveAReconnect) {
 }
 
 }  // namespace
+
+namespace {
+
+// After a reconfiguration (the device may have been reset) and after a far backward jump of
+// the packet counter, counting starts again from the new value: no flood of reorders.
+TEST(Mti30Device, CounterRestartIsNotCountedAsReorders) {
+    Bench b({.rate_hz = 100.0});
+    b.mti.on_open(b.now);
+    b.run(1'000'000'000);
+    ASSERT_EQ(b.mti.state(), Mti30State::kStreaming);
+    // The fake's own counter restarts as a reset device's would.
+    b.emu = emulate::XsensEmulator(emulate::XsensEmulatorParams{});
+    b.mti.on_lost(b.now);
+    b.mti.on_open(b.now);
+    b.run(1'000'000'000);
+    ASSERT_EQ(b.mti.state(), Mti30State::kStreaming);
+    EXPECT_EQ(b.mti.counters().reorders, 0u);
+    EXPECT_EQ(b.mti.counters().gaps, 0u);
+}
+
+}  // namespace

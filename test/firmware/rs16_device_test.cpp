@@ -109,3 +109,24 @@ TEST(Rs16Device, BadDatagramsAreCountedNotTrusted) {
 }
 
 }  // namespace
+
+namespace {
+
+// A lidar clock set back (or forward) by more than a second is a new reference, not a
+// reorder or a second of lost packets.
+TEST(Rs16Device, ClockSetIsAJumpNotReordersOrGaps) {
+    Io io;
+    Rs16Device dev({.rpm = 0}, io);
+    dev.on_difop(difop_bytes(600), 0);
+    int64_t now = kS;
+    const int64_t times[] = {kT0, kT0 + kPkt, kT0 - 10 * kS, kT0 - 10 * kS + kPkt,
+                             kT0 - 10 * kS + 2 * kPkt, kT0 + 5 * kS, kT0 + 5 * kS + kPkt};
+    for (int64_t t : times) dev.on_msop(msop_at(t), now += kPkt);
+    const auto& c = dev.counters();
+    EXPECT_EQ(c.time_jumps, 2u);
+    EXPECT_EQ(c.reorders, 0u);
+    EXPECT_EQ(c.gaps, 0u);
+    EXPECT_EQ(c.missing, 0u);
+}
+
+}  // namespace

@@ -106,10 +106,8 @@ TEST(Vn100Device, AMuteDeviceBacksOffAndIsConfiguredWhenItAnswers) {
 }
 
 TEST(Vn100Device, VnErrIsCountedAndRetried) {
-    // 800 Hz / 3 is not a rate the emulator's decimation can fake, but the register accepts
-    // any divisor; instead refuse the binary write by asking for a rate of 0 Hz... use a
-    // divisor the device rejects: async mode 1 with divisor 0 comes from rate 1e6 Hz.
-    Bench b({.rate_hz = 1e6});
+    // The device refuses the binary output register: $VNERR,07 to every try.
+    Bench b({.rate_hz = 100.0}, {.refuse_register = 75});
     b.vn.on_open(b.now);
     b.run(3'000'000'000);
     EXPECT_GE(b.vn.counters().vn_errors, 1u);
@@ -133,6 +131,22 @@ TEST(Vn100Device, StaleDataReconfiguresAndTimeGapsAreCounted) {
     EXPECT_EQ(b.vn.state(), Vn100State::kStreaming);
     EXPECT_GE(b.vn.counters().stale, 1u);
     EXPECT_GE(b.vn.counters().reconnects, 1u);
+}
+
+}  // namespace
+
+namespace {
+
+TEST(Vn100Device, TimeStartupGoingFarBackIsARestart) {
+    Bench b({.rate_hz = 100.0});
+    b.vn.on_open(b.now);
+    b.run(1'000'000'000);
+    ASSERT_EQ(b.vn.state(), Vn100State::kStreaming);
+    b.t_startup = 0;  // the device restarted: its clock starts again near zero
+    b.run(500'000'000);
+    EXPECT_EQ(b.vn.counters().time_restarts, 1u);
+    EXPECT_EQ(b.vn.counters().reorders, 0u);
+    EXPECT_EQ(b.vn.counters().gaps, 0u);
 }
 
 }  // namespace

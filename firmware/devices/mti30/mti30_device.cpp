@@ -13,6 +13,9 @@ constexpr uint16_t kIdStatusWord = 0xE020;
 constexpr uint16_t kIdRateOfTurn = 0x8020;
 constexpr uint16_t kIdAcceleration = 0x4020;
 
+// Frames this many counts behind the newest are late (reordered); further back, a restart.
+constexpr unsigned kMaxReorder = 256;
+
 bool is_command_state(Mti30State s) {
     switch (s) {
         case Mti30State::kGoToConfig:
@@ -82,6 +85,7 @@ void Mti30Device::on_lost(int64_t now_ns) {
 }
 
 void Mti30Device::restart_configuration(int64_t now_ns) {
+    have_counter_ = false;
     if (counters_.configured > 0) ++counters_.reconnects;
     enter(Mti30State::kGoToConfig, now_ns);
 }
@@ -114,7 +118,7 @@ void Mti30Device::send_for_state() {
         default: return;
     }
     ++counters_.config_attempts;
-    if (n > 0) io_.write(std::span<const uint8_t>(tx_.data(), n));
+    if (n > 0 && !io_.write(std::span<const uint8_t>(tx_.data(), n))) ++counters_.write_failures;
 }
 
 void Mti30Device::step_failed(int64_t now_ns) {
@@ -225,7 +229,7 @@ void Mti30Device::handle_frame(const xbus::FrameView& f, int64_t recv_ns, int64_
     if (f.mid == xbus::mid::kWakeUp) {
         // Answer within 500 ms to keep the device in Config (imu.md §1.3), then configure.
         const size_t n = xbus::encode_wake_up_ack(tx_);
-        io_.write(std::span<const uint8_t>(tx_.data(), n));
+        if (!io_.write(std::span<const uint8_t>(tx_.data(), n))) ++counters_.write_failures;
         if (state_ != Mti30State::kClosed && state_ != Mti30State::kGoToConfig)
             restart_configuration(now_ns);
         return;
@@ -254,10 +258,15 @@ void Mti30Device::handle_mtdata2(const xbus::FrameView& f, int64_t recv_ns) {
     if (s.sample.has_packet_counter) {
         if (have_counter_) {
             const auto d = static_cast<uint16_t>(s.sample.packet_counter - last_counter_);
+            // A few counts back is a late frame; far back is the device restarting its count
+            // (a reset): take the new count as the reference, or every later frame would look
+            // late and hide the real gaps.
             if (d == 0) ++counters_.duplicates;
             else if (d < 0x8000) counters_.gaps += d - 1u;
-            else ++counters_.reorders;
-            if (d != 0 && d < 0x8000) last_counter_ = s.sample.packet_counter;
+            else if (d >= 0x10000 - kMaxReorder) ++counters_.reorders;
+            else ++counters_.counter_restarts;
+            if (d != 0 && (d < 0x8000 || d < 0x10000 - kMaxReorder))
+                last_counter_ = s.sample.packet_counter;
         } else {
             last_counter_ = s.sample.packet_counter;
             have_counter_ = true;

@@ -51,7 +51,9 @@ struct Mti30Counters {
     uint64_t decode_errors = 0;     // MTData2 whose payload did not decode
     uint64_t gaps = 0;              // packet counter jumps forward (missing samples)
     uint64_t duplicates = 0;        // the same packet counter twice
-    uint64_t reorders = 0;          // packet counter went back a little
+    uint64_t reorders = 0;          // packet counter went back a little (<= 256)
+    uint64_t counter_restarts = 0;  // packet counter went far back: the device restarted it
+    uint64_t write_failures = 0;    // commands that could not be written
     uint64_t device_errors = 0;     // Xbus Error (0x42) messages
     uint64_t config_attempts = 0;   // commands sent during configuration
     uint64_t config_failures = 0;   // steps that ran out of tries

@@ -8,6 +8,10 @@
 
 namespace tumble::devices {
 
+namespace {
+constexpr int64_t kSecondNs = 1'000'000'000;
+}  // namespace
+
 const char* to_string(Rs16State s) {
     switch (s) {
         case Rs16State::kWaitDifop: return "wait-difop";
@@ -41,11 +45,19 @@ void Rs16Device::check_continuity(int64_t t_ns) {
             ++counters_.duplicates;
             return;
         }
+        if (dt < -kSecondNs) {
+            // The lidar's clock was set (UCWP time, GPS) or restarted: a new reference.
+            ++counters_.time_jumps;
+            prev_t_ns_ = t_ns;
+            return;
+        }
         if (dt < 0) {
             ++counters_.reorders;
             return;  // keep the newest time as the reference
         }
-        if (dt * 2 > pkt * 3) {
+        if (dt > kSecondNs) {  // set forward: not a second of lost packets
+            ++counters_.time_jumps;
+        } else if (dt * 2 > pkt * 3) {
             ++counters_.gaps;
             counters_.missing += static_cast<uint64_t>(std::llround(static_cast<double>(dt) /
                                                                     static_cast<double>(pkt))) -
@@ -76,7 +88,7 @@ void Rs16Device::send_ucwp(int64_t now_ns) {
     if (!u) return;
     rs16::encode_ucwp(*u, tx_);
     ++counters_.ucwp_sent;
-    io_.send_ucwp(tx_);
+    if (!io_.send_ucwp(tx_)) ++counters_.ucwp_send_failures;
     (void)now_ns;
 }
 

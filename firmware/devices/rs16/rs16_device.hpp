@@ -44,7 +44,9 @@ struct Rs16Counters {
     uint64_t duplicates = 0;     // same header time twice
     uint64_t reorders = 0;       // header time went back
     uint64_t stale = 0;          // times the stream stopped
+    uint64_t time_jumps = 0;     // header time moved by more than 1 s (clock set or restarted)
     uint64_t ucwp_sent = 0;
+    uint64_t ucwp_send_failures = 0;
     uint64_t rpm_failures = 0;
 };
 

@@ -1,5 +1,6 @@
 #include "devices/vn100/vn100_device.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace tumble::devices {
@@ -10,6 +11,8 @@ bool is_command_state(Vn100State s) {
     return s == Vn100State::kPause || s == Vn100State::kSetBaud || s == Vn100State::kAdorOff ||
            s == Vn100State::kSetBinary || s == Vn100State::kReadBack || s == Vn100State::kResume;
 }
+
+constexpr uint64_t kRestartBackNs = 1'000'000'000;
 
 // Group indices of vn_binary.hpp: group 1 (common) is 0, group 3 (IMU) is 2.
 constexpr int kCommon = 0;
@@ -35,7 +38,9 @@ const char* to_string(Vn100State s) {
 Vn100Device::Vn100Device(const Vn100Params& p, Vn100Io& io)
     : p_(p), io_(io), timer_(p.retry), line_baud_(p.initial_baud_bps) {
     requested_.async_mode = 1;  // port 1
-    requested_.rate_divisor = static_cast<uint16_t>(std::lround(800.0 / p.rate_hz));
+    // 800 Hz / divisor (imu.md §2.1); the config limits rate_hz to 1..400 Hz.
+    const double rate_hz = std::clamp(p.rate_hz, 1.0, 800.0);
+    requested_.rate_divisor = static_cast<uint16_t>(std::lround(800.0 / rate_hz));
     requested_.sel.add(kCommon, vn100::common::kTimeStartup);
     requested_.sel.add(kImuGroup,
                        vn100::imu::kAccel | vn100::imu::kAngularRate | vn100::imu::kSensSat);
@@ -54,6 +59,7 @@ void Vn100Device::on_lost(int64_t now_ns) {
 }
 
 void Vn100Device::restart_configuration(int64_t now_ns) {
+    have_time_ = false;
     if (counters_.configured > 0) ++counters_.reconnects;
     enter(Vn100State::kPause, now_ns);
 }
@@ -88,7 +94,8 @@ void Vn100Device::send_for_state() {
         default: return;
     }
     ++counters_.config_attempts;
-    io_.write(std::span<const uint8_t>(reinterpret_cast<const uint8_t*>(c.buf.data()), c.len));
+    if (!io_.write(std::span<const uint8_t>(reinterpret_cast<const uint8_t*>(c.buf.data()), c.len)))
+        ++counters_.write_failures;
 }
 
 void Vn100Device::step_failed(int64_t now_ns) {
@@ -139,6 +146,10 @@ void Vn100Device::handle_binary(const vn100::Frame& f, int64_t recv_ns) {
             const double period_ns = 1e9 / p_.rate_hz;
             if (t == last_time_ns_) {
                 ++counters_.duplicates;
+            } else if (t + kRestartBackNs < last_time_ns_) {
+                // TimeStartup far back: the device restarted (reset or power): new reference.
+                ++counters_.time_restarts;
+                last_time_ns_ = t;
             } else if (t < last_time_ns_) {
                 ++counters_.reorders;
             } else {

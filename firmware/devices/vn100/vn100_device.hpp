@@ -47,6 +47,8 @@ struct Vn100Counters {
     uint64_t missing = 0;      // samples missing, summed
     uint64_t duplicates = 0;   // the same TimeStartup twice
     uint64_t reorders = 0;
+    uint64_t time_restarts = 0;   // TimeStartup went back by more than 1 s (device restart)
+    uint64_t write_failures = 0;  // commands that could not be written
     uint64_t vn_errors = 0;    // $VNERR replies
     uint64_t ascii_other = 0;  // other sentences (async ASCII output, unmatched replies)
     uint64_t config_attempts = 0;
