@@ -248,7 +248,7 @@ TEST(RigmapCli, EndToEndOnARigsimRun) {
         std::printf("rigsim tigs seed 3, 4 s, %s: start-to-end error %.3f m %.2f deg over %.2f m\n  %s",
                     method, e.trans_m, e.rot_deg, e.travelled_m,
                     err.substr(err.rfind("rigmap: ", err.size() - 2)).c_str());
-        EXPECT_GT(e.travelled_m, 5.0);
+        EXPECT_GT(e.travelled_m, 3.0);  // the rig did tumble down the slope (rigsim retunes move it)
         if (std::string(method) == "icp") {
             // Measured 0.20 m and 0.6 deg. Bound 0.6 m and 3 deg (10 % of the distance): a
             // broken time base, extrinsic or deskew gives metres (the lidar turns up to 1.6 rad
