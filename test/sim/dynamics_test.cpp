@@ -76,25 +76,72 @@ TEST(Dynamics, DroppedRigContactsLast5To20msAndComesToRest) {
     RigidBody b(rig, &w, ContactParams{}, 1e-4);
     BodyState s;
     // flat on a face, 0.3 m above the ground
-    s.p_m = Vec3(0, 0, rig.cage_half_m * 0.5 * (1 + rig.corner_inset) + 0.3) + rig.com_rig_m;
+    s.p_m = Vec3(0, 0, rig.cage_half_m + 0.3) + rig.com_rig_m;
     b.set_state(s, 0.0);
-    std::vector<double> durations;
-    double start = -1;
-    bool touching = false;
+    // The impact pulse: from the first touch until the contact force falls back below twice
+    // the weight (a soil landing hardly rebounds, so the cage may stay in touch after it).
+    double start = -1, end = -1;
     double peak_a = 0;
     while (b.t() < 6.0 && !b.asleep()) {
         const Kinematics k = b.step();
-        peak_a = std::max(peak_a, k.a_mps2.norm());
-        if (k.contacts > 0 && !touching) start = k.t_s;
-        if (k.contacts == 0 && touching) durations.push_back(k.t_s - start);
-        touching = k.contacts > 0;
+        const double sf = (k.a_mps2 - gravity_world()).norm();
+        peak_a = std::max(peak_a, sf);
+        if (k.contacts > 0 && start < 0) start = k.t_s;
+        if (start >= 0 && end < 0 && peak_a > 2 * kGravity && sf < 2 * kGravity) end = k.t_s;
     }
-    ASSERT_FALSE(durations.empty());
+    ASSERT_GT(end, start);
     // first impact: compliant, neither an impulse (< 5 ms) nor a mattress (> 20 ms)
-    EXPECT_GE(durations[0], 5e-3);
-    EXPECT_LE(durations[0], 20e-3);
+    EXPECT_GE(end - start, 5e-3);
+    EXPECT_LE(end - start, 20e-3);
+    // a 0.3 m drop (2.4 m/s): finite, no 1e4 m/s^2 spike (the damper's c v / m is ~700)
+    EXPECT_LT(peak_a, 1000.0);
     EXPECT_TRUE(b.asleep()) << "still moving after 6 s";
-    EXPECT_LT(peak_a, 1000.0);  // a 0.3 m drop: finite, no 1e4 m/s^2 spike
-    // at rest on a face: the cage's lowest points are just under the surface
-    EXPECT_NEAR(b.state().p_m.z(), rig.cage_half_m * 0.5 * (1 + rig.corner_inset) + rig.com_rig_m.z(), 0.01);
+    // at rest on a face: the face centre just under the surface (static sink m g / k ~ 1 mm)
+    EXPECT_NEAR(b.state().p_m.z(), rig.cage_half_m + rig.com_rig_m.z(), 0.01);
+}
+
+TEST(Dynamics, CageSupportMapIsTheFarthestPointOfAConvexEnvelope) {
+    // The support point s(u) must maximise x . u over the envelope (so over all s(v)); that is
+    // what makes one contact at s(-n) the deepest point against a plane.
+    const RigParams rig = RigParams::tigs();
+    uint64_t state = 12345;
+    const auto rnd = [&state]() {  // LCG in [-1, 1): deterministic, no std distributions
+        state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+        return static_cast<double>(state >> 11) / static_cast<double>(1ULL << 52) - 1.0;
+    };
+    std::vector<Vec3> dirs;
+    for (int i = 0; i < 400; ++i) dirs.emplace_back(rnd(), rnd(), rnd());
+    for (const Vec3& u : dirs) {
+        const double hu = cage_support_rig(rig, u).dot(u.normalized());
+        for (const Vec3& v : dirs) EXPECT_LE(cage_support_rig(rig, v).dot(u.normalized()), hu + 1e-12);
+    }
+    // face centre at cage_half_m; rounded edges and corners well inside a box's (0.42, 0.52)
+    EXPECT_NEAR(cage_support_rig(rig, Vec3(0, 0, -1)).z(), -rig.cage_half_m, 1e-12);
+    EXPECT_LT(cage_support_rig(rig, Vec3(1, 1, 0)).dot(Vec3(1, 1, 0).normalized()), 0.37);
+    EXPECT_LT(cage_bounding_radius_m(rig), 0.40);
+    // the smooth map: a 1 deg tilt of the normal at the face centre moves the contact point by
+    // the face's radius of curvature times 1 deg, a few cm, not across the face
+    const double d = (cage_support_rig(rig, Vec3(std::sin(M_PI / 180), 0, -1)) -
+                      cage_support_rig(rig, Vec3(0, 0, -1))).norm();
+    EXPECT_LT(d, 0.05);
+}
+
+TEST(Dynamics, RollingCageMakesNoImpactSpikes) {
+    // A cage rolled at 12 rad/s across flat ground: its rounded edges take it from face to face
+    // without a slap, so the COM's specific force stays well below the 10^2 m/s^2 of an impact.
+    const World w = flat_ground();
+    const RigParams rig = RigParams::tigs();
+    RigidBody b(rig, &w, ContactParams{}, 1e-4);
+    b.set_sleep(SleepParams{}, false);
+    BodyState s;
+    s.p_m = Vec3(-5, 0, rig.cage_half_m - 0.001) + rig.com_rig_m;
+    s.w_radps = Vec3(0, 6.0, 0);
+    s.v_mps = Vec3(6.0 * rig.cage_half_m, 0, 0);
+    b.set_state(s, 0.0);
+    double peak = 0;
+    for (int i = 0; i < 5000; ++i) {
+        const Kinematics k = b.step();
+        if (i > 500) peak = std::max(peak, (k.a_mps2 - gravity_world()).norm());
+    }
+    EXPECT_LT(peak, 60.0);
 }

@@ -101,11 +101,14 @@ TEST(Raycast, CylinderAndBoxGiveAnalyticRange) {
 TEST(Raycast, CageBarsAreHit) {
     const RigParams rig = RigParams::tigs();
     const std::vector<Bar> bars = cage_bars(rig);
-    const double c = rig.cage_half_m * rig.corner_inset;
+    // the middle piece of the vertical edge bar at +x +y: vertical, at the support point of the
+    // normal (1, 1, 1/3) less a bar radius
+    const Vec3 d(1, 1, 1.0 / 3.0);
+    const Vec3 q = cage_support_rig(rig, d) - rig.bar_radius_m * d.normalized();
     double t = 0;
-    // towards a vertical corner bar at 45 deg: distance to its surface
+    // towards it at 45 deg: distance to its surface
     ASSERT_TRUE(ray_bars(bars, Vec3::Zero(), Vec3(1, 1, 0).normalized(), 10, &t));
-    EXPECT_NEAR(t, c * std::sqrt(2.0) - rig.bar_radius_m, 1e-9);
+    EXPECT_NEAR(t, q.x() * std::sqrt(2.0) - rig.bar_radius_m, 1e-9);
     // between bars: free
     EXPECT_FALSE(ray_bars(bars, Vec3::Zero(), Vec3(1, 0, 0), 10, &t));
 }

@@ -9,7 +9,7 @@ RigidBody::RigidBody(const RigParams& rig, const World* world, const ContactPara
     : rig_(rig), world_(world), cp_(contact), dt_(dt_s) {
     I_ = rig.inertia_com_kgm2;
     I_inv_ = I_.inverse();
-    for (const Vec3& p : cage_contact_points(rig)) pts_.push_back(p - rig.com_rig_m);
+    bound_m_ = cage_bounding_radius_m(rig);
 }
 
 void RigidBody::set_state(const BodyState& s, double t_s) {
@@ -31,17 +31,26 @@ RigidBody::Deriv RigidBody::derivative(double t, const BodyState& s) const {
     const geometry::Mat3 R = s.q.toRotationMatrix();
     int contacts = 0;
     if (world_ != nullptr) {
-        for (const Vec3& r_rig : pts_) {
-            const Vec3 r = R * r_rig;
-            const Contact c = world_->contact(s.p_m + r);
-            if (c.depth_m <= 0.0) continue;
-            const Vec3 vel = s.v_mps + R * s.w_radps.cross(r_rig);
+        ConvexBody cage;
+        cage.centre_m = s.p_m - R * rig_.com_rig_m;
+        cage.radius_m = bound_m_;
+        cage.support = [&](const Vec3& dir) -> Vec3 {
+            return cage.centre_m + R * cage_support_rig(rig_, R.transpose() * dir);
+        };
+        ContactPoint cps[8];
+        const int n = world_->convex_contacts(cage, cps, 8);
+        const Vec3 w_world = R * s.w_radps;
+        const double k = cp_.k_Npm();
+        for (int i = 0; i < n; ++i) {
+            const ContactPoint& c = cps[i];
+            const Vec3 r = c.p_m - s.p_m;
+            const Vec3 vel = s.v_mps + w_world.cross(r);
             const double vn = vel.dot(c.n);
             // Spring-damper, never pulling (the damper alone would glue the cage to the ground).
-            // The damping fades in over the first millimetres (as Hunt-Crossley's does), so a contact
-            // starts without a force step.
+            // The damping fades in over the first millimetres (as Hunt-Crossley's does), so a
+            // contact starts without a force step.
             const double ramp = std::min(1.0, c.depth_m / cp_.damping_depth_m);
-            const double fn = std::max(0.0, cp_.k_Npm * c.depth_m - ramp * cp_.c_Nspm * vn);
+            const double fn = std::max(0.0, k * c.depth_m - ramp * cp_.c_Nspm * vn);
             if (fn <= 0.0) continue;
             ++contacts;
             const Vec3 vt = vel - vn * c.n;
@@ -50,6 +59,12 @@ RigidBody::Deriv RigidBody::derivative(double t, const BodyState& s) const {
             const Vec3 fc = fn * c.n + ft;
             f += fc;
             tau_world += r.cross(fc);
+            // rolling resistance against the angular velocity's part along the surface, spin
+            // friction against its part about the normal
+            const Vec3 wn = w_world.dot(c.n) * c.n, wt = w_world - wn;
+            const double e2 = cp_.w_eps_radps * cp_.w_eps_radps;
+            tau_world -= cp_.rolling_arm_m * fn / std::sqrt(wt.squaredNorm() + e2) * wt +
+                         cp_.spin_arm_m * fn / std::sqrt(wn.squaredNorm() + e2) * wn;
         }
     }
     for (const Push& p : pushes_) {

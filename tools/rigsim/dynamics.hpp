@@ -1,6 +1,8 @@
 // Rigid-body dynamics of the rig: Newton for the centre of mass, Euler's equations for the
 // rotation (torque-free in flight), compliant spring-damper contacts with regularised Coulomb
-// friction at the cage's contact points, integrated by classical RK4 at a fixed step.
+// friction and rolling resistance between the cage's convex envelope and the world (one
+// contact per surface touched, at the envelope's deepest point), integrated by classical RK4
+// at a fixed step.
 // A body that stays slow while touching the ground is put to sleep (frozen exactly at rest,
 // as physics engines do), so a run's static ends are truly static.
 #pragma once
@@ -25,15 +27,28 @@ struct Kinematics {
     BodyState s;
     Vec3 a_mps2 = Vec3::Zero();     // acceleration of the COM, world frame (gravity included)
     Vec3 dw_radps2 = Vec3::Zero();  // angular acceleration, rig frame
-    int contacts = 0;               // contact points touching
+    int contacts = 0;               // surfaces touching
 };
 
+// One contact is two springs in series: the ground (soil under grass) and the cage's bars,
+// which flex (a real cage is not rigid; that is what makes impacts last 5-20 ms and peak at
+// 10^2, not 10^4, m/s^2). A damper in parallel, faded in over the first millimetres.
 struct ContactParams {
-    double k_Npm = 4.0e4;       // normal stiffness per contact point [N/m]
-    double c_Nspm = 160.0;      // normal damping per contact point [N s/m]
-    double mu = 0.65;           // Coulomb friction coefficient
-    double v_eps_mps = 0.02;    // friction regularisation speed [m/s]
+    double k_ground_Npm = 4.0e5;     // ground stiffness at a contact [N/m]
+    double k_cage_Npm = 8.0e4;       // cage (bar flex) stiffness [N/m]
+    double c_Nspm = 2000.0;          // normal damping [N s/m] (soil: little rebound)
+    double mu = 0.65;                // Coulomb friction coefficient
+    double v_eps_mps = 0.02;         // friction regularisation speed [m/s]
     double damping_depth_m = 0.004;  // depth over which the damping fades in [m]
+    // Rolling resistance of grass and soil: the normal force acts this far ahead of the contact
+    // point, a moment F_n * arm against the rolling (regularised below w_eps).
+    double rolling_arm_m = 0.03;
+    // Spin (drilling) friction: a contact is a patch, not a point, so turning about the normal
+    // meets friction too (mu times the patch's mean radius).
+    double spin_arm_m = 0.03;
+    double w_eps_radps = 0.3;
+
+    double k_Npm() const { return 1.0 / (1.0 / k_ground_Npm + 1.0 / k_cage_Npm); }
 };
 
 struct SleepParams {
@@ -67,7 +82,6 @@ public:
     const BodyState& state() const { return s_; }
     double t() const { return t_; }
     bool asleep() const { return asleep_; }
-    const std::vector<Vec3>& contact_points_rig() const { return pts_; }
 
     // Kinetic energy [J] and world angular momentum about the COM [kg m^2/s].
     double rotational_energy() const;
@@ -88,7 +102,7 @@ private:
     ContactParams cp_;
     double dt_;
     Mat3 I_, I_inv_;
-    std::vector<Vec3> pts_;  // contact points relative to the COM, rig frame
+    double bound_m_ = 0.0;  // the cage's bounding radius
     std::vector<Push> pushes_;
     BodyState s_;
     double t_ = 0.0;

@@ -16,44 +16,70 @@ RigParams RigParams::hrmc() {
     return r;
 }
 
-std::vector<Vec3> cage_contact_points(const RigParams& rig) {
-    std::vector<Vec3> pts;
-    const double h = rig.cage_half_m;
-    for (int x = -1; x <= 1; ++x)
-        for (int y = -1; y <= 1; ++y)
-            for (int z = -1; z <= 1; ++z) {
-                const int nz = (x != 0) + (y != 0) + (z != 0);
-                if (nz == 0) continue;
-                Vec3 p(x, y, z);
-                if (rig.cage == CageShape::kSphere) {
-                    pts.push_back(h * p.normalized());
-                } else {
-                    // Flat faces (centre and edge midpoints in one plane at h_f) with
-                    // chamfered corners (inset): a box that lies still on a face but rolls
-                    // over its rounded edges.
-                    const double hf = h * 0.5 * (1.0 + rig.corner_inset);
-                    pts.push_back(nz == 3 ? Vec3(h * rig.corner_inset * p) : Vec3(hf * p));
+namespace {
+// a of the support function: the face distance a (2 s + sqrt(1 + s^2)) + rho is cage_half_m.
+double ellipsoid_a(const RigParams& rig) {
+    if (rig.cage == CageShape::kSphere) return 0.0;
+    const double s = rig.cage_bow;
+    return (rig.cage_half_m - rig.cage_round_m) / (2.0 * s + std::sqrt(1.0 + s * s));
+}
+}  // namespace
+
+Vec3 cage_support_rig(const RigParams& rig, const Vec3& u_any) {
+    // The gradient of the support function h(u) = a sum_i sqrt(u_i^2 + s^2) + rho (|u| = 1).
+    const Vec3 u = u_any.normalized();
+    const double rho = rig.cage == CageShape::kSphere ? rig.cage_half_m : rig.cage_round_m;
+    Vec3 x = rho * u;
+    const double a = ellipsoid_a(rig);
+    if (a == 0.0) return x;
+    const double s2 = rig.cage_bow * rig.cage_bow;
+    for (int i = 0; i < 3; ++i) {
+        const double g = a / std::sqrt(u[i] * u[i] + s2);
+        x += g * s2 * u;
+        x[i] += g * u[i];
+    }
+    return x;
+}
+
+double cage_bounding_radius_m(const RigParams& rig) {
+    // the farthest support point over a fine grid of directions (the corners, for the box)
+    double r = 0.0;
+    const int n = 24;
+    for (int f = 0; f < 3; ++f)
+        for (int i = -n; i <= n; ++i)
+            for (int j = -n; j <= n; ++j)
+                for (const double sg : {-1.0, 1.0}) {
+                    Vec3 u;
+                    u[f] = sg;
+                    u[(f + 1) % 3] = static_cast<double>(i) / n;
+                    u[(f + 2) % 3] = static_cast<double>(j) / n;
+                    r = std::max(r, cage_support_rig(rig, u).norm());
                 }
-            }
-    return pts;
+    return r;
 }
 
 std::vector<Bar> cage_bars(const RigParams& rig) {
     std::vector<Bar> bars;
     const double h = rig.cage_half_m, r = rig.bar_radius_m;
     if (rig.cage == CageShape::kBox) {
-        // the 12 edges between inset corners
-        const double c = h * rig.corner_inset;
+        // The 12 edges, each bent along the envelope's edge curve (3 straight pieces from
+        // corner to corner: the support points of normals swept along the edge), their axes a
+        // bar radius inside the envelope.
+        const double ss[4] = {-1.0, -1.0 / 3.0, 1.0 / 3.0, 1.0};
         for (int axis = 0; axis < 3; ++axis) {
             const int u = (axis + 1) % 3, v = (axis + 2) % 3;
             for (const double su : {-1.0, 1.0})
                 for (const double sv : {-1.0, 1.0}) {
-                    Vec3 a, b;
-                    a[axis] = -c;
-                    b[axis] = c;
-                    a[u] = b[u] = su * c;
-                    a[v] = b[v] = sv * c;
-                    bars.push_back({a, b, r});
+                    Vec3 prev = Vec3::Zero();
+                    for (int i = 0; i < 4; ++i) {
+                        Vec3 d = Vec3::Zero();
+                        d[axis] = ss[i];
+                        d[u] = su;
+                        d[v] = sv;
+                        const Vec3 q = cage_support_rig(rig, d) - r * d.normalized();
+                        if (i > 0) bars.push_back({prev, q, r});
+                        prev = q;
+                    }
                 }
         }
         return bars;

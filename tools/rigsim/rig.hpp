@@ -1,6 +1,13 @@
 // The rig: a cage around an RS-16 with an MTi-30 and a VN-100 (paper §5, Fig. 7), described as
 // a rigid body (mass, inertia about the centre of mass, COM in the rig frame), the sensors'
-// poses in the rig frame, the cage's contact points and the cage bars the lidar sees.
+// poses in the rig frame, the cage's outer envelope (what touches the world) and the cage bars
+// the lidar sees. The envelope is a convex body with a smooth support map: the Minkowski sum
+// of a sphere (radius rho) and three thin ellipsoids along the rig axes (support function
+// a sum_i sqrt(u_i^2 + s^2 |u|^2)): a box with rounded edges and corners and slightly bowed
+// faces, the TIGS cage with its bent corner pieces (a box of straight bars would slap each
+// face flat on the ground as it rolls); a = 0 is the HRMC sphere. Its curvature is bounded
+// everywhere, so the contact point moves smoothly as the cage rolls (a superellipsoid's
+// face centre is flat to third order: its contact point jumps across the face).
 // The rig frame's origin is the centre of the cage; z up when the rig stands upright.
 #pragma once
 
@@ -33,8 +40,9 @@ struct RigParams {
                              -0.008, 0.006, 0.38)
                                 .finished();
     CageShape cage = CageShape::kBox;
-    double cage_half_m = 0.30;     // half edge of the box cage / radius of the sphere cage
-    double corner_inset = 0.86;    // box corners pulled in (rounded cage corners), fraction
+    double cage_half_m = 0.30;     // envelope: centre to face centre (the sphere's radius)
+    double cage_bow = 0.15;        // s: face bowing (face radius of curvature ~ a / s)
+    double cage_round_m = 0.06;    // rho: the rounding sphere's radius (= radius for a sphere)
     double bar_radius_m = 0.012;
     Pose T_rig_lidar{Quat::Identity(), Vec3(0.0, 0.0, 0.05)};
     // MTi-30 and VN-100 off-centre so the centripetal term is measurable (SAAVE, paper Eq. 3).
@@ -46,9 +54,12 @@ struct RigParams {
     static RigParams hrmc();
 };
 
-// Contact points of the cage in the rig frame: box corners (inset), edge midpoints and face
-// centres; for the sphere a geodesic set of 26 points.
-std::vector<Vec3> cage_contact_points(const RigParams& rig);
+// The envelope's point whose outward normal is u (rig frame, any length > 0): the support
+// point of the convex cage in direction u, in the rig frame (origin = cage centre).
+Vec3 cage_support_rig(const RigParams& rig, const Vec3& u_rig);
+
+// Largest distance of the envelope from the cage centre (its bounding sphere) [m].
+double cage_bounding_radius_m(const RigParams& rig);
 
 // The cage's bars in the rig frame.
 std::vector<Bar> cage_bars(const RigParams& rig);

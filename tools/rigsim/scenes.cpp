@@ -44,15 +44,18 @@ World build_tigs_world(const TigsParams& P, uint64_t seed, std::ostringstream& d
     T.nx = static_cast<int>(80.0 / T.cell_m) + 1;
     T.ny = static_cast<int>(70.0 / T.cell_m) + 1;
     T.h_m.resize(static_cast<size_t>(T.nx * T.ny));
+    w.soil = T;
     for (int iy = 0; iy < T.ny; ++iy)
         for (int ix = 0; ix < T.nx; ++ix) {
             const double x = T.x0_m + ix * T.cell_m, y = T.y0_m + iy * T.cell_m;
             double z = H - std::tan(th) * soft_ramp(x, Lh, P.fillet_m) + P.valley_curv_pm * y * y;
             for (const Wave& wv : waves) z += wv.amp * std::sin(wv.kx * x + wv.ky * y + wv.phase);
+            w.soil.h_m[static_cast<size_t>(iy * T.nx + ix)] = static_cast<float>(z);
             z += P.grass_amp_m * rng.normal();
             T.h_m[static_cast<size_t>(iy * T.nx + ix)] = static_cast<float>(z);
         }
     w.has_terrain = true;
+    w.has_soil = true;
     // Trees beside the fall line and beyond the foot of the hill.
     const int ntrees = 14 + static_cast<int>(rng.uniform() * 8);
     for (int i = 0; i < ntrees; ++i) {
@@ -85,7 +88,7 @@ TigsParams tigs_params(uint64_t seed) {
     p.slope_deg = r.uniform(27.0, 33.0);
     p.slope_len_m = r.uniform(7.0, 10.0);
     p.rough_amp_m = r.uniform(0.03, 0.09);
-    p.push_N = r.uniform(70.0, 130.0);
+    p.push_N = r.uniform(42.0, 78.0);
     p.push_yaw_rad = r.uniform(-0.15, 0.15);
     p.start_static_s = r.uniform(2.0, 2.6);
     p.contact.mu = r.uniform(0.55, 0.75);
@@ -102,7 +105,10 @@ Scenario make_tigs(uint64_t seed, double duration_s) {
     std::ostringstream desc;
     desc << "  slope_deg: " << P.slope_deg << "\n  slope_len_m: " << P.slope_len_m
          << "\n  rough_amp_m: " << P.rough_amp_m << "\n  friction_mu: " << P.contact.mu
-         << "\n  contact_k_Npm: " << P.contact.k_Npm << "\n  contact_c_Nspm: " << P.contact.c_Nspm
+         << "\n  contact_k_ground_Npm: " << P.contact.k_ground_Npm
+         << "\n  contact_k_cage_Npm: " << P.contact.k_cage_Npm
+         << "\n  contact_c_Nspm: " << P.contact.c_Nspm
+         << "\n  rolling_arm_m: " << P.contact.rolling_arm_m
          << "\n  push_N: " << P.push_N << "\n  push_s: " << P.push_s
          << "\n  push_yaw_rad: " << P.push_yaw_rad << "\n  physics_hz: " << P.physics_hz << "\n";
     sc.world = build_tigs_world(P, seed, desc);
@@ -113,14 +119,28 @@ Scenario make_tigs(uint64_t seed, double duration_s) {
     const Quat q0(Eigen::AngleAxisd(P.push_yaw_rad, Vec3::UnitZ()));
     const Vec3 fwd = q0 * Vec3::UnitX();
     Vec3 pos = -(h + 0.25) * fwd;
-    double lowest = 1e9;
-    for (const Vec3& c : cage_contact_points(sc.rig)) {
-        const Vec3 wpt = pos + q0 * c;
-        lowest = std::min(lowest, wpt.z() - sc.world.terrain.height(wpt.x(), wpt.y()));
+    const Vec3 low = pos + q0 * cage_support_rig(sc.rig, q0.conjugate() * -Vec3::UnitZ());
+    pos.z() += 0.004 - (low.z() - sc.world.terrain.height(low.x(), low.y()));
+    // The ground under the rest of the cage may stand higher than under its lowest point
+    // (bumps): lift the cage until nothing touches, then let it settle.
+    const Mat3 R0 = q0.toRotationMatrix();
+    for (int it = 0; it < 20; ++it) {
+        ConvexBody cage;
+        cage.centre_m = pos;
+        cage.radius_m = cage_bounding_radius_m(sc.rig);
+        cage.support = [&](const Vec3& d) -> Vec3 {
+            return pos + R0 * cage_support_rig(sc.rig, R0.transpose() * d);
+        };
+        ContactPoint cps[8];
+        const int n = sc.world.convex_contacts(cage, cps, 8);
+        double lift = 0.0;
+        for (int i = 0; i < n; ++i) lift = std::max(lift, cps[i].depth_m / cps[i].n.z() + 0.002);
+        if (lift <= 0.0) break;
+        pos.z() += lift;
     }
     BodyState s0;
     s0.q = q0;
-    s0.p_m = pos + q0 * sc.rig.com_rig_m + Vec3(0, 0, 0.004 - lowest);
+    s0.p_m = pos + q0 * sc.rig.com_rig_m;
     body.set_state(s0, -3.0);
     while (!body.asleep() && body.t() < 0.0) body.step();
     BodyState rest = body.state();

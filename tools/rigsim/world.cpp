@@ -397,6 +397,92 @@ Contact World::contact(const Vec3& p) const {
     return best;
 }
 
+int World::convex_contacts(const ConvexBody& b, ContactPoint* out, int max) const {
+    int n_out = 0;
+    const Vec3& c = b.centre_m;
+    if (has_terrain && max > 0) {
+        const Heightfield& G = has_soil ? soil : terrain;
+        // The plane the body meets is the terrain's at the scale of its footprint: the normal
+        // from central differences over the body's radius. (The bilinear cells' own gradients
+        // jump at every cell border; under a flat-bottomed cage such a jump would move the
+        // support point across the face to a spot a grass-blade higher: a force step.)
+        const double d = std::max(b.radius_m, G.cell_m);
+        const auto normal_at = [&](double x, double y) -> Vec3 {
+            const double gx = (G.height(x + d, y) - G.height(x - d, y)) / (2.0 * d);
+            const double gy = (G.height(x, y + d) - G.height(x, y - d)) / (2.0 * d);
+            return Vec3(-gx, -gy, 1.0).normalized();
+        };
+        Vec3 n = normal_at(c.x(), c.y());
+        // Far above the tangent plane under the centre (with 0.1 m for the terrain's curvature
+        // across the body): no contact.
+        if ((c.z() - G.height(c.x(), c.y())) * n.z() < b.radius_m + 0.1) {
+            Vec3 s = c;
+            for (int it = 0; it < 3; ++it) {  // the plane under the support point, settled
+                s = b.support(-n);
+                n = normal_at(s.x(), s.y());
+            }
+            s = b.support(-n);
+            const double depth = (G.height(s.x(), s.y()) - s.z()) * n.z();
+            if (depth > 0.0) out[n_out++] = {s, n, depth};
+        }
+    }
+    if (gnx_ == 0) return n_out;
+    const double R = b.radius_m;
+    const int ia = std::max(0, static_cast<int>(std::floor((c.x() - R - gx0_) / gcell_)));
+    const int ib = std::min(gnx_ - 1, static_cast<int>(std::floor((c.x() + R - gx0_) / gcell_)));
+    const int ja = std::max(0, static_cast<int>(std::floor((c.y() - R - gy0_) / gcell_)));
+    const int jb = std::min(gny_ - 1, static_cast<int>(std::floor((c.y() + R - gy0_) / gcell_)));
+    uint32_t seen[32];
+    int n_seen = 0;
+    const size_t nc = cylinders.size();
+    for (int j = ja; j <= jb; ++j)
+        for (int i = ia; i <= ib; ++i) {
+            const size_t cell = static_cast<size_t>(j * gnx_ + i);
+            for (uint32_t k = cell_start_[cell]; k < cell_start_[cell + 1]; ++k) {
+                const uint32_t id = cell_ids_[k];
+                if (std::find(seen, seen + n_seen, id) != seen + n_seen) continue;
+                if (n_seen < 32) seen[n_seen++] = id;
+                if (n_out >= max) return n_out;
+                if (id < nc) {
+                    const Cylinder& C = cylinders[id];
+                    const double dx = c.x() - C.cx_m, dy = c.y() - C.cy_m;
+                    const double rho = std::sqrt(dx * dx + dy * dy);
+                    if (rho > C.r_m + R || rho < 1e-9 || c.z() - R > C.z1_m || c.z() + R < C.z0_m)
+                        continue;
+                    const Vec3 n(dx / rho, dy / rho, 0.0);
+                    const Vec3 s = b.support(-n);
+                    const double depth = C.r_m - ((s.x() - C.cx_m) * n.x() + (s.y() - C.cy_m) * n.y());
+                    if (depth > 0.0 && s.z() >= C.z0_m && s.z() <= C.z1_m)
+                        out[n_out++] = {s, n, depth};
+                    continue;
+                }
+                const Box& B = boxes[id - nc];
+                const Vec3 lc = to_box(B, c);
+                if ((lc.cwiseAbs() - B.half_m).maxCoeff() > R) continue;
+                // Separating-axis test on the three faces that look at the body.
+                double best = kInf;
+                ContactPoint cp{};
+                for (int a = 0; a < 3; ++a) {
+                    Vec3 nl = Vec3::Zero();
+                    nl[a] = lc[a] >= 0.0 ? 1.0 : -1.0;
+                    const Vec3 nw = from_box_dir(B, nl);
+                    const Vec3 s = b.support(-nw);
+                    const double pen = B.half_m[a] - nl[a] * to_box(B, s)[a];
+                    if (pen <= 0.0) {
+                        best = kInf;
+                        break;
+                    }
+                    if (pen < best) {
+                        best = pen;
+                        cp = {s, nw, pen};
+                    }
+                }
+                if (best < kInf) out[n_out++] = cp;
+            }
+        }
+    return n_out;
+}
+
 std::vector<Eigen::Vector3f> World::sample_surfaces(double spacing_m,
                                                     const std::vector<Eigen::Vector2d>& keep_xy,
                                                     double keep_radius_m) const {

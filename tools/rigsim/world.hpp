@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "geometry/so3.hpp"
@@ -20,7 +21,9 @@ struct Heightfield {
     int nx = 0, ny = 0;
     std::vector<float> h_m;  // row-major, index iy * nx + ix
 
-    double at(int ix, int iy) const { return h_m[static_cast<size_t>(iy * nx + ix)]; }
+    double at(int ix, int iy) const {
+        return static_cast<double>(h_m[static_cast<size_t>(iy * nx + ix)]);
+    }
     bool inside(double x, double y) const;
     // Height and gradient (dh/dx, dh/dy) at (x, y); clamps to the border outside.
     double height(double x, double y, double* dhdx = nullptr, double* dhdy = nullptr) const;
@@ -43,10 +46,29 @@ struct Contact {
     Vec3 n = Vec3::UnitZ();  // unit normal pointing out of the surface
 };
 
+// A convex body for contact queries: its centre and bounding radius (world) and its support
+// map (the body's world point farthest along a world direction).
+struct ConvexBody {
+    Vec3 centre_m = Vec3::Zero();
+    double radius_m = 0.0;
+    std::function<Vec3(const Vec3& dir_world)> support;
+};
+
+struct ContactPoint {
+    Vec3 p_m = Vec3::Zero();  // the body's deepest point (world)
+    Vec3 n = Vec3::UnitZ();   // unit normal out of the surface
+    double depth_m = 0.0;     // > 0
+};
+
 class World {
 public:
     Heightfield terrain;
     bool has_terrain = false;
+    // The soil under the grass, what the cage rests on (same grid as terrain); empty: the
+    // terrain itself. Grass blades a centimetre tall are seen by the lidar but do not carry
+    // a 7 kg rig: they are compliance (ContactParams), not geometry.
+    Heightfield soil;
+    bool has_soil = false;
     std::vector<Cylinder> cylinders;
     std::vector<Box> boxes;
 
@@ -59,6 +81,12 @@ public:
 
     // Deepest penetration of point p into any surface (depth <= 0 when free).
     Contact contact(const Vec3& p) const;
+
+    // Contacts of a convex body: with the terrain, one at the body's support point against the
+    // local tangent plane (iterated, so the plane is the one under that point); with each
+    // obstacle it overlaps, one (cylinders: against the trunk's side; boxes: the face of least
+    // penetration among the three facing the body). Writes at most max, returns the count.
+    int convex_contacts(const ConvexBody& b, ContactPoint* out, int max) const;
 
     // Points on every surface on a grid of about spacing_m, kept when their horizontal
     // distance to one of the keep_xy centres is below keep_radius_m (the ground-truth scene).
