@@ -15,6 +15,8 @@
 #include "rig/calibration_t.hpp"
 #include "rig/imu_sample_t.hpp"
 #include "rig/lidar_packet_t.hpp"
+#include "rig/rig.hpp"
+#include "rig/rig_lcm.hpp"
 #include "rs16/difop.hpp"
 #include "rs16/msop.hpp"
 #include "vn100/vn_binary.hpp"
@@ -195,29 +197,99 @@ void add_event(std::vector<LcmEvent>* ev, int64_t recv_ns, const char* channel, 
     ev->push_back(std::move(e));
 }
 
-void set_imu_calib(rig::imu_calib_t* c, const ImuSpec& s, const Pose& T_rig_imu,
-                   const RigParams& rig) {
-    c->name = s.name;
-    const Vec3 lever = T_rig_imu.q.conjugate() * (T_rig_imu.t - rig.com_rig_m);
-    for (int a = 0; a < 3; ++a) c->lever_arm_imu_m[a] = lever[a];
-    c->gyro_saturation_radps = s.gyro_clip_radps;
-    c->accel_saturation_mps2 = s.accel_clip_mps2;
-    c->gyro_noise_density = s.gyro_noise_density;
-    c->accel_noise_density = s.accel_noise_density;
-    c->gyro_bias_walk = s.gyro_bias_walk;
-    c->accel_bias_walk = s.accel_bias_walk;
-    c->rate_hz = s.rate_hz;
+// The rig as the rest of the system describes it (common/rig): the one source of both the
+// calibration message in run.lcm and the rigd.toml of the run folder.
+rigspec::Rig rig_spec(const RigParams& rig, const ImuSpec& mti, const ImuSpec& vn) {
+    rigspec::Rig r;
+    r.name = rig.name;
+    r.com_rig_m = rig.com_rig_m;
+    r.mass_kg = rig.mass_kg;
+    const auto pose = [](const char* name, const Pose& T) {
+        return rigspec::SensorPose{name, T.t, T.q};
+    };
+    r.sensors = {pose("rs16", rig.T_rig_lidar), pose("mti30", rig.T_rig_mti30),
+                 pose("vn100", rig.T_rig_vn100)};
+    r.imus.clear();
+    for (const ImuSpec* s : {&mti, &vn}) {
+        rigspec::ImuCalib c;
+        c.name = s->name;
+        c.gyro_saturation_radps = s->gyro_clip_radps;
+        c.accel_saturation_mps2 = s->accel_clip_mps2;
+        c.gyro_noise_density = s->gyro_noise_density;
+        c.accel_noise_density = s->accel_noise_density;
+        c.gyro_bias_walk = s->gyro_bias_walk;
+        c.accel_bias_walk = s->accel_bias_walk;
+        c.rate_hz = s->rate_hz;
+        r.imus.push_back(c);
+    }
+    r.lidar_rpm = 600.0;
+    r.lidar_range_resolution_m = 0.005;  // the MSOP packets' (DIFOP TOP_FRM not a 1 cm code)
+    cage_box_lidar(rig, &r.cage_min_lidar_m, &r.cage_max_lidar_m);
+    return r;
 }
 
-rig::sensor_pose_t sensor_pose(const std::string& name, const Pose& T) {
-    rig::sensor_pose_t s;
-    s.name = name;
-    for (int a = 0; a < 3; ++a) s.p_rig_sensor_m[a] = T.t[a];
-    s.q_rig_sensor_wxyz[0] = T.q.w();
-    s.q_rig_sensor_wxyz[1] = T.q.x();
-    s.q_rig_sensor_wxyz[2] = T.q.y();
-    s.q_rig_sensor_wxyz[3] = T.q.z();
-    return s;
+// Shortest decimal that reads back as the same double (from_chars in the TOML reader).
+std::string num(double v) {
+    char b[40];
+    for (int prec = 6; prec <= 17; ++prec) {
+        std::snprintf(b, sizeof b, "%.*g", prec, v);
+        if (std::strtod(b, nullptr) == v) break;
+    }
+    std::string out = b;
+    if (out.find_first_of(".eEn") == std::string::npos) out += ".0";  // a float, not an int
+    return out;
+}
+std::string toml_vec(const double* v, int n) {
+    std::string out = "[";
+    for (int i = 0; i < n; ++i) out += (i ? ", " : "") + num(v[i]);
+    return out + "]";
+}
+std::string toml_vec(const Eigen::Vector3d& v) { return toml_vec(v.data(), 3); }
+std::string toml_q(const Eigen::Quaterniond& q) {
+    const double w[4] = {q.w(), q.x(), q.y(), q.z()};
+    return toml_vec(w, 4);
+}
+
+// rigd's configuration for this simulated rig (firmware/daemon/config.hpp; docs/rigsim.md):
+// what rigd publishes from it is the calibration run.lcm starts with. The device paths,
+// the LCM URL and the log folder belong to whoever runs rigd against the replay.
+std::string rigd_toml(const rigspec::Rig& r, uint64_t seed, const std::string& suite) {
+    std::ostringstream t;
+    t << "# rigd configuration of the simulated rig (rigsim " << suite << " seed " << seed
+      << ", docs/rigsim.md).\n"
+         "# The rig, extrinsics, IMU calibration and rates are the simulation's: rigd\n"
+         "# publishes from them the calibration_t that run.lcm starts with.\n"
+         "# The caller sets: mti30.device, vn100.device (rigreplay's pty links), lcm.url,\n"
+         "# log.dir (defaults below are /tmp paths and the local multicast).\n"
+         "# Check: rigd --check-config rigd.toml\n\n";
+    t << "[rig]\nname = \"" << r.name << "\"\ncom_rig_m = " << toml_vec(r.com_rig_m)
+      << "\nmass_kg = " << num(r.mass_kg) << "\ncage_min_lidar_m = " << toml_vec(r.cage_min_lidar_m)
+      << "\ncage_max_lidar_m = " << toml_vec(r.cage_max_lidar_m) << "\n\n";
+    const rigspec::SensorPose* lidar = r.sensor("rs16");
+    t << "[rs16]\nenabled = true\nlidar_address = \"127.0.0.1\"  # rigreplay sends from here\n"
+         "msop_port = 6699\ndifop_port = 7788\nucwp_port = 7789  # where rigreplay's fake listens\n"
+         "rpm = " << static_cast<int>(r.lidar_rpm) << "\nrange_resolution_m = "
+      << num(r.lidar_range_resolution_m) << "\np_rig_m = " << toml_vec(lidar->p_rig_sensor_m)
+      << "\nq_rig_wxyz = " << toml_q(lidar->q_rig_sensor) << "\n";
+    for (const rigspec::ImuCalib& c : r.imus) {
+        const rigspec::SensorPose* p = r.sensor(c.name);
+        // the simulated serial link runs at 115200 baud (run.cpp SerialLink); faster output
+        // needs rigd's baud check to pass (60 B a frame, 10 bits a byte, 90 %)
+        const int baud = c.rate_hz * 600.0 <= 115200 * 0.9 ? 115200 : 460800;
+        t << "\n[" << c.name << "]\nenabled = true\ndevice = \"/tmp/rigsim-" << c.name
+          << "\"  # set by the caller\nbaud = " << baud << "\nrate_hz = " << num(c.rate_hz)
+          << "\ngyro_saturation_radps = " << num(c.gyro_saturation_radps)
+          << "\naccel_saturation_mps2 = " << num(c.accel_saturation_mps2)
+          << "\ngyro_noise_density = " << num(c.gyro_noise_density)
+          << "\naccel_noise_density = " << num(c.accel_noise_density)
+          << "\ngyro_bias_walk = " << num(c.gyro_bias_walk)
+          << "\naccel_bias_walk = " << num(c.accel_bias_walk) << "\np_rig_m = "
+          << toml_vec(p->p_rig_sensor_m) << "\nq_rig_wxyz = " << toml_q(p->q_rig_sensor) << "\n";
+    }
+    t << "\n[lcm]\nurl = \"udpm://239.255.76.67:7667?ttl=0\"  # set by the caller\n"
+         "\n[log]\nenabled = true\ndir = \"/tmp/rigd-logs\"  # set by the caller\n"
+         "\n[can]\nenabled = false\n";
+    return t.str();
 }
 
 std::string yaml_vec(const Vec3& v) {
@@ -459,26 +531,12 @@ RunOutput simulate_run(const Scenario& sc, const RunOptions& opt) {
       << "\n  msop_packets: " << st.msop_packets << "\n";
     const std::string ys = y.str();
     out.files["run.yaml"].assign(ys.begin(), ys.end());
+    const rigspec::Rig spec = rig_spec(rig, s_mti, s_vn);
+    const std::string rt = rigd_toml(spec, sc.seed, sc.suite);
+    out.files["rigd.toml"].assign(rt.begin(), rt.end());
 
     if (opt.lcm) {  // calibration first, then everything by receive stamp
-        rig::calibration_t c;
-        c.mono_ns = kMonoStartNs;
-        c.rig_name = rig.name;
-        for (int a = 0; a < 3; ++a) c.com_rig_m[a] = rig.com_rig_m[a];
-        c.mass_kg = rig.mass_kg;
-        c.sensors = {sensor_pose("rs16", rig.T_rig_lidar), sensor_pose("mti30", rig.T_rig_mti30),
-                     sensor_pose("vn100", rig.T_rig_vn100)};
-        c.num_sensors = 3;
-        c.imus.resize(2);
-        set_imu_calib(&c.imus[0], s_mti, rig.T_rig_mti30, rig);
-        set_imu_calib(&c.imus[1], s_vn, rig.T_rig_vn100, rig);
-        c.num_imus = 2;
-        c.lidar_rpm = 600;
-        c.lidar_range_resolution_m = 0.005;
-        for (int a = 0; a < 3; ++a) {
-            c.cage_min_lidar_m[a] = cmin[a];
-            c.cage_max_lidar_m[a] = cmax[a];
-        }
+        const rig::calibration_t c = rigspec::to_message(spec, kMonoStartNs);
         std::stable_sort(ev.begin(), ev.end(),
                          [](const LcmEvent& a, const LcmEvent& b) { return a.ts_us < b.ts_us; });
         std::vector<LcmEvent> first;
