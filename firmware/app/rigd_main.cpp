@@ -58,6 +58,8 @@ void write_stats(const std::string& path, const tumble::rigd::RunStats& s) {
     lat("mti30", s.mti_latency);
     lat("vn100", s.vn_latency);
     lat("saave", s.saave_latency);
+    lat("can", s.can_latency);
+    f << "  \"wakeups\": " << s.wakeups << ",\n";
     f << "  \"cpu_s\": " << s.cpu_s << ", \"wall_s\": " << s.wall_s
       << ", \"cpu_fraction\": " << (s.wall_s > 0 ? s.cpu_s / s.wall_s : 0.0)
       << ", \"max_rss_kib\": " << s.max_rss_kib << "\n}\n";

@@ -63,6 +63,8 @@ void read_rs16(Reader& r, RigdConfig& c) {
         r.error("rs16.range_resolution_m", "must be 0.005, 0.01, or 0 for the DIFOP rule");
     r.get("rs16.rcvbuf_bytes", d.rcvbuf_bytes, 65536, 1 << 30);
     r.get("rs16.stale_after_s", d.stale_after_s, 0.01, 60.0);
+    // Bounded well under the staleness and a 100 ms scan (10 Hz at 600 rpm).
+    r.get("rs16.batch_period_s", d.batch_period_s, 0.0, 0.05);
     read_pose(r, "rs16", c.rig, "rs16");
     c.rig.lidar_rpm = d.rpm == 0 ? 600.0 : d.rpm;
     c.rig.lidar_range_resolution_m = d.range_resolution_m;

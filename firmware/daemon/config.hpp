@@ -22,6 +22,10 @@ struct Rs16Config {
     double range_resolution_m = 0.0;               // 0: from DIFOP (rs16.md §1.3)
     int rcvbuf_bytes = 8 << 20;                    // SO_RCVBUF request
     double stale_after_s = 0.5;                    // no MSOP for this long: stale
+    // MSOP is read at most this often, in batches (recvmmsg): one loop wake-up per period
+    // instead of one per datagram. Costs up to this much publish delay, not stamp accuracy
+    // (the kernel stamps receipt). 0: read every datagram as it comes.
+    double batch_period_s = 0.01;
 };
 
 struct ImuDeviceConfig {

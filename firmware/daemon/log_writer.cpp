@@ -1,6 +1,8 @@
 #include "daemon/log_writer.hpp"
 
 #include <lcm/lcm-cpp.hpp>
+#include <pthread.h>
+#include <sched.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -142,6 +144,15 @@ void LogWriter::fail(LogState s, const std::string& why) {
 }
 
 void LogWriter::run() {
+    // Under the deployed unit (CPUSchedulingPolicy=fifo) this thread inherits rigd's
+    // real-time priority; the disk is not the controller's path, so it goes back to the
+    // normal scheduler (lowering needs no privilege) and never holds a CPU the loop wants.
+    int policy = SCHED_OTHER;
+    sched_param sp{};
+    if (pthread_getschedparam(pthread_self(), &policy, &sp) == 0 && policy != SCHED_OTHER) {
+        sp.sched_priority = 0;
+        pthread_setschedparam(pthread_self(), SCHED_OTHER, &sp);
+    }
     std::vector<uint8_t> rec;
     rec.reserve(4096);
     last_sync_ns_ = mono_now_ns();

@@ -3,6 +3,7 @@
 #include <lcm/lcm-cpp.hpp>
 #include <poll.h>
 #include <sys/resource.h>
+#include <time.h>
 #include <unistd.h>
 
 #include <array>
@@ -111,9 +112,11 @@ private:
     void vn_opened(int64_t now) { vn_dev_->on_open(now); }
     void vn_lost(int64_t now) { vn_dev_->on_lost(now); }
     void read_serial(drivers::SerialPort& port, bool is_mti, int64_t now);
-    void read_udp(drivers::UdpReceiver& rx, bool msop);
+    size_t read_udp(drivers::UdpReceiver& rx, bool msop);
+    int64_t next_msop_period_ns(size_t batch, int64_t since_last_ns) const;
     void handle_datagram(const drivers::UdpDatagram& dg, bool msop);
-    void run_saave(const devices::Mti30Sample& s, int64_t t_ns);
+    bool run_saave(const devices::Mti30Sample& s, int64_t t_ns);
+    void publish_saave(int64_t recv_ns);
     void send_can(const saave::PipelineOutput& out, uint16_t packet_counter, int64_t t_ns);
     void periodic(int64_t now);
     void publish_health(int64_t now);
@@ -156,6 +159,9 @@ private:
     std::array<uint8_t, 4096> serial_buf_{};
 
     int64_t next_health_ns_ = 0, next_watchdog_ns_ = 0;
+    // MSOP is read in batches: its socket is polled again only this long after a read
+    // (rs16.batch_period_s; 0 = on every datagram).
+    int64_t msop_batch_ns_ = 0, next_msop_ns_ = 0, last_msop_read_ns_ = 0;
     bool ready_sent_ = false;
     int64_t start_ns_ = 0;
     RunStats stats_;
@@ -221,6 +227,7 @@ int Daemon::setup() {
     }
     start_ns_ = drivers::mono_now_ns();
     next_health_ns_ = start_ns_ + kSecond;
+    msop_batch_ns_ = static_cast<int64_t>(cfg_.rs16.batch_period_s * 1e9);
     // READY=1 waits for every enabled sensor to be fresh (periodic()): systemd's start
     // timeout then catches a rig that never comes up.
     return 0;
@@ -358,13 +365,16 @@ void Daemon::on_mti_sample(const devices::Mti30Sample& s) {
     m.status = static_cast<int32_t>(x.status_word);
     m.raw_len = static_cast<int32_t>(s.frame.size());
     m.raw.assign(s.frame.begin(), s.frame.end());
+    // SAAVE (and its CAN frames) before this sample's LCM publish and log submit: CAN is the
+    // controller's path (1 ms from the frame's arrival); the bus and the log can wait.
+    const bool saave_ran = x.has_rate_of_turn && x.has_acceleration && run_saave(s, m.t_ns);
     pub_->publish(channels::kImuMti30, m, s.recv_ns);
     ++stats_.mti_frames;
     stats_.mti_latency.add(drivers::mono_now_ns() - s.recv_ns);
-    if (x.has_rate_of_turn && x.has_acceleration) run_saave(s, m.t_ns);
+    if (saave_ran) publish_saave(s.recv_ns);
 }
 
-void Daemon::run_saave(const devices::Mti30Sample& s, int64_t t_ns) {
+bool Daemon::run_saave(const devices::Mti30Sample& s, int64_t t_ns) {
     saave::PipelineInput in;
     in.t_s = static_cast<double>(t_ns) * 1e-9;
     in.gyro_radps = s.sample.rate_of_turn_radps;
@@ -372,7 +382,7 @@ void Daemon::run_saave(const devices::Mti30Sample& s, int64_t t_ns) {
     in.gyro_clip = s.sample.gyro_clip;
     in.accel_clip = s.sample.accel_clip;
     saave::PipelineOutput out;
-    if (saave_.step(in, out) != saave::PipelineStatus::kOk) return;
+    if (saave_.step(in, out) != saave::PipelineStatus::kOk) return false;
     rig::saave_state_t& m = saave_msg_;
     m.t_ns = t_ns;
     m.recv_ns = s.recv_ns;
@@ -385,11 +395,15 @@ void Daemon::run_saave(const devices::Mti30Sample& s, int64_t t_ns) {
         m.source[i] = static_cast<int8_t>(out.source[i]);
     }
     m.reject_reason = static_cast<int8_t>(out.reason);
-    // CAN first: it is the controller's path (within 1 ms of the frame's arrival).
     send_can(out, s.sample.packet_counter, t_ns);
-    pub_->publish(channels::kSaaveMti30, m, s.recv_ns);
+    if (can_) stats_.can_latency.add(drivers::mono_now_ns() - s.recv_ns);
+    return true;
+}
+
+void Daemon::publish_saave(int64_t recv_ns) {
+    pub_->publish(channels::kSaaveMti30, saave_msg_, recv_ns);
     ++stats_.saave;
-    stats_.saave_latency.add(drivers::mono_now_ns() - s.recv_ns);
+    stats_.saave_latency.add(drivers::mono_now_ns() - recv_ns);
 }
 
 void Daemon::send_can(const saave::PipelineOutput& out, uint16_t packet_counter, int64_t t_ns) {
@@ -413,8 +427,12 @@ void Daemon::send_can(const saave::PipelineOutput& out, uint16_t packet_counter,
         rate.valid[i] = std::isfinite(out.omega_radps[i]);
         sig.sigma_radps[i] = std::sqrt(out.cov_rad2ps2[i * 4]);
     }
-    for (const auto& f : {can::encode(st).frame, can::encode(rate).frame, can::encode(sig).frame})
-        if (can_->send(drivers::to_can_frame(f)) == IoStatus::kOk) ++stats_.can_frames;
+    const std::array<can_frame, 3> frames = {drivers::to_can_frame(can::encode(st).frame),
+                                             drivers::to_can_frame(can::encode(rate).frame),
+                                             drivers::to_can_frame(can::encode(sig).frame)};
+    // One sendmmsg: three writes would let the reader each one wakes preempt rigd between
+    // the frames (seen as ms between the Status and the Sigma frame on a loaded machine).
+    stats_.can_frames += can_->send_all(frames);
 }
 
 void Daemon::on_vn_sample(const devices::Vn100Sample& s) {
@@ -445,10 +463,32 @@ void Daemon::on_vn_sample(const devices::Vn100Sample& s) {
     stats_.vn_latency.add(drivers::mono_now_ns() - s.recv_ns);
 }
 
-void Daemon::read_udp(drivers::UdpReceiver& rx, bool msop) {
-    size_t n = 0;
-    if (rx.receive(dgrams_, 0, &n) != IoStatus::kOk) return;
-    for (size_t i = 0; i < n; ++i) handle_datagram(dgrams_[i], msop);
+size_t Daemon::read_udp(drivers::UdpReceiver& rx, bool msop) {
+    // A batch period's worth can exceed one recvmmsg batch at replay rates well above the
+    // nominal 750/s: take full batches while they come (bounded, so the serial ports are
+    // looked at again within a few hundred datagrams).
+    size_t total = 0;
+    for (int b = 0; b < 8; ++b) {
+        size_t n = 0;
+        if (rx.receive(dgrams_, 0, &n) != IoStatus::kOk) break;
+        for (size_t i = 0; i < n; ++i) handle_datagram(dgrams_[i], msop);
+        total += n;
+        if (n < dgrams_.size()) break;
+    }
+    return total;
+}
+
+int64_t Daemon::next_msop_period_ns(size_t batch, int64_t since_last_ns) const {
+    // Bursts on LCM stay short: the period is cut so that a batch holds about kMaxBurst
+    // datagrams at the rate just seen (above 800/s; replays faster than the lidar), which
+    // keeps subscribers' queues from seeing hundreds back to back. At the nominal 750/s
+    // (7.5 a 10 ms period) the full period stays. From the rate, not the last count alone,
+    // so it does not swing between a long and a short period.
+    constexpr int64_t kMaxBurst = 8;
+    if (msop_batch_ns_ <= 0 || batch == 0 || since_last_ns <= 0) return msop_batch_ns_;
+    const int64_t per_datagram_ns = since_last_ns / static_cast<int64_t>(batch);
+    return std::clamp<int64_t>(per_datagram_ns * kMaxBurst,
+                               std::min<int64_t>(500'000, msop_batch_ns_), msop_batch_ns_);
 }
 
 void Daemon::handle_datagram(const drivers::UdpDatagram& dg, bool msop) {
@@ -625,6 +665,9 @@ void Daemon::publish_calibration(int64_t now) {
 void Daemon::loop(std::atomic<bool>& stop) {
     const int64_t end_ns =
         opt_.duration_s > 0 ? start_ns_ + static_cast<int64_t>(opt_.duration_s * 1e9) : 0;
+    // The devices' retry and reopen timers run at least every 5 ms while one configures; once
+    // all stream, only staleness (0.2 s and up) and the 1 s health remain: 20 ms is enough.
+    constexpr int64_t kTickNs = 5'000'000, kStreamingTickNs = 20'000'000;
     std::array<pollfd, 4> fds{};
     while (!stop.load(std::memory_order_relaxed)) {
         int64_t now = drivers::mono_now_ns();
@@ -639,19 +682,38 @@ void Daemon::loop(std::atomic<bool>& stop) {
             fds[n] = pollfd{fd, POLLIN, 0};
             return static_cast<int>(n++);
         };
-        const int i_msop = msop_rx_ ? add(msop_rx_->fd()) : -1;
-        const int i_difop = difop_rx_ ? add(difop_rx_->fd()) : -1;
+        // The serial ports are always watched (the MTi-30 -> SAAVE -> CAN path); the MSOP
+        // socket only once its batch period has passed since the last read: one wake-up
+        // per period instead of one per datagram (750/s), which was most of rigd's CPU.
+        // The datagrams wait in the socket buffer meanwhile; their receive stamps are the
+        // kernel's, so only the publish is later, not the times.
+        const bool msop_due = now >= next_msop_ns_;
         const int i_mti = mti_port_ ? add(mti_port_->fd()) : -1;
         const int i_vn = vn_port_ ? add(vn_port_->fd()) : -1;
-        // 5 ms: the devices' retry and staleness timers run at least this often.
-        const int r = ::poll(fds.data(), n, 5);
+        const int i_msop = msop_rx_ && msop_due ? add(msop_rx_->fd()) : -1;
+        const int i_difop = difop_rx_ ? add(difop_rx_->fd()) : -1;
+        int64_t wait_ns = ready_sent_ && sensors_fresh(now) ? kStreamingTickNs : kTickNs;
+        if (msop_rx_ && !msop_due) wait_ns = std::min(wait_ns, next_msop_ns_ - now);
+        const timespec ts{.tv_sec = 0, .tv_nsec = static_cast<long>(wait_ns)};
+        const int r = ::ppoll(fds.data(), n, &ts, nullptr);
         now = drivers::mono_now_ns();
+        ++stats_.wakeups;
         if (r > 0) {
-            const auto ready = [&](int i) { return i >= 0 && (fds[static_cast<size_t>(i)].revents != 0); };
-            if (ready(i_msop)) read_udp(*msop_rx_, true);
-            if (ready(i_difop)) read_udp(*difop_rx_, false);
+            const auto ready = [&](int i) {
+                return i >= 0 && (fds[static_cast<size_t>(i)].revents != 0);
+            };
+            // Serial first: an MTi-30 frame does not wait behind a batch of datagrams.
             if (ready(i_mti)) read_serial(*mti_port_, true, now);
             if (ready(i_vn)) read_serial(*vn_port_, false, now);
+            // A serial wake-up past half the batch period takes the MSOP batch along: its own
+            // wake-up (a few ms later) is then not needed.
+            if (ready(i_msop) ||
+                (msop_rx_ && i_msop < 0 && now >= next_msop_ns_ - msop_batch_ns_ / 2)) {
+                const size_t got = read_udp(*msop_rx_, true);
+                next_msop_ns_ = now + next_msop_period_ns(got, now - last_msop_read_ns_);
+                last_msop_read_ns_ = now;
+            }
+            if (ready(i_difop)) read_udp(*difop_rx_, false);
         }
         periodic(now);
     }
@@ -677,7 +739,15 @@ void Daemon::shutdown(RunStats* stats) {
     getrusage(RUSAGE_SELF, &ru);
     stats->cpu_s = static_cast<double>(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) +
                    static_cast<double>(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec) * 1e-6;
+    // VmHWM, not ru_maxrss: the latter survives execve, so a rigd started by a big process
+    // through vfork (posix_spawn) would report its parent's peak.
     stats->max_rss_kib = ru.ru_maxrss;
+    if (std::FILE* f = std::fopen("/proc/self/status", "r")) {
+        char line[256];
+        while (std::fgets(line, sizeof line, f))
+            if (std::sscanf(line, "VmHWM: %ld kB", &stats->max_rss_kib) == 1) break;
+        std::fclose(f);
+    }
     stats->wall_s = static_cast<double>(drivers::mono_now_ns() - start_ns_) * 1e-9;
 }
 

@@ -29,7 +29,9 @@ struct RunStats {
     uint64_t published = 0, lcm_errors = 0, log_events = 0, log_dropped = 0;
     std::string log_state;
     std::string log_file;
-    LatencyHistogram msop_latency, mti_latency, vn_latency, saave_latency;
+    uint64_t wakeups = 0;  // returns from the loop's poll
+    // Receipt to publish; can: MTi-30 frame receipt to its 3 SAAVE frames written (CAN on).
+    LatencyHistogram msop_latency, mti_latency, vn_latency, saave_latency, can_latency;
     double cpu_s = 0.0;    // user + system
     double wall_s = 0.0;
     long max_rss_kib = 0;

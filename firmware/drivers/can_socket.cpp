@@ -7,6 +7,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <array>
 #include <cerrno>
 #include <cstring>
 
@@ -101,6 +102,33 @@ IoStatus CanSocket::send(const can_frame& frame) {
     }
     ++counters_.errors;
     return r.status == IoStatus::kOk ? IoStatus::kError : r.status;
+}
+
+std::size_t CanSocket::send_all(std::span<const can_frame> frames) {
+    if (!fd_.valid()) {
+        ++counters_.errors;
+        return 0;
+    }
+    constexpr std::size_t kMax = 8;
+    std::array<iovec, kMax> iov{};
+    std::array<mmsghdr, kMax> msgs{};
+    const std::size_t n = frames.size() < kMax ? frames.size() : kMax;
+    for (std::size_t i = 0; i < n; ++i) {
+        // sendmmsg does not write through iov_base; the cast only drops the const.
+        iov[i] = iovec{const_cast<can_frame*>(&frames[i]), sizeof(can_frame)};
+        msgs[i].msg_hdr.msg_iov = &iov[i];
+        msgs[i].msg_hdr.msg_iovlen = 1;
+    }
+    const int sent = ::sendmmsg(fd_.get(), msgs.data(), static_cast<unsigned>(n), MSG_DONTWAIT);
+    if (sent < 0) {
+        if (errno == EAGAIN || errno == ENOBUFS) counters_.tx_full += n;
+        else ++counters_.errors;
+        return 0;
+    }
+    const auto ok = static_cast<std::size_t>(sent);
+    counters_.frames_out += ok;
+    counters_.tx_full += frames.size() - ok;  // the queue filled part-way (or more than kMax)
+    return ok;
 }
 
 IoStatus CanSocket::receive(can_frame* frame, int timeout_ms) {

@@ -49,6 +49,9 @@ public:
     // One frame, non-blocking: kWouldBlock if the queue is full (counted, the frame is not
     // retried: a newer SAAVE sample follows within 10 ms).
     IoStatus send(const can_frame& frame);
+    // Several frames in one system call (sendmmsg), in order, non-blocking; returns how many
+    // went. One call, so the sender is not preempted between frames by a reader it wakes.
+    std::size_t send_all(std::span<const can_frame> frames);
     // Waits up to timeout_ms for one frame.
     IoStatus receive(can_frame* frame, int timeout_ms);
 

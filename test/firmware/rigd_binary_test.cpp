@@ -1,8 +1,10 @@
 // The real rigd binary (TUMBLE_BINARY_DIR/firmware/rigd) against the fakes: SIGTERM flushes
 // and closes the log, which reads whole to its last event; --check-config on the deployed
 // example. And the benchmark (disabled by default; docs/rigd.md "Figures"):
-//   RIGD_BENCH_S=20 RIGD_BENCH_IMU_HZ=400 RIGD_BENCH_SCALE=1 build/test/rigd_binary_test
-//     --gtest_also_run_disabled_tests --gtest_filter='*Bench*'   (one command line)
+//   RIGD_BENCH_S=20 RIGD_BENCH_IMU_HZ=400 RIGD_BENCH_SCALE=1 RIGD_BENCH_ROUNDS=2
+//     build/test/rigd_binary_test --gtest_also_run_disabled_tests --gtest_filter='*Bench*'
+// (one command line): MSOP read per datagram (rs16.batch_period_s = 0) and batched (the
+// default) in alternating rounds, so both see the same machine load; the CPU ratio is printed.
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -22,13 +24,15 @@ using namespace rigd_test;
 const std::string kRigd = TUMBLE_BINARY_DIR "/firmware/rigd";
 
 // A TOML config for the fakes of `tr` (the same settings as TestRig::config).
-std::string toml_for(const TestRig& tr, double imu_hz) {
+// batch_period_s < 0: rigd's default.
+std::string toml_for(const TestRig& tr, double imu_hz, double batch_period_s = -1) {
     const int baud = imu_hz > 100 ? 921600 : 115200;
     std::string s;
     s += "health_period_s = 0.2\n";
     s += "[rs16]\nlidar_address = \"127.0.0.1\"\nbind_address = \"127.0.0.1\"\n";
     s += "msop_port = " + std::to_string(tr.msop_port) + "\ndifop_port = " +
          std::to_string(tr.difop_port) + "\nucwp_port = " + std::to_string(tr.ucwp_port) + "\n";
+    if (batch_period_s >= 0) s += "batch_period_s = " + std::to_string(batch_period_s) + "\n";
     for (const auto& [name, link] : {std::pair{"mti30", tr.mti_link}, std::pair{"vn100", tr.vn_link}}) {
         s += std::string("[") + name + "]\ndevice = \"" + link.string() + "\"\n";
         s += "baud = " + std::to_string(baud) + "\nrate_hz = " + std::to_string(imu_hz) + "\n";
@@ -75,9 +79,9 @@ struct BinaryRun {
     size_t msop = 0, mti = 0, vn = 0;
     std::vector<Bytes> msop_sent, mti_sent, vn_sent;
 
-    void run(double seconds, double imu_hz, double scale) {
+    void run(double seconds, double imu_hz, double scale, double batch_period_s = -1) {
         const auto cfg_path = tr.dir.path / "rigd.toml";
-        std::ofstream(cfg_path) << toml_for(tr, imu_hz);
+        std::ofstream(cfg_path) << toml_for(tr, imu_hz, batch_period_s);
         ImuFake mti_fake(tr.mti_link, {.kind = ImuKind::kXsens});
         ImuFake vn_fake(tr.vn_link, {.kind = ImuKind::kVn100});
         const pid_t pid = spawn({kRigd, "--config", cfg_path, "--stats", stats});
@@ -135,32 +139,45 @@ double env_or(const char* name, double dflt) {
 }
 
 // The benchmark: full sensor rate (RS-16 750 MSOP/s, both IMUs at RIGD_BENCH_IMU_HZ, SAAVE
-// on), rigd's CPU time per second of data, peak RSS and receipt-to-publish latency from its
-// --stats, and whether anything was lost (log against what was sent).
+// on), rigd's CPU time per second of data, peak RSS, loop wake-ups and receipt-to-publish
+// latency from its --stats, and whether anything was lost (log against what was sent).
+// Rounds alternate MSOP per datagram (batch_period_s = 0, the old loop) and batched.
 TEST(RigdBinary, DISABLED_Bench) {
     const double seconds = env_or("RIGD_BENCH_S", 10.0);
     const double imu_hz = env_or("RIGD_BENCH_IMU_HZ", 100.0);
     const double scale = env_or("RIGD_BENCH_SCALE", 1.0);
-    BinaryRun r;
-    r.run(seconds, imu_hz, scale);
-    ASSERT_EQ(r.rc, 0);
-    const auto log = read_log_dir(r.tr.log_dir);
-    const size_t msop = decode_events<rig::lidar_packet_t>(log, channels::kRs16Msop).size();
-    const size_t mti = decode_events<rig::imu_sample_t>(log, channels::kImuMti30).size();
-    const size_t vn = decode_events<rig::imu_sample_t>(log, channels::kImuVn100).size();
-    const Bytes js = read_file(r.stats);
-    const std::string json(js.begin(), js.end());
-    const double data_s = stat(json, "wall_s");
-    std::printf("bench imu %.0f Hz x%.1f for %.1f s: sent msop %zu mti %zu vn %zu, logged %zu %zu %zu "
-                "(lost %zd)\n  cpu %.4f of a core, max RSS %.1f MiB\n  %s\n",
-                imu_hz, scale, seconds, r.msop_sent.size(), r.mti_sent.size(), r.vn_sent.size(),
-                msop, mti, vn,
-                static_cast<ssize_t>(r.msop_sent.size() + r.mti_sent.size() + r.vn_sent.size()) -
-                    static_cast<ssize_t>(msop + mti + vn),
-                stat(json, "cpu_s") / data_s, stat(json, "max_rss_kib") / 1024.0, json.c_str());
-    EXPECT_EQ(msop, r.msop_sent.size());
-    EXPECT_EQ(mti, r.mti_sent.size());
-    EXPECT_EQ(vn, r.vn_sent.size());
+    const int rounds = static_cast<int>(env_or("RIGD_BENCH_ROUNDS", 1.0));
+    double cpu[2] = {0, 0};
+    for (int round = 0; round < 2 * rounds; ++round) {
+        const bool batched = round % 2 == 1;
+        BinaryRun r;
+        r.run(seconds, imu_hz, scale, batched ? -1.0 : 0.0);
+        ASSERT_EQ(r.rc, 0);
+        const auto log = read_log_dir(r.tr.log_dir);
+        const size_t msop = decode_events<rig::lidar_packet_t>(log, channels::kRs16Msop).size();
+        const size_t mti = decode_events<rig::imu_sample_t>(log, channels::kImuMti30).size();
+        const size_t vn = decode_events<rig::imu_sample_t>(log, channels::kImuVn100).size();
+        const Bytes js = read_file(r.stats);
+        const std::string json(js.begin(), js.end());
+        const double data_s = stat(json, "wall_s");
+        cpu[batched] += stat(json, "cpu_s") / data_s / rounds;
+        std::printf("bench %s, imu %.0f Hz x%.1f for %.1f s: sent msop %zu mti %zu vn %zu, "
+                    "logged %zu %zu %zu (lost %zd)\n  cpu %.4f of a core, %.0f wake-ups/s, "
+                    "max RSS %.1f MiB\n  %s\n",
+                    batched ? "MSOP batched" : "MSOP per datagram", imu_hz, scale, seconds,
+                    r.msop_sent.size(), r.mti_sent.size(), r.vn_sent.size(), msop, mti, vn,
+                    static_cast<ssize_t>(r.msop_sent.size() + r.mti_sent.size() +
+                                         r.vn_sent.size()) -
+                        static_cast<ssize_t>(msop + mti + vn),
+                    stat(json, "cpu_s") / data_s, stat(json, "wakeups") / data_s,
+                    stat(json, "max_rss_kib") / 1024.0, json.c_str());
+        EXPECT_EQ(msop, r.msop_sent.size());
+        EXPECT_EQ(mti, r.mti_sent.size());
+        EXPECT_EQ(vn, r.vn_sent.size());
+    }
+    std::printf("cpu per datagram %.4f, batched %.4f of a core: batched / per datagram = %.2f "
+                "(%d round(s) each, alternating)\n",
+                cpu[0], cpu[1], cpu[0] > 0 ? cpu[1] / cpu[0] : 0.0, rounds);
 }
 
 }  // namespace

@@ -3,7 +3,9 @@
 // DBC) and track the SAAVE output on LCM sample for sample: the same rolling counter, packet
 // counter and flags, rates equal within the DBC's scale. The time from the IMU frame's
 // arrival (saave_state_t.recv_ns) to the CAN frame's arrival at the reader is measured and
-// printed; only a loose bound is asserted (a shared test machine is no real-time system).
+// printed, with the part spent inside rigd, under normal scheduling and at the deployed
+// SCHED_FIFO priority; only a loose bound is asserted (a shared test machine is no
+// real-time system).
 #include <linux/can.h>
 #include <sys/socket.h>
 
@@ -24,7 +26,10 @@ struct CanRecord {
     int64_t mono_ns;
 };
 
-TEST(RigdCan, SaaveFramesTrackLcmAndLeaveQuickly) {
+// One run: the MTi-30 fake streams 3 s into rigd (CAN on a socketpair). fifo > 0: rigd's
+// thread at SCHED_FIFO fifo (the deployed unit's policy) and the reader at fifo + 1 (it
+// stands in for the CAN controller, which is hardware and is not descheduled).
+void check_can_path(int fifo) {
     int sv[2];
     ASSERT_EQ(::socketpair(AF_UNIX, SOCK_SEQPACKET | SOCK_CLOEXEC, 0, sv), 0);
     TestRig tr;
@@ -33,11 +38,21 @@ TEST(RigdCan, SaaveFramesTrackLcmAndLeaveQuickly) {
     rigd::RunOptions opt;
     opt.can_fd = sv[0];  // rigd owns it from here
     DaemonThread d;
-    d.start(tr.config(false, true, false), opt);
+    d.start(tr.config(false, true, false), opt, fifo);
+    if (fifo > 0 && !d.realtime()) {
+        d.stop();
+        ::close(sv[1]);
+        GTEST_SKIP() << "SCHED_FIFO not permitted here (needs root or RLIMIT_RTPRIO)";
+    }
 
     std::vector<CanRecord> rx;
     std::atomic<bool> run{true};
     std::thread reader([&] {
+        if (fifo > 0) {
+            sched_param sp{};
+            sp.sched_priority = fifo + 1;
+            pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp);
+        }
         while (run.load()) {
             pollfd p{sv[1], POLLIN, 0};
             if (::poll(&p, 1, 20) <= 0) continue;
@@ -94,12 +109,26 @@ TEST(RigdCan, SaaveFramesTrackLcmAndLeaveQuickly) {
         lat.add(rx[3 * i + 2].mono_ns - s.recv_ns);
     }
     EXPECT_GT(saturated_samples, 10) << "the fake's swings reach the saturation point";
-    std::printf("frame arrival -> last CAN frame of the sample at the reader: p50 %.0f us, "
+    std::printf("%s: frame arrival -> last CAN frame of the sample at the reader: p50 %.0f us, "
                 "p99 %.0f us, max %.0f us (%llu samples)\n",
-                us(lat.quantile_ns(0.5)), us(lat.quantile_ns(0.99)), us(lat.max_ns()),
+                fifo > 0 ? "SCHED_FIFO" : "normal scheduling", us(lat.quantile_ns(0.5)),
+                us(lat.quantile_ns(0.99)), us(lat.max_ns()),
                 static_cast<unsigned long long>(lat.count()));
+    // The part inside rigd (read returned -> third frame written): the rest is the socket
+    // and the reader thread's wake-up, i.e. this machine's scheduler.
+    const auto& in = d.stats().can_latency;
+    std::printf("  of which in rigd (frame read -> 3 frames written): p50 %.0f us, p99 %.0f us, "
+                "max %.0f us\n",
+                us(in.quantile_ns(0.5)), us(in.quantile_ns(0.99)), us(in.max_ns()));
+    EXPECT_EQ(in.count(), lcm.size());
     // Loose: 50 ms catches a CAN path that waits for something (a poll period, the log).
     EXPECT_LT(lat.quantile_ns(0.99), 50 * kMs);
 }
+
+TEST(RigdCan, SaaveFramesTrackLcmAndLeaveQuickly) { check_can_path(0); }
+
+// As deployed (rigd.service: CPUSchedulingPolicy=fifo, priority 50): the p99 here is what
+// rigd itself costs, without the shared machine's other processes in front of it.
+TEST(RigdCan, SaaveFramesAtTheDeployedRealtimePriority) { check_can_path(50); }
 
 }  // namespace

@@ -12,6 +12,8 @@
 #include <lcm/lcm-cpp.hpp>
 #include <netinet/in.h>
 #include <poll.h>
+#include <pthread.h>
+#include <sched.h>
 #include <stdlib.h>
 #include <sys/socket.h>
 #include <unistd.h>
@@ -618,10 +620,23 @@ std::vector<Msg> decode_events(const std::vector<LogEvent>& events, const std::s
 
 class DaemonThread {
 public:
-    void start(const rigd::RigdConfig& cfg, const rigd::RunOptions& opt = {}) {
+    // fifo_priority > 0: the daemon's thread asks SCHED_FIFO at it first, as the deployed
+    // unit gives rigd (CPUSchedulingPolicy=fifo); realtime() says whether it got it.
+    void start(const rigd::RigdConfig& cfg, const rigd::RunOptions& opt = {},
+               int fifo_priority = 0) {
         cfg_ = cfg;
-        th_ = std::thread([this, opt] { rc_ = rigd::run_daemon(cfg_, opt, stop_, &stats_); });
+        th_ = std::thread([this, opt, fifo_priority] {
+            if (fifo_priority > 0) {
+                sched_param sp{};
+                sp.sched_priority = fifo_priority;
+                realtime_ = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp) == 0;
+            }
+            started_.store(true);
+            rc_ = rigd::run_daemon(cfg_, opt, stop_, &stats_);
+        });
+        while (!started_.load()) std::this_thread::yield();
     }
+    bool realtime() const { return realtime_; }
     int stop() {
         stop_.store(true);
         if (th_.joinable()) th_.join();
@@ -632,10 +647,11 @@ public:
 
 private:
     rigd::RigdConfig cfg_;
-    std::atomic<bool> stop_{false};
+    std::atomic<bool> stop_{false}, started_{false};
     std::thread th_;
     rigd::RunStats stats_;
     int rc_ = -1;
+    bool realtime_ = false;
 };
 
 // A config for the fakes: loopback addresses, free ports, ptys, a unique LCM URL, fast
