@@ -645,8 +645,9 @@ def plot_figures(fig, fig_dir):
         for c, d in per.items():
             for a, key, unit in ((ax[0], "start_end_translation_m", "m"),
                                  (ax[1], "start_end_rotation_rad", "rad")):
-                v = d[key]
+                v = np.maximum(d[key], 1e-4)  # log axis: errors span several decades
                 a.step(v, np.arange(1, len(v) + 1) / len(v), where="post", label=CONFIGS[c][1])
+                a.set_xscale("log")
                 a.set_xlabel(f"{key.split('_')[2]} error [{unit}]")
         ax[0].set_ylabel("cumulative probability")
         ax[0].legend()
