@@ -21,7 +21,14 @@ bool LiveSource::start(const std::string& url, const std::vector<std::string>& c
         error_ = "cannot start LCM on " + (url.empty() ? std::string("the default URL") : url);
         return false;
     }
-    for (const auto& ch : channels) lcm_->subscribe(regex_escape(ch), &LiveSource::handler, this);
+    for (const auto& ch : channels) {
+        lcm::Subscription* sub = lcm_->subscribe(regex_escape(ch), &LiveSource::handler, this);
+        // LCM queues at most 30 messages per subscription by default and drops the rest
+        // silently while this thread waits for a core: 30 MSOP datagrams are 40 ms of lidar.
+        // No limit here (0): the FIFO behind it is unbounded anyway (live.hpp), and a lost
+        // datagram is a lost part of a scan.
+        if (sub != nullptr) sub->setQueueCapacity(0);
+    }
     thread_ = std::thread([this] { run(); });
     return true;
 }

@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <csignal>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -139,13 +140,23 @@ TEST(RigmapCli, LiveGivesTheSameTrajectoryAsOffline) {
               "--channel-prefix", prefix.c_str(), "--idle-exit", "1.5", static_cast<char*>(nullptr));
         _exit(127);
     }
-    std::this_thread::sleep_for(std::chrono::milliseconds(800));  // subscribed by then
+    // rigmap prints this line once it has subscribed: no datagram is sent before (a fixed sleep
+    // was too short when the machine was loaded). 20 s covers a start under heavy load.
+    bool ready = false;
+    for (int i = 0; i < 400 && !ready; ++i) {
+        ready = slurp(on + "/err").find("rigmap: live, waiting for") != std::string::npos;
+        if (!ready) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    if (!ready) kill(pid, SIGKILL);
+    ASSERT_TRUE(ready) << "rigmap --live did not subscribe within 20 s: " << slurp(on + "/err");
     lcm::LogFile log(synth_log_path(), "r");
     int64_t n = 0;
     for (const lcm::LogEvent* e = log.readNextEvent(); e; e = log.readNextEvent()) {
         pub.publish(prefix + e->channel, e->data, static_cast<unsigned>(e->datalen));
-        // 2 MB/s on a shared 2-core machine: the loopback socket buffer must not overflow while
-        // rigmap's receive thread waits for a core (a lost datagram fails the comparison).
+        // 2 MB/s, close to the rig's own rate. Nothing in between may drop a datagram: the
+        // kernel buffer is 8 MB (recv_buf_size above, rmem_max permitting) and rigmap lifts
+        // LCM's 30-message queue per subscription (live.cpp), which is what overflowed while
+        // rigmap's receive thread waited for a core on a loaded machine.
         std::this_thread::sleep_for(std::chrono::microseconds(600));
         ++n;
     }
@@ -153,7 +164,15 @@ TEST(RigmapCli, LiveGivesTheSameTrajectoryAsOffline) {
     waitpid(pid, &status, 0);
     ASSERT_TRUE(WIFEXITED(status)) << slurp(on + "/err");
     ASSERT_EQ(WEXITSTATUS(status), 0) << slurp(on + "/err");
-    EXPECT_NE(slurp(on + "/err").find(std::to_string(n) + " events"), std::string::npos) << slurp(on + "/err");
+    // Every datagram must have arrived, or the comparison below is void: say how many were lost
+    // (rigmap's "N events" line) rather than report a trajectory mismatch.
+    const std::string err = slurp(on + "/err");
+    const std::size_t at = err.find(" events, largest queue");
+    ASSERT_NE(at, std::string::npos) << err;
+    const std::size_t from = err.rfind(' ', at - 1) + 1;
+    const long received = std::stol(err.substr(from, at - from));
+    ASSERT_EQ(received, n) << (n - received) << " of " << n
+                           << " datagrams lost between the publisher and rigmap --live: " << err;
     // Byte for byte: the pipeline depends on the events' order and contents only.
     EXPECT_EQ(slurp(off + "/trajectory.tum"), slurp(on + "/trajectory.tum"));
     EXPECT_EQ(slurp(off + "/twist.csv"), slurp(on + "/twist.csv"));
@@ -233,10 +252,18 @@ EndError end_error(const std::string& traj_path, const std::string& truth_path) 
 TEST(RigmapCli, EndToEndOnARigsimRun) {
     if (!fs::exists(kRigsim)) GTEST_SKIP() << "rigsim not built";
     const std::string d = tmp_dir("rigsim");
-    // Seed 3: at rest 2.36 s (seeds 1, 2, 4, 5 of the current rigsim start moving within
-    // 0.35 s: no static start to take gravity from), then 5.9 m down the slope at up to
-    // 16.3 rad/s with two MTi-30 saturation episodes.
+    // Seed 3: at rest about 2.3 s, then down the slope, tumbling (distance, rates and
+    // saturation change as rigsim is retuned; the first lines printed below say). The mapper takes gravity and gyro bias from the static start, so
+    // the run must have one of at least 1 s (rigsim is retuned from time to time; some seeds
+    // once started moving within 0.35 s): checked, so a retune says so instead of a bad map.
     ASSERT_EQ(sh(kRigsim + " tigs --seed 3 --out " + d + "/run --lcm --duration 4 > /dev/null"), 0);
+    {
+        const std::string yaml = slurp(d + "/run/run.yaml");
+        const std::size_t at = yaml.find("start_static_s:");
+        ASSERT_NE(at, std::string::npos) << "run.yaml has no start_static_s";
+        const double static_s = std::stod(yaml.substr(at + 15));
+        ASSERT_GE(static_s, 1.0) << "rigsim seed 3 no longer starts static for 1 s: pick another seed";
+    }
     for (const char* method : {"icp", "stretch"}) {
         const std::string out = d + "/" + method;
         ASSERT_EQ(sh(kRigmap + " " + d + "/run/run.lcm --out " + out + " --registration " + method +
