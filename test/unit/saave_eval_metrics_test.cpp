@@ -86,5 +86,16 @@ TEST(SaaveEvalMetrics, ErrorSetsPoolAndSummarize) {
     EXPECT_NEAR(s.reduction_pct, 100.0 * (1.0 - 0.5 * d / lost), 1e-9);
 }
 
+// The impact window is inclusive at both ends and empty lists are never near.
+TEST(SaaveEvalMetrics, NearAnyWindowIsInclusive) {
+    const std::vector<std::int64_t> impacts = {100, 500};
+    EXPECT_FALSE(near_any({}, 100, 20));
+    EXPECT_TRUE(near_any(impacts, 80, 20));
+    EXPECT_TRUE(near_any(impacts, 520, 20));
+    EXPECT_FALSE(near_any(impacts, 79, 20));
+    EXPECT_FALSE(near_any(impacts, 300, 20));
+    EXPECT_FALSE(near_any(impacts, 521, 20));
+}
+
 }  // namespace
 }  // namespace tumble::rigeval

@@ -98,6 +98,12 @@ EvalRun load_run(const std::string& dir) {
             r.R_mti_vn = (mti->q_rig_sensor.normalized().conjugate() * vn->q_rig_sensor.normalized())
                              .toRotationMatrix();
     }
+    for (const rig::imu_sample_t& m : r.log.mti30) {
+        const Eigen::Vector3d a(m.accel_mps2[0], m.accel_mps2[1], m.accel_mps2[2]);
+        const bool clip = m.accel_clip[0] != 0 || m.accel_clip[1] != 0 || m.accel_clip[2] != 0;
+        if (clip || a.norm() > kImpactAccel_mps2) r.impact_t_ns.push_back(m.t_ns);
+    }
+    std::sort(r.impact_t_ns.begin(), r.impact_t_ns.end());
     r.truth = read_truth(dir + "/truth_omega.csv");
     return r;
 }
@@ -171,6 +177,11 @@ RunResult evaluate(const EvalRun& run, const std::string& config_text, bool keep
         const Eigen::Vector3d est(s.omega_radps[0], s.omega_radps[1], s.omega_radps[2]);
         SampleRow row;
         row.t_ns = s.t_ns;
+        row.near_impact = near_any(run.impact_t_ns, s.t_ns, kImpactWindow_ns);
+        if (!row.near_impact) {
+            add_sample(r.vn100_clear, run.vn100, s.t_ns, gyro, est, gap_vn);
+            if (run.truth.size() > 0) add_sample(r.truth_clear, run.truth, s.t_ns, gyro, est, gap_truth);
+        }
         const std::size_t nv = r.vn100.with_radps.size(), nt = r.truth.with_radps.size();
         add_sample(r.vn100, run.vn100, s.t_ns, gyro, est, gap_vn);
         if (r.vn100.with_radps.size() > nv) {

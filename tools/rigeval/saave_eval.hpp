@@ -21,7 +21,15 @@ struct EvalRun {
     Series truth;  // simulator's true rate in the MTi-30 frame (empty without truth_omega.csv)
     Eigen::Matrix3d R_mti_vn = Eigen::Matrix3d::Identity();  // VN-100 rates into the MTi frame
     Eigen::Vector3d com_rig_m = Eigen::Vector3d::Zero();     // from the calibration message
+    /// MTi-30 sample times with |specific force| > kImpactAccel_mps2 or accel clipping: the
+    /// impacts (diagnostic only; the headline metric uses every saturated sample).
+    std::vector<std::int64_t> impact_t_ns;
 };
+
+/// Impact diagnostic: a saturated sample within ±kImpactWindow_ns of |a| > kImpactAccel_mps2
+/// is "near an impact". In flight |a| is the centripetal ω²r (≲ 30 m/s² at 15 rad/s, r ≈ 0.1 m).
+constexpr double kImpactAccel_mps2 = 50.0;
+constexpr std::int64_t kImpactWindow_ns = 20'000'000;
 
 /// Loads DIR/run.lcm and DIR/truth_omega.csv (optional). Throws std::runtime_error.
 EvalRun load_run(const std::string& dir);
@@ -49,12 +57,14 @@ std::string com_config(const Eigen::Vector3d& com_rig_m, const ComShift& s);
 /// Per saturated sample of one run under one variant.
 struct SampleRow {
     std::int64_t t_ns = 0;
+    bool near_impact = false;
     double err_without_vn = std::nan(""), err_with_vn = std::nan("");
     double err_without_truth = std::nan(""), err_with_truth = std::nan("");
 };
 
 struct RunResult {
     ErrorSet vn100, truth;
+    ErrorSet vn100_clear, truth_clear;  // the same, without samples near impacts (diagnostic)
     std::size_t samples = 0, saturated = 0, estimated = 0;
     std::vector<SampleRow> rows;
     rigsaave::SmoothResult smooth;  // kept only when asked (plots)

@@ -80,11 +80,20 @@ std::string table_cells(const ErrorSummary& s) {
 }
 
 struct Pooled {
-    ErrorSet vn, truth;
+    ErrorSet vn, truth, vn_clear, truth_clear;
     void add(const RunResult& r) {
         vn.append(r.vn100);
         truth.append(r.truth);
+        vn_clear.append(r.vn100_clear);
+        truth_clear.append(r.truth_clear);
     }
+};
+
+// Per run, paper set-up: VN-100 and truth references, all saturated samples and those away
+// from impacts (the diagnostic column).
+struct RunSummary {
+    ErrorSummary vn, truth, vn_clear, truth_clear;
+    std::size_t near_impact = 0;
 };
 
 std::string join(const std::vector<std::string>& items) {
@@ -133,12 +142,12 @@ int run(const Args& a) {
     const std::vector<ComShift> shifts = a.quick ? std::vector<ComShift>{} : com_shifts();
 
     std::vector<std::string> names;
-    std::vector<std::pair<ErrorSummary, ErrorSummary>> per_run;  // paper set-up: vn, truth
+    std::vector<RunSummary> per_run;  // paper set-up
     std::vector<Pooled> by_variant(variants.size()), by_shift(shifts.size());
     std::vector<std::string> error_rows;
     std::size_t best_sat = 0;
     std::string best_run = a.plot_run;
-    std::size_t total_samples = 0, total_sat = 0, total_est = 0;
+    std::size_t total_samples = 0, total_sat = 0, total_est = 0, total_near_impact = 0;
     for (const std::string& d : dirs) {
         EvalRun r;
         try {
@@ -157,7 +166,11 @@ int run(const Args& a) {
             }
             by_variant[v].add(res);
             if (v != 0) continue;
-            per_run.emplace_back(summarize(res.vn100), summarize(res.truth));
+            RunSummary rs{summarize(res.vn100), summarize(res.truth), summarize(res.vn100_clear),
+                          summarize(res.truth_clear), 0};
+            for (const SampleRow& row : res.rows) rs.near_impact += row.near_impact ? 1 : 0;
+            total_near_impact += rs.near_impact;
+            per_run.push_back(rs);
             total_samples += res.samples;
             total_sat += res.saturated;
             total_est += res.estimated;
@@ -167,8 +180,9 @@ int run(const Args& a) {
             }
             char b[256];
             for (const SampleRow& row : res.rows) {
-                std::snprintf(b, sizeof b, "%s,%lld,%.6g,%.6g,%.6g,%.6g\n", r.name.c_str(),
-                              static_cast<long long>(row.t_ns), row.err_without_vn,
+                std::snprintf(b, sizeof b, "%s,%lld,%d,%.6g,%.6g,%.6g,%.6g\n", r.name.c_str(),
+                              static_cast<long long>(row.t_ns), row.near_impact ? 1 : 0,
+                              row.err_without_vn,
                               row.err_with_vn, row.err_without_truth, row.err_with_truth);
                 error_rows.push_back(b);
             }
@@ -189,11 +203,17 @@ int run(const Args& a) {
     put(j, "reduction_pct", all_vn.reduction_pct);
     j.raw("vn100", summary_json(all_vn));
     j.raw("truth", summary_json(all_truth));
+    j.num("near_impact_samples", static_cast<uint64_t>(total_near_impact));
+    j.raw("vn100_away_from_impacts", summary_json(summarize(by_variant[0].vn_clear)));
+    j.raw("truth_away_from_impacts", summary_json(summarize(by_variant[0].truth_clear)));
     std::vector<std::string> runs_json, var_json, com_json;
     for (std::size_t i = 0; i < names.size(); ++i) {
         JsonLine r;
-        r.str("run", names[i]).raw("vn100", summary_json(per_run[i].first));
-        r.raw("truth", summary_json(per_run[i].second));
+        r.str("run", names[i]).raw("vn100", summary_json(per_run[i].vn));
+        r.raw("truth", summary_json(per_run[i].truth));
+        r.num("near_impact_samples", static_cast<uint64_t>(per_run[i].near_impact));
+        r.raw("vn100_away_from_impacts", summary_json(per_run[i].vn_clear));
+        r.raw("truth_away_from_impacts", summary_json(per_run[i].truth_clear));
         runs_json.push_back(r.finish());
     }
     for (std::size_t v = 0; v < variants.size(); ++v) {
@@ -220,7 +240,7 @@ int run(const Args& a) {
         if (ec) return fail(1, a.dump + ": cannot create: " + ec.message());
         std::ofstream(a.dump + "/summary.json") << json << '\n';
         std::ofstream ef(a.dump + "/errors.csv");
-        ef << "run,t_ns,err_without_vn,err_with_vn,err_without_truth,err_with_truth\n";
+        ef << "run,t_ns,near_impact,err_without_vn,err_with_vn,err_without_truth,err_with_truth\n";
         for (const std::string& row : error_rows) ef << row;
         std::ofstream vf(a.dump + "/variants.csv");
         vf << "variant,samples,vn_without,vn_with,vn_reduction_pct,truth_without,truth_with,"
@@ -254,16 +274,18 @@ int run(const Args& a) {
     }
     std::printf("SAAVE angular-speed error over saturated MTi-30 samples: median of "
                 "| |w| - |w_ref| | [rad/s]\n%zu runs, %zu MTi-30 samples, %zu saturated, %zu "
-                "estimated (paper set-up)\n\n",
-                dirs.size(), total_samples, total_sat, total_est);
-    std::printf("%-22s | %-30s | %-30s\n", "", "reference VN-100 (paper 6.2)", "reference: true rate");
-    std::printf("%-22s | %6s %8s %7s %7s | %6s %8s %7s %7s\n", "run", "sat", "without", "with",
-                "red.%", "sat", "without", "with", "red.%");
+                "estimated (paper set-up), %zu within +-20 ms of |a| > 50 m/s^2 (impacts)\n\n",
+                dirs.size(), total_samples, total_sat, total_est, total_near_impact);
+    std::printf("%-22s | %-30s | %-30s | %-30s\n", "", "reference VN-100 (paper 6.2)",
+                "reference: true rate", "VN-100, away from impacts");
+    std::printf("%-22s | %6s %8s %7s %7s | %6s %8s %7s %7s | %6s %8s %7s %7s\n", "run", "sat",
+                "without", "with", "red.%", "sat", "without", "with", "red.%", "sat", "without",
+                "with", "red.%");
     for (std::size_t i = 0; i < names.size(); ++i)
-        std::printf("%-22s | %s | %s\n", names[i].c_str(), table_cells(per_run[i].first).c_str(),
-                    table_cells(per_run[i].second).c_str());
-    std::printf("%-22s | %s | %s\n\n", "all runs", table_cells(all_vn).c_str(),
-                table_cells(all_truth).c_str());
+        std::printf("%-22s | %s | %s | %s\n", names[i].c_str(), table_cells(per_run[i].vn).c_str(),
+                    table_cells(per_run[i].truth).c_str(), table_cells(per_run[i].vn_clear).c_str());
+    std::printf("%-22s | %s | %s | %s\n\n", "all runs", table_cells(all_vn).c_str(),
+                table_cells(all_truth).c_str(), table_cells(summarize(by_variant[0].vn_clear)).c_str());
     if (variants.size() > 1) {
         std::printf("%-22s | %6s %8s %7s %7s | %6s %8s %7s %7s\n", "variant (all runs)", "sat",
                     "without", "with", "red.%", "sat", "without", "with", "red.%");

@@ -71,6 +71,14 @@ inline double speed_error(const Eigen::Vector3d& estimate, const Eigen::Vector3d
     return std::abs(estimate.norm() - reference.norm());
 }
 
+/// Whether a time in `sorted_t_ns` (increasing) lies within ±window_ns of t: the impact
+/// diagnostic of docs/saave-evaluation.md (samples near |a| > 50 m/s², where free fall fails).
+inline bool near_any(const std::vector<std::int64_t>& sorted_t_ns, std::int64_t t,
+                     std::int64_t window_ns) {
+    const auto it = std::lower_bound(sorted_t_ns.begin(), sorted_t_ns.end(), t - window_ns);
+    return it != sorted_t_ns.end() && *it <= t + window_ns;
+}
+
 /// Errors of saturated samples against one reference, with and without SAAVE.
 struct ErrorSet {
     std::vector<double> without_radps;  // clipped gyro
