@@ -180,7 +180,8 @@ RunResult evaluate(const EvalRun& run, const std::string& config_text, bool keep
         row.near_impact = near_any(run.impact_t_ns, s.t_ns, kImpactWindow_ns);
         if (!row.near_impact) {
             add_sample(r.vn100_clear, run.vn100, s.t_ns, gyro, est, gap_vn);
-            if (run.truth.size() > 0) add_sample(r.truth_clear, run.truth, s.t_ns, gyro, est, gap_truth);
+            if (run.truth.size() > 0)
+                add_sample(r.truth_clear, run.truth, s.t_ns, gyro, est, gap_truth);
         }
         const std::size_t nv = r.vn100.with_radps.size(), nt = r.truth.with_radps.size();
         add_sample(r.vn100, run.vn100, s.t_ns, gyro, est, gap_vn);

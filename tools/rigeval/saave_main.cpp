@@ -283,9 +283,11 @@ int run(const Args& a) {
                 "with", "red.%");
     for (std::size_t i = 0; i < names.size(); ++i)
         std::printf("%-22s | %s | %s | %s\n", names[i].c_str(), table_cells(per_run[i].vn).c_str(),
-                    table_cells(per_run[i].truth).c_str(), table_cells(per_run[i].vn_clear).c_str());
+                    table_cells(per_run[i].truth).c_str(),
+                    table_cells(per_run[i].vn_clear).c_str());
     std::printf("%-22s | %s | %s | %s\n\n", "all runs", table_cells(all_vn).c_str(),
-                table_cells(all_truth).c_str(), table_cells(summarize(by_variant[0].vn_clear)).c_str());
+                table_cells(all_truth).c_str(),
+                table_cells(summarize(by_variant[0].vn_clear)).c_str());
     if (variants.size() > 1) {
         std::printf("%-22s | %6s %8s %7s %7s | %6s %8s %7s %7s\n", "variant (all runs)", "sat",
                     "without", "with", "red.%", "sat", "without", "with", "red.%");
