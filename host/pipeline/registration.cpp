@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <optional>
 
 #include "icp/cpu_time.hpp"
 
@@ -93,70 +94,150 @@ private:
     std::vector<filters::LidarPoint> deskewed_;
 };
 
+// Stretch-ICP (docs/stretch.md "Registration schemes"). kRigidThenStretch: the rigid ICP of
+// the prior-deskewed scan (the baseline's registration) gives the end pose, the Data Stretcher
+// bends the prior from the previous end (B, hard) to it (S, hard) and every point is deskewed
+// on the stretched trajectory. The next scan's prior starts from the stretched end pose with
+// the IMU-carried velocity (Lambda applied to the prior's end velocity): the stretched velocity
+// is the registration's end noise divided by the scan time (0.3-2 m/s through impacts on
+// rigsim, against 0.05 m/s for the IMU-carried one), and a prior that starts that wrong makes
+// the next registration worse. kPerIteration is the paper's loop (S2 at every ICP iteration,
+// time weights): measured to drift on rigsim (docs/stretch.md), kept for comparison.
 class StretchRegistration final : public Registration {
 public:
-    explicit StretchRegistration(const RegistrationParams& p) : p_(p), icp_(p.icp), ds_(p.stretcher) {
-        p_.icp.quadratic_time_weights = true;  // (t_i/T)^2, paper §5.2
-        icp_ = icp::Icp(p_.icp);
+    explicit StretchRegistration(const RegistrationParams& p)
+        : p_(p), icp_(p.icp), rigid_(p.icp), ds_(p.stretcher) {
+        icp::IcpParams weighted = p.icp;
+        weighted.quadratic_time_weights = true;  // (t_i/T)^2, paper §5.2
+        icp_ = icp::Icp(weighted);
+        icp::IcpParams rigid = p.icp;
+        rigid.quadratic_time_weights = false;  // the baseline's registration
+        rigid_ = icp::Icp(rigid);
     }
     const char* name() const override { return "stretch"; }
 
     void register_scan(const RegistrationInput& in, const map::VoxelMap& map,
                        RegistrationOutput& out) override {
-        ds_.begin_scan(in.prev_end, in.samples, in.t_end_s, in.g_w_mps2);
+        imu::NavState start = in.prev_end;
+        if (carry_ && start.t_s == carry_->t_s) start.v_w_mps = carry_->v_w_mps;
+        carry_.reset();
+        ds_.begin_scan(start, in.samples, in.t_end_s, in.g_w_mps2);
         out.cov_v_m2ps2 = prior_velocity_covariance(ds_.prior(), p_.stretcher.velocity_prior_sigma_mps);
         out.stretch_solves = 0;
         out.stretch_iterations = 0;
         out.stretch_time_s = 0.0;
         out.max_stretch_end_error_m = 0.0;
+        out.stretch_fallback = false;
         out.ran_icp = false;
         out.accepted = true;
         out.failure.clear();
-        const double t0 = in.prev_end.t_s;
         if (map.size() == 0) {
-            out.states = ds_.states();
-            out.points_map_m.resize(in.points.size());
-            deskew_to_map(in.points, t0, out.states, p_.T_imu_lidar, out.points_map_m);
+            place(in, ds_.states(), out);
             return;
         }
+        if (p_.stretch_scheme == StretchScheme::kPerIteration && per_iteration(in, map, out)) return;
+        rigid_then_stretch(in, map, out);
+    }
+
+private:
+    void record(const stretch::StretchReport& rep, RegistrationOutput& out) const {
+        ++out.stretch_solves;
+        out.stretch_iterations += rep.iterations;
+        out.stretch_time_s += rep.solve_time_s;
+        out.max_stretch_end_error_m = std::max(out.max_stretch_end_error_m, rep.end_translation_error_m);
+    }
+
+    // A stretch is kept when Ceres' solution is usable and meets the target to within
+    // max_end_error_m (sigma_S = 1e-6 holds it to ~1e-9 m when the solve is sound).
+    bool sound(const stretch::StretchReport& rep) const {
+        return rep.usable && rep.end_translation_error_m <= p_.max_stretch_end_error_m &&
+               rep.end_rotation_error_rad <= p_.max_stretch_end_error_m;
+    }
+
+    void place(const RegistrationInput& in, std::span<const stretch::NodeState> states,
+               RegistrationOutput& out) const {
+        out.states.assign(states.begin(), states.end());
+        out.points_map_m.resize(in.points.size());
+        deskew_to_map(in.points, in.prev_end.t_s, out.states, p_.T_imu_lidar, out.points_map_m);
+    }
+
+    void rigid_then_stretch(const RegistrationInput& in, const map::VoxelMap& map,
+                            RegistrationOutput& out) {
+        const double t0 = in.prev_end.t_s;
+        const stretch::PriorTrajectory& prior = ds_.prior();
+        const stretch::BodyPose prior_end = ds_.prior_end_pose();
+        const Eigen::Isometry3d T_end = lidar_pose(prior_end, p_.T_imu_lidar);
+        const double t_deskew = icp::thread_cpu_s();
+        pts_.resize(in.points.size());
+        deskew_to_map(in.points, t0, prior.states, p_.T_imu_lidar, pts_);
+        const Eigen::Isometry3d T_end_inv = T_end.inverse();
+        deskewed_.resize(in.points.size());
+        for (std::size_t i = 0; i < in.points.size(); ++i) {
+            deskewed_[i] = in.points[i];
+            deskewed_[i].p_m = T_end_inv * pts_[i];
+        }
+        out.time_deskew_s = icp::thread_cpu_s() - t_deskew;
+        out.icp = rigid_.register_scan(icp::Reading{deskewed_, in.t_end_s - t0}, map, T_end);
+        out.ran_icp = true;
+        if (!accepted_reason(out.icp.reason)) {
+            out.accepted = false;
+            out.failure = icp::to_string(out.icp.reason);
+            place(in, prior.states, out);
+            return;
+        }
+        const stretch::BodyPose Lambda = stretch::BodyPose::from(out.icp.correction);
+        const stretch::BodyPose target = Lambda * prior_end;
+        const stretch::StretchReport rep = ds_.stretch(target);
+        record(rep, out);
+        carry_ = imu::NavState{in.t_end_s, target.q_w_b, target.p_w_m,
+                               Lambda.q_w_b * prior.states.back().v_w_mps};
+        if (!sound(rep)) {
+            // The rigid result for this scan (with its boundary jump) rather than a bad stretch.
+            out.stretch_fallback = true;
+            place(in, stretch::moved_rigidly(prior.states, Lambda), out);
+            return;
+        }
+        place(in, ds_.states(), out);
+    }
+
+    // The paper's loop. False when it failed: the caller then runs rigid_then_stretch.
+    bool per_iteration(const RegistrationInput& in, const map::VoxelMap& map,
+                       RegistrationOutput& out) {
+        const double t0 = in.prev_end.t_s;
         const stretch::BodyPose prior_end = ds_.prior_end_pose();
         const Eigen::Isometry3d T_init = lidar_pose(prior_end, p_.T_imu_lidar);
         const auto update = [&](const icp::IterationState& s, std::span<Eigen::Vector3d> pts) {
             if (s.iteration == 0) {
                 ds_.reset_to_prior();  // Lambda_0 = I: the prior is the stretched trajectory
             } else {
-                const stretch::BodyPose target = stretch::BodyPose::from(s.correction) * prior_end;
-                const stretch::StretchReport rep = ds_.stretch(target);
-                ++out.stretch_solves;
-                out.stretch_iterations += rep.iterations;
-                out.stretch_time_s += rep.solve_time_s;
-                out.max_stretch_end_error_m =
-                    std::max(out.max_stretch_end_error_m, rep.end_translation_error_m);
-                if (!rep.usable) return false;
+                const stretch::StretchReport rep =
+                    ds_.stretch(stretch::BodyPose::from(s.correction) * prior_end);
+                record(rep, out);
+                if (!sound(rep)) return false;
             }
             deskew_to_map(in.points, t0, ds_.states(), p_.T_imu_lidar, pts);
             return true;
         };
-        icp::Reading reading{in.points, in.t_end_s - t0};
-        out.icp = icp_.register_scan(reading, map, T_init, update);
+        out.icp = icp_.register_scan(icp::Reading{in.points, in.t_end_s - t0}, map, T_init, update);
         out.ran_icp = true;
         if (!accepted_reason(out.icp.reason)) {
-            out.accepted = false;
-            out.failure = icp::to_string(out.icp.reason);
-            out.states = ds_.prior().states;
-            out.points_map_m.resize(in.points.size());
-            deskew_to_map(in.points, t0, out.states, p_.T_imu_lidar, out.points_map_m);
-            return;
+            out.stretch_fallback = true;
+            ds_.reset_to_prior();
+            return false;
         }
         out.states = ds_.states();
         const auto pm = icp_.points_map();
         out.points_map_m.assign(pm.begin(), pm.end());
+        return true;
     }
 
-private:
     RegistrationParams p_;
-    icp::Icp icp_;
+    icp::Icp icp_;    // time-weighted, kPerIteration
+    icp::Icp rigid_;  // unweighted, kRigidThenStretch
     stretch::DataStretcher ds_;
+    std::vector<filters::LidarPoint> deskewed_;
+    std::vector<Eigen::Vector3d> pts_;
+    std::optional<imu::NavState> carry_;  // end state for the next prior (IMU-carried velocity)
 };
 
 }  // namespace

@@ -2,10 +2,11 @@
 //   IcpRegistration      ICP-SLAM, the baseline: deskew with the IMU-integrated intra-scan
 //                        trajectory (S1), rigid ICP, the whole trajectory moved rigidly by the
 //                        result (the scan-boundary jumps come from there);
-//   StretchRegistration  Stretch-ICP (paper §4): the same matcher and minimiser plus the
-//                        quadratic time weights (t_i/T)^2 (paper §5.2), the Data Stretcher
-//                        re-solved at every ICP iteration and each point deskewed from the
-//                        stretched trajectory (docs/stretch.md, the ICP hook of icp/icp.hpp).
+//   StretchRegistration  Stretch-ICP (paper §4): the Data Stretcher bends the IMU prior from
+//                        the previous end pose to the registered end pose and every point is
+//                        deskewed on the stretched trajectory; by default after a rigid ICP,
+//                        or (StretchScheme::kPerIteration) at every ICP iteration with the
+//                        quadratic time weights (t_i/T)^2 of paper §5.2 (docs/stretch.md).
 // States are of the IMU body in the map frame; T_imu_lidar places the lidar on it.
 #pragma once
 
@@ -43,6 +44,9 @@ struct RegistrationOutput {
     int stretch_iterations = 0;
     double stretch_time_s = 0.0;
     double max_stretch_end_error_m = 0.0;
+    /// Stretch-ICP: the stretch failed (Ceres unusable or the end target missed), or the
+    /// per-iteration loop failed: this scan took the rigid ICP result instead (docs/stretch.md).
+    bool stretch_fallback = false;
     /// Thread CPU time of the deskew outside the ICP loop (ICP-SLAM's S1 deskew; the first
     /// scan's) [s]. Stretch-ICP's per-iteration re-deskew is in icp.time_place_s.
     double time_deskew_s = 0.0;
@@ -50,8 +54,17 @@ struct RegistrationOutput {
     std::vector<Eigen::Matrix3d> cov_v_m2ps2;
 };
 
+/// How Stretch-ICP couples ICP and the Data Stretcher (docs/stretch.md "Registration schemes").
+enum class StretchScheme {
+    kRigidThenStretch,  ///< rigid ICP of the prior-deskewed scan, then one stretch to its end
+    kPerIteration,      ///< the paper's loop: a stretch at every ICP iteration, time weights
+};
+
 struct RegistrationParams {
     icp::IcpParams icp;
+    StretchScheme stretch_scheme = StretchScheme::kRigidThenStretch;
+    /// A stretch missing its end target by more than this [m, rad] falls back to rigid ICP.
+    double max_stretch_end_error_m = 1e-3;
     stretch::StretcherParams stretcher;  ///< .prior is shared by both methods
     Eigen::Isometry3d T_imu_lidar = Eigen::Isometry3d::Identity();
 };
