@@ -208,9 +208,11 @@ def main(argv=None):
     if maps:
         plot_trajectory(os.path.join(a.out, "trajectory.png"), truth, maps)
         plot_speed(os.path.join(a.out, "speed.png"), truth, maps)
-        label, est, d = maps[0]
-        plot_map(os.path.join(a.out, "map.png"), scene, est, truth,
-                 slam.read_pcd(os.path.join(d, "map.pcd")), label)
+        # The map picture of each method (map.png: the first, usually SAAVE-Stretch-SLAM).
+        for i, (label, est, d) in enumerate(maps):
+            name = "map.png" if i == 0 else "map-%s.png" % label.lower()
+            plot_map(os.path.join(a.out, name), scene, est, truth,
+                     slam.read_pcd(os.path.join(d, "map.pcd")), label)
     st = run_stats(a.run)
     report = {"run": a.run, "replay_clock_offset_s": offset_s, "clock_match": match,
               "run_statistics": st, "bench": bench, "results": results}
@@ -249,8 +251,9 @@ def main(argv=None):
                      f"{'yes' if m.get('failure') else 'no'} | {fmt(lin)} | {fmt(ang)} | "
                      f"{fmt((r.get('mapper') or {}).get('real_time_factor'), '%.2f')} |")
     lines += ["", "Definitions: docs/slam-evaluation.md (tools/rigeval/slam.py computes them).",
-              "", "![trajectory](trajectory.png)", "", "![map](map.png)", "",
-              "![speed](speed.png)", ""]
+              "", "![trajectory](trajectory.png)", "", "![speed](speed.png)", ""]
+    lines += ["![map %s](%s)" % (label, "map.png" if i == 0 else "map-%s.png" % label.lower())
+              for i, (label, _, _) in enumerate(maps)] + [""]
     with open(os.path.join(a.out, "report.md"), "w") as f:
         f.write("\n".join(lines))
     print("\n".join(lines[:40]))
