@@ -268,6 +268,9 @@ TEST(RigdFaults, FullDiskKeepsStreamingAndSaysDiskFull) {
         channels::kHealth, [](const rig::health_t& h) { return h.log_state == "disk-full"; },
         4 * kSec);
     sleep_ns(1000 * kMs);  // streaming on after the disk filled
+    // Health while the fake still streams: one published after it stops can already say
+    // the MTi-30 went stale (0.2 s), a race under load (seen under ASan).
+    const auto hs = tap.decoded<rig::health_t>(channels::kHealth);
     fake.stop();
     sleep_ns(200 * kMs);
     d.stop();
@@ -276,7 +279,6 @@ TEST(RigdFaults, FullDiskKeepsStreamingAndSaysDiskFull) {
     EXPECT_EQ(d.stats().log_state, "disk-full");
     EXPECT_EQ(tap.take(channels::kRs16Msop).size(), lidar.msop_sent().size());
     EXPECT_EQ(tap.take(channels::kImuMti30).size(), mti.sent().size());
-    const auto hs = tap.decoded<rig::health_t>(channels::kHealth);
     ASSERT_FALSE(hs.empty());
     EXPECT_FALSE(hs.back().logging);
     const auto* h = find_device(hs.back(), "mti30");
