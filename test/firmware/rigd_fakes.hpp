@@ -511,7 +511,10 @@ class LcmTap {
 public:
     explicit LcmTap(const std::string& url) : lcm_(url + "&recv_buf_size=16777216") {
         EXPECT_TRUE(lcm_.good()) << url;
-        lcm_.subscribeFunction(".*", &LcmTap::on_message, this);
+        // LCM queues at most 30 messages per subscription by default and drops the rest when
+        // the handler falls behind (the loss at 10x was there, not in the kernel): unlimited.
+        lcm::Subscription* sub = lcm_.subscribeFunction(".*", &LcmTap::on_message, this);
+        if (sub != nullptr) sub->setQueueCapacity(0);
         th_ = std::thread([this] {
             while (run_.load()) lcm_.handleTimeout(20);
         });
