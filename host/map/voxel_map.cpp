@@ -30,97 +30,33 @@ VoxelMap::VoxelMap(const VoxelMapParams& params)
 }
 
 std::uint32_t VoxelMap::Index::find(std::uint64_t key) const {
-    if (entries_.empty()) return kNone;
-    const std::size_t mask = entries_.size() - 1;
+    if (keys_.empty()) return kNone;
+    const std::size_t mask = keys_.size() - 1;
     for (std::size_t i = filters::VoxelKeyHash{}(key) & mask;; i = (i + 1) & mask) {
-        if (entries_[i].key == key) return entries_[i].slot;
-        if (entries_[i].key == kEmpty) return kNone;
+        if (keys_[i] == key) return slots_[i];
+        if (keys_[i] == kEmpty) return kNone;
     }
 }
 
 void VoxelMap::Index::insert(std::uint64_t key, std::uint32_t slot) {
-    if (2 * (used_ + 1) > entries_.size()) grow();
-    const std::size_t mask = entries_.size() - 1;
+    if (2 * (used_ + 1) > keys_.size()) grow();
+    const std::size_t mask = keys_.size() - 1;
     std::size_t i = filters::VoxelKeyHash{}(key) & mask;
-    while (entries_[i].key != kEmpty && entries_[i].key != key) i = (i + 1) & mask;
-    if (entries_[i].key == kEmpty) ++used_;
-    entries_[i] = Entry{key, slot};
+    while (keys_[i] != kEmpty && keys_[i] != key) i = (i + 1) & mask;
+    if (keys_[i] == kEmpty) ++used_;
+    keys_[i] = key;
+    slots_[i] = slot;
 }
 
 void VoxelMap::Index::grow() {
-    std::vector<Entry> old = std::move(entries_);
-    const std::size_t cap = std::max<std::size_t>(1024, 2 * old.size());  // power of two
-    entries_.assign(cap, Entry{});
+    std::vector<std::uint64_t> old_keys = std::move(keys_);
+    std::vector<std::uint32_t> old_slots = std::move(slots_);
+    const std::size_t cap = std::max<std::size_t>(1024, 2 * old_keys.size());  // power of two
+    keys_.assign(cap, kEmpty);
+    slots_.assign(cap, kNone);
     used_ = 0;
-    for (const Entry& e : old)
-        if (e.key != kEmpty) insert(e.key, e.slot);
-}
-
-std::uint64_t VoxelMap::Occupancy::block_key(const VoxelCoord& c) {
-    // Arithmetic shift (C++20): floor(c / 4) for negative cells too.
-    return filters::pack_voxel(VoxelCoord(c.x() >> 2, c.y() >> 2, c.z() >> 2));
-}
-
-unsigned VoxelMap::Occupancy::bit(const VoxelCoord& c) {
-    return static_cast<unsigned>((c.x() & 3) | ((c.y() & 3) << 2) | ((c.z() & 3) << 4));
-}
-
-void VoxelMap::Occupancy::set(const VoxelCoord& c) {
-    const std::uint64_t key = block_key(c);
-    std::uint32_t slot = index_.find(key);
-    if (slot == Index::kNone) {
-        slot = static_cast<std::uint32_t>(masks_.size());
-        masks_.push_back(0);
-        index_.insert(key, slot);
-    }
-    masks_[slot] |= std::uint64_t{1} << bit(c);
-}
-
-void VoxelMap::Occupancy::clear() {
-    index_.clear();
-    masks_.clear();
-}
-
-bool VoxelMap::Occupancy::occupied(const VoxelCoord& c, Cache& cache) const {
-    const std::uint64_t key = block_key(c);
-    std::uint64_t mask = 0;
-    int i = 0;
-    while (i < cache.n && cache.key[i] != key) ++i;
-    if (i < cache.n) {
-        mask = cache.mask[i];
-    } else {
-        const std::uint32_t slot = index_.find(key);
-        mask = slot == Index::kNone ? 0 : masks_[slot];
-        const int at = cache.n < 8 ? cache.n++ : 7;  // a 5x5x5 query spans at most 8 blocks
-        cache.key[at] = key;
-        cache.mask[at] = mask;
-    }
-    return ((mask >> bit(c)) & 1U) != 0;
-}
-
-std::uint32_t VoxelMap::add_voxel(const VoxelCoord& c, std::uint64_t key) {
-    const auto slot = static_cast<std::uint32_t>(voxels_.size());
-    voxels_.emplace_back();
-    Voxel& vox = voxels_.back();
-    vox.coord = c;
-    vox.points.reserve(params_.max_points_per_voxel);
-    std::fill(std::begin(vox.near), std::end(vox.near), Index::kNone);
-    cells_.push_back(Cell{vox.points.data(), 0});
-    index_.insert(key, slot);
-    occupancy_.set(c);
-    // Link both ways with the existing cells of its block.
-    for (int dz = -1; dz <= 1; ++dz)
-        for (int dy = -1; dy <= 1; ++dy)
-            for (int dx = -1; dx <= 1; ++dx) {
-                const std::uint32_t other =
-                    dx == 0 && dy == 0 && dz == 0
-                        ? slot
-                        : index_.find(filters::pack_voxel(VoxelCoord(c.x() + dx, c.y() + dy, c.z() + dz)));
-                if (other == Index::kNone) continue;
-                voxels_[slot].near[block_index(dx, dy, dz)] = other;
-                voxels_[other].near[block_index(-dx, -dy, -dz)] = slot;
-            }
-    return slot;
+    for (std::size_t i = 0; i < old_keys.size(); ++i)
+        if (old_keys[i] != kEmpty) insert(old_keys[i], old_slots[i]);
 }
 
 template <class Visit>
@@ -146,60 +82,27 @@ void VoxelMap::visit_cells(const Eigen::Vector3d& q_m,
             gap2[a][d + kMaxShell] = g * g;
         }
     }
-    // The query's own cell first (it sets the bound for most queries), then the rest of its
-    // 3x3x3 block pruned axis by axis (a cell whose gap along one axis already exceeds the
-    // bound is skipped with its whole row), through the centre's block list when the centre
-    // exists, then the outer shells in order of their lower bound.
-    Occupancy::Cache occ;
-    const auto find = [&](const VoxelCoord& c) {
-        return occupancy_.occupied(c, occ) ? index_.find(filters::pack_voxel(c)) : Index::kNone;
-    };
-    const std::uint32_t centre = index_.find(filters::pack_voxel(k));  // usually there
-    const std::uint32_t* near = nullptr;
-    if (centre != Index::kNone) {
-        near = voxels_[centre].near;
-        visit(cells_[centre]);
-    }
-    if (shell >= 1) {
-        for (int dz = -1; dz <= 1; ++dz) {
-            const double gz = gap2[2][dz + kMaxShell];
-            if (gz >= bound2_m2) continue;
-            for (int dy = -1; dy <= 1; ++dy) {
-                const double gzy = gz + gap2[1][dy + kMaxShell];
-                if (gzy >= bound2_m2) continue;
-                for (int dx = -1; dx <= 1; ++dx) {
-                    if (dx == 0 && dy == 0 && dz == 0) continue;
-                    if (gzy + gap2[0][dx + kMaxShell] >= bound2_m2) continue;
-                    const std::uint32_t slot =
-                        near != nullptr ? near[block_index(dx, dy, dz)]
-                                        : find(VoxelCoord(k.x() + dx, k.y() + dy, k.z() + dz));
-                    if (slot != Index::kNone) visit(cells_[slot]);
-                }
-            }
-        }
-    }
-    // offsets_ starts with the 27 block cells (lower bound 0), then the outer ones, sorted.
-    for (std::size_t i = kBlock; i < offsets_.size(); ++i) {
-        const Offset& o = offsets_[i];
+    for (const Offset& o : offsets_) {
         if (o.min_dist2_vox2 * v2 >= bound2_m2) break;  // sorted: no later cell can be closer
         if (std::abs(o.dx) > shell || std::abs(o.dy) > shell || std::abs(o.dz) > shell) continue;
         const double box2 = gap2[0][o.dx + kMaxShell] + gap2[1][o.dy + kMaxShell] +
                             gap2[2][o.dz + kMaxShell];
         if (box2 >= bound2_m2) continue;
-        const std::uint32_t slot = find(VoxelCoord(k.x() + o.dx, k.y() + o.dy, k.z() + o.dz));
-        if (slot != Index::kNone) visit(cells_[slot]);
+        const VoxelCoord c(k.x() + o.dx, k.y() + o.dy, k.z() + o.dz);
+        const std::uint32_t slot = index_.find(filters::pack_voxel(c));
+        if (slot != Index::kNone) visit(voxels_[slot]);
     }
 }
 
 bool VoxelMap::nearest(const Eigen::Vector3d& q_m, double max_dist_m, Neighbour& out) const {
     double bound2 = std::numeric_limits<double>::infinity();
     const MapPoint* best = nullptr;
-    visit_cells(q_m, max_dist_m, bound2, [&](const Cell& cell) {
-        for (const MapPoint* pt = cell.points; pt != cell.points + cell.count; ++pt) {
-            const double d2 = (pt->p_m - q_m).squaredNorm();
+    visit_cells(q_m, max_dist_m, bound2, [&](const Voxel& vox) {
+        for (const MapPoint& pt : vox.points) {
+            const double d2 = (pt.p_m - q_m).squaredNorm();
             if (d2 < bound2) {
                 bound2 = d2;
-                best = pt;
+                best = &pt;
             }
         }
     });
@@ -215,9 +118,9 @@ std::size_t VoxelMap::knn(const Eigen::Vector3d& q_m,
     if (k == 0) return 0;
     std::size_t n = 0;
     double bound2 = std::numeric_limits<double>::infinity();
-    visit_cells(q_m, max_dist_m, bound2, [&](const Cell& cell) {
-        for (const MapPoint* pt = cell.points; pt != cell.points + cell.count; ++pt) {
-            const double d2 = (pt->p_m - q_m).squaredNorm();
+    visit_cells(q_m, max_dist_m, bound2, [&](const Voxel& vox) {
+        for (const MapPoint& pt : vox.points) {
+            const double d2 = (pt.p_m - q_m).squaredNorm();
             if (d2 >= bound2) continue;
             // Insertion into the sorted list; equal distances keep visiting order.
             std::size_t i = std::min(n, k - 1);
@@ -225,7 +128,7 @@ std::size_t VoxelMap::knn(const Eigen::Vector3d& q_m,
                 out[i] = out[i - 1];
                 --i;
             }
-            out[i] = Neighbour{pt, d2};
+            out[i] = Neighbour{&pt, d2};
             if (n < k) ++n;
             if (n == k) bound2 = out[k - 1].dist2_m2;
         }
@@ -274,7 +177,12 @@ InsertStats VoxelMap::insert(std::span<const Eigen::Vector3d> points_m,
         }
         const std::uint64_t key = filters::pack_voxel(c);
         std::uint32_t slot = index_.find(key);
-        if (slot == Index::kNone) slot = add_voxel(c, key);
+        if (slot == Index::kNone) {
+            slot = static_cast<std::uint32_t>(voxels_.size());
+            voxels_.push_back(Voxel{c, {}});
+            voxels_.back().points.reserve(params_.max_points_per_voxel);
+            index_.insert(key, slot);
+        }
         Voxel& vox = voxels_[slot];
         if (vox.points.size() >= params_.max_points_per_voxel) {
             ++st.dropped_full;
@@ -289,7 +197,6 @@ InsertStats VoxelMap::insert(std::span<const Eigen::Vector3d> points_m,
             continue;
         }
         vox.points.push_back(MapPoint{p, MapPoint{}.normal});
-        cells_[slot].count = static_cast<std::uint32_t>(vox.points.size());
         new_points_.push_back(&vox.points.back());
         ++st.added;
     }
@@ -313,34 +220,20 @@ std::size_t VoxelMap::remove_far(const Eigen::Vector3d& centre_m, double max_dis
         const Eigen::Vector3d centre = (vox.coord.cast<double>().array() + 0.5) * v;
         return (centre - centre_m).squaredNorm() > max2;
     };
-    // Called every few scans: nothing to do is the common case, and costs one pass only.
+    // Called every few scans: nothing far is the common case and costs one pass, not an index
+    // rebuild.
     if (std::none_of(voxels_.begin(), voxels_.end(), far)) return 0;
-    // Compact the cells, remembering where each went, and rewrite the block lists through
-    // that map (no hashing), then rebuild the index over the compacted cells.
-    std::vector<std::uint32_t> moved_to(voxels_.size(), Index::kNone);
     std::size_t removed = 0;
-    std::size_t kept = 0;
-    for (std::size_t i = 0; i < voxels_.size(); ++i) {
-        if (far(voxels_[i])) {
-            removed += voxels_[i].points.size();
-            continue;
-        }
-        moved_to[i] = static_cast<std::uint32_t>(kept);
-        if (kept != i) voxels_[kept] = std::move(voxels_[i]);
-        ++kept;
-    }
-    voxels_.erase(voxels_.begin() + static_cast<std::ptrdiff_t>(kept), voxels_.end());
+    std::erase_if(voxels_, [&](const Voxel& vox) {
+        if (!far(vox)) return false;
+        removed += vox.points.size();
+        return true;
+    });
     num_points_ -= removed;
+    // Rare and O(map) anyway: rebuild the index over the compacted cells.
     index_.clear();
-    occupancy_.clear();
-    cells_.clear();
-    for (std::size_t i = 0; i < voxels_.size(); ++i) {
-        occupancy_.set(voxels_[i].coord);
-        cells_.push_back(Cell{voxels_[i].points.data(), static_cast<std::uint32_t>(voxels_[i].points.size())});
-        for (std::uint32_t& n : voxels_[i].near)
-            if (n != Index::kNone) n = moved_to[n];
+    for (std::size_t i = 0; i < voxels_.size(); ++i)
         index_.insert(filters::pack_voxel(voxels_[i].coord), static_cast<std::uint32_t>(i));
-    }
     return removed;
 }
 

@@ -90,35 +90,24 @@ public:
     }
 
 private:
-    // The 3x3x3 block around a cell, index (dz+1)*9 + (dy+1)*3 + (dx+1); 13 is the cell.
-    static constexpr int kBlock = 27;
     struct Voxel {
         filters::VoxelCoord coord;
         std::vector<MapPoint> points;  // reserved to the cap: pointers stay valid until removal
-        // Slots of the existing cells of its 3x3x3 block (Index::kNone where empty), kept up to
-        // date as cells come and go: a query resolves its own cell in the hash and reaches the
-        // neighbours through this list (the cells within one voxel of it are where nearly every
-        // match and normal neighbour lies), instead of hashing up to 27 keys per query.
-        std::uint32_t near[kBlock];
     };
     // Open-addressing index key -> position in voxels_ (linear probing, load <= 1/2). A
-    // node-based std::unordered_map costs a cache miss per probe, which dominated the queries;
-    // key and slot side by side make one cache line per probe.
+    // node-based std::unordered_map costs a cache miss per probe, which dominated the queries.
     class Index {
     public:
         static constexpr std::uint64_t kEmpty = ~std::uint64_t{0};
-        static constexpr std::uint32_t kNone = ~std::uint32_t{0};
         std::uint32_t find(std::uint64_t key) const;  // kNone if absent
         void insert(std::uint64_t key, std::uint32_t slot);
-        void clear() { entries_.clear(); used_ = 0; }
+        void clear() { keys_.clear(); slots_.clear(); used_ = 0; }
+        static constexpr std::uint32_t kNone = ~std::uint32_t{0};
 
     private:
-        struct Entry {
-            std::uint64_t key = kEmpty;
-            std::uint32_t slot = kNone;
-        };
         void grow();
-        std::vector<Entry> entries_;
+        std::vector<std::uint64_t> keys_;
+        std::vector<std::uint32_t> slots_;
         std::size_t used_ = 0;
     };
     // A neighbouring-cell offset and the least squared distance any point in it can have
@@ -127,36 +116,6 @@ private:
         int dx, dy, dz;
         double min_dist2_vox2;
     };
-    // What a query reads of a cell, in a compact array of its own (a few hundred kB, cache
-    // resident) so visiting a neighbour costs the point block's cache lines only, not also
-    // the Voxel's.
-    struct Cell {
-        const MapPoint* points = nullptr;  // Voxel::points.data(): reserved, never moves
-        std::uint32_t count = 0;
-    };
-    // Occupancy of 4x4x4-cell blocks, one 64-bit mask per block: a query whose own cell is
-    // empty (a reading point off the map) or whose bound reaches the outer shells asks up to
-    // a hundred cells, nearly all empty; a mask answers 64 of them with one hash probe.
-    class Occupancy {
-    public:
-        void set(const filters::VoxelCoord& c);
-        void clear();
-        // A few masks of one query, looked up once each.
-        struct Cache {
-            std::uint64_t key[8];
-            std::uint64_t mask[8];
-            int n = 0;
-        };
-        bool occupied(const filters::VoxelCoord& c, Cache& cache) const;
-
-    private:
-        static std::uint64_t block_key(const filters::VoxelCoord& c);
-        static unsigned bit(const filters::VoxelCoord& c);
-        Index index_;
-        std::vector<std::uint64_t> masks_;
-    };
-    static int block_index(int dx, int dy, int dz) { return (dz + 1) * 9 + (dy + 1) * 3 + (dx + 1); }
-    std::uint32_t add_voxel(const filters::VoxelCoord& c, std::uint64_t key);
 
     template <class Visit>
     void visit_cells(const Eigen::Vector3d& q_m, double max_dist_m, double& bound2_m2, Visit&& visit) const;
@@ -165,9 +124,7 @@ private:
     VoxelMapParams params_;
     double inv_voxel_;
     std::vector<Voxel> voxels_;  // moving a Voxel keeps its points' buffer: MapPoint* stay valid
-    std::vector<Cell> cells_;    // cells_[slot] mirrors voxels_[slot].points
     Index index_;
-    Occupancy occupancy_;
     std::vector<Offset> offsets_;  // cube of radius kMaxShell cells, sorted by min_dist2_vox2
     std::size_t num_points_ = 0;
     std::vector<MapPoint*> new_points_;   // insert() scratch
