@@ -17,7 +17,7 @@ RunOutput run(const std::string& suite, uint64_t seed) {
 TEST(Determinism, SameSeedSameBytesDifferentSeedDifferentBytes) {
     for (const char* suite : {"tigs", "hrmc"}) {
         const RunOutput a = run(suite, 7), b = run(suite, 7), c = run(suite, 8);
-        ASSERT_EQ(a.files.size(), 7u);
+        ASSERT_EQ(a.files.size(), 8u);  // the seven outputs of docs/rigsim.md and rigd.toml
         for (const auto& [name, bytes] : a.files) {
             ASSERT_TRUE(b.files.count(name));
             EXPECT_FALSE(bytes.empty()) << name;
