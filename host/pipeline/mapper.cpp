@@ -443,6 +443,7 @@ void Mapper::process(RawScan& scan) {
     rep.stretch_iterations = reg_out_.stretch_iterations;
     rep.stretch_time_s = reg_out_.stretch_time_s;
     rep.max_stretch_end_error_m = reg_out_.max_stretch_end_error_m;
+    rep.stretch_fallback = reg_out_.stretch_fallback;
     if (!rep.accepted && !empty) {
         ++totals_.scans_failed;
         diag_.warn("registration", "scan " + std::to_string(scan.index) + " at " + fmt_s(start.t_s) +
@@ -464,6 +465,7 @@ void Mapper::process(RawScan& scan) {
 
     ++totals_.scans_processed;
     totals_.icp_iterations += rep.icp.iterations;
+    if (rep.stretch_fallback) ++totals_.stretch_fallbacks;
     totals_.time_preprocess_s += rep.time_preprocess_s;
     totals_.time_imu_s += rep.time_imu_s;
     totals_.time_register_s += rep.time_register_s;

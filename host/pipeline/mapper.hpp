@@ -56,6 +56,7 @@ struct ScanReport {
     int stretch_iterations = 0;
     double stretch_time_s = 0.0;
     double max_stretch_end_error_m = 0.0;
+    bool stretch_fallback = false;  ///< the stretch was unsound: the rigid result was kept
     std::size_t map_points = 0;
     std::size_t imu_samples = 0;
     // Thread CPU time per stage [s] (docs/rigmap.md "summary.json"). register includes
@@ -69,6 +70,7 @@ struct MapperTotals {
     uint64_t events = 0, msop = 0, difop = 0, imu = 0, calibration = 0, other = 0;
     uint64_t scans_assembled = 0, scans_processed = 0, scans_failed = 0, scans_dropped = 0;
     uint64_t icp_iterations = 0;
+    uint64_t stretch_fallbacks = 0;  ///< scans with ScanReport::stretch_fallback
     double first_data_s = 0.0, last_data_s = 0.0;  ///< data span (lidar and IMU times)
     double time_register_s = 0.0, time_preprocess_s = 0.0, time_map_s = 0.0, time_imu_s = 0.0;
     double time_deskew_s = 0.0, time_match_s = 0.0, time_minimise_s = 0.0, time_place_s = 0.0;

@@ -147,6 +147,21 @@ private:
         out.max_stretch_end_error_m = std::max(out.max_stretch_end_error_m, rep.end_translation_error_m);
     }
 
+    // The next prior's start velocity: the IMU-carried one, which alone is open-loop
+    // integration (accelerometer bias, saturated impacts: it drifted to ~1 m/s with the rig at
+    // rest on the 12.5 s rigsim runs, and a hard start pose then accumulates the registration's
+    // pull toward the smeared scan, v*T/2 per scan), plus velocity feedback from the lidar. A
+    // velocity error dv makes the prior's end dv*T off and the rigid fit of the scan (points
+    // spread over the scan) corrects about half of that, so gain g removes g/2 of dv per scan
+    // and adds g x the end-pose noise / T (g = 2, the full correction, diverged on rigsim;
+    // docs/stretch.md "Velocity feedback").
+    Eigen::Vector3d carried_velocity(const stretch::BodyPose& Lambda,
+                                     const stretch::BodyPose& prior_end,
+                                     const stretch::BodyPose& target, double scan_s) const {
+        const Eigen::Vector3d v_imu = Lambda.q_w_b * ds_.prior().states.back().v_w_mps;
+        return v_imu + p_.velocity_feedback_gain * (target.p_w_m - prior_end.p_w_m) / scan_s;
+    }
+
     // A stretch is kept when Ceres' solution is usable and meets the target to within
     // max_end_error_m (sigma_S = 1e-6 holds it to ~1e-9 m when the solve is sound).
     bool sound(const stretch::StretchReport& rep) const {
@@ -190,7 +205,7 @@ private:
         const stretch::StretchReport rep = ds_.stretch(target);
         record(rep, out);
         carry_ = imu::NavState{in.t_end_s, target.q_w_b, target.p_w_m,
-                               Lambda.q_w_b * prior.states.back().v_w_mps};
+                               carried_velocity(Lambda, prior_end, target, in.t_end_s - t0)};
         if (!sound(rep)) {
             // The rigid result for this scan (with its boundary jump) rather than a bad stretch.
             out.stretch_fallback = true;
