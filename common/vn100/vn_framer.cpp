@@ -20,6 +20,7 @@ void Framer::reset() {
 
 size_t Framer::push(std::span<const uint8_t> bytes) {
     if (bytes.empty()) return 0;
+    eof_ = false;  // after finish(), new bytes: candidates wait for their rest again
     if (kBufferBytes - end_ < bytes.size() && begin_ > 0) {
         // Frames handed out point into buf_; they are valid only until this push().
         std::memmove(buf_.data(), buf_.data() + begin_, end_ - begin_);

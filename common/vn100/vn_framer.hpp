@@ -58,7 +58,7 @@ public:
     // The next frame from the buffered bytes; false when more input is needed.
     bool next(Frame& out);
     // End of stream: candidates still waiting for bytes are dropped (one byte each, with
-    // rescan) by the following next() calls.
+    // rescan) by the following next() calls. A later feed() starts waiting normally again.
     void finish() { eof_ = true; }
     // Forget buffered bytes and the end-of-stream mark; counters stay.
     void reset();

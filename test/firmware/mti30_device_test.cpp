@@ -198,3 +198,36 @@ TEST(Mti30Device, CounterRestartIsNotCountedAsReorders) {
 }
 
 }  // namespace
+
+namespace {
+
+// A false start (preamble, BID, MID and a length of 64) just before the last frame of a
+// burst: the lexer waits for 64 bytes that never come. Once the line has been quiet for
+// partial_frame_timeout_ns the wait is given up and the valid frame behind it is handed on.
+TEST(Mti30Device, FrameBehindAFalseStartIsReleasedWhenTheLineGoesQuiet) {
+    Bench b({.rate_hz = 100.0});
+    b.mti.on_open(b.now);
+    b.run(1'000'000'000);
+    ASSERT_EQ(b.mti.state(), Mti30State::kStreaming);
+    b.streaming_source = false;
+    const size_t before = b.line.samples.size();
+    b.emu.on_recorded_sample(b.recorded());
+    auto out = b.emu.output();
+    std::vector<uint8_t> burst = {0xFA, 0xFF, 0x36, 0x40};
+    burst.insert(burst.end(), out.begin(), out.end());
+    b.emu.consume(out.size());
+    b.mti.on_bytes(burst, b.now, b.now);
+    b.mti.tick(b.now + 40'000'000);  // quiet, but not for long enough
+    EXPECT_EQ(b.line.samples.size(), before);
+    b.mti.tick(b.now + 60'000'000);
+    ASSERT_EQ(b.line.samples.size(), before + 1);
+    EXPECT_EQ(b.line.samples.back().recv_ns, b.now);  // the stamp of the chunk that held it
+    EXPECT_EQ(b.mti.counters().partial_timeouts, 1u);
+    // The stream goes on as before.
+    b.streaming_source = true;
+    b.run(100'000'000);
+    EXPECT_GE(b.line.samples.size(), before + 10);
+    EXPECT_EQ(b.mti.counters().partial_timeouts, 1u);
+}
+
+}  // namespace

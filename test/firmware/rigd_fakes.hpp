@@ -566,6 +566,19 @@ private:
     std::thread th_;
 };
 
+// Waits until rigd has published at least `n` messages on `channel`: under emulation or load
+// it may run well behind the fakes, and a test that stops it early would see a loss that is
+// not there.
+inline bool wait_published(LcmTap& tap, const std::string& channel, size_t n,
+                           int64_t limit_ns = 10 * kSec) {
+    const int64_t end = now_ns() + limit_ns;
+    while (tap.take(channel).size() < n) {
+        if (now_ns() > end) return false;
+        sleep_ns(20 * kMs);
+    }
+    return true;
+}
+
 // ---------------------------------------------------------------------------------------
 // rigd's own log, read back.
 

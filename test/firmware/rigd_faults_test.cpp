@@ -82,10 +82,15 @@ TEST(RigdFaults, SerialUnplugAndReplugStreamsAgainWithinOneSecond) {
     ASSERT_TRUE(wait_device(tap, "mti30",
                             [](const rig::device_health_t& h) { return h.state_name == "streaming"; },
                             3 * kSec));
-    // Samples stop 50 ms before the plug is pulled: bytes still in the pty when its master
-    // closes are discarded by the kernel (as a pulled adapter loses its FIFO).
-    fake.with_lock([&] { mti.held = true; });
-    sleep_ns(50 * kMs);
+    // Samples stop, and rigd has read them all, before the plug is pulled: bytes still in the
+    // pty when its master closes are discarded by the kernel (as a pulled adapter loses its
+    // FIFO), and under emulation rigd may run far behind.
+    size_t held_at = 0;
+    fake.with_lock([&] {
+        mti.held = true;
+        held_at = mti.sent().size();
+    });
+    ASSERT_TRUE(wait_published(tap, channels::kImuMti30, held_at));
     size_t before = 0;
     fake.with_lock([&] {
         before = mti.sent().size();
@@ -113,6 +118,7 @@ TEST(RigdFaults, SerialUnplugAndReplugStreamsAgainWithinOneSecond) {
         [](const rig::device_health_t& h) { return h.reconnects >= 1 && h.state_name == "streaming"; },
         2 * kSec);
     fake.stop();
+    EXPECT_TRUE(wait_published(tap, channels::kImuMti30, mti.sent().size()));
     d.stop();
     tap.stop();
     ASSERT_GT(t_first, 0) << "no frame after the replug";
@@ -167,7 +173,11 @@ TEST(RigdFaults, GarbageAndCorruptFramesCountedNoValidFrameLost) {
     fake.start();
     sleep_ns(2500 * kMs);
     fake.stop();
-    sleep_ns(300 * kMs);  // a health message after the last byte
+    // Everything sent has reached LCM (a frame behind a false start in the last junk comes
+    // out once the line has been quiet for the partial-frame timeout), then one more health.
+    EXPECT_TRUE(wait_published(tap, channels::kImuMti30, mti.sent().size()));
+    EXPECT_TRUE(wait_published(tap, channels::kImuVn100, vn.sent().size()));
+    sleep_ns(300 * kMs);
     d.stop();
     tap.stop();
     ASSERT_GT(corrupted, 20u);

@@ -150,3 +150,35 @@ TEST(Vn100Device, TimeStartupGoingFarBackIsARestart) {
 }
 
 }  // namespace
+
+namespace {
+
+// Mti30Device's test of the same name: a false sync whose group byte promises a long packet
+// holds the last frame of a burst until the line has been quiet for the timeout.
+TEST(Vn100Device, FrameBehindAFalseStartIsReleasedWhenTheLineGoesQuiet) {
+    Bench b({.rate_hz = 100.0});
+    b.vn.on_open(b.now);
+    b.run(1'000'000'000);
+    ASSERT_EQ(b.vn.state(), Vn100State::kStreaming);
+    b.source_on = false;
+    const size_t before = b.line.samples.size();
+    b.emu.on_recorded_packet(b.recorded(), b.now);
+    auto out = b.emu.output();
+    // Sync, group byte 0x01 (common), field word 0x00FF: the first eight common outputs, a
+    // 106-byte packet, longer than the frame behind it.
+    std::vector<uint8_t> burst = {0xFA, 0x01, 0xFF, 0x00};
+    burst.insert(burst.end(), out.begin(), out.end());
+    b.emu.consume(out.size());
+    b.vn.on_bytes(burst, b.now, b.now);
+    b.vn.tick(b.now + 40'000'000);
+    EXPECT_EQ(b.line.samples.size(), before);
+    b.vn.tick(b.now + 60'000'000);
+    ASSERT_EQ(b.line.samples.size(), before + 1);
+    EXPECT_EQ(b.line.samples.back().recv_ns, b.now);
+    EXPECT_EQ(b.vn.counters().partial_timeouts, 1u);
+    b.source_on = true;
+    b.run(100'000'000);
+    EXPECT_GE(b.line.samples.size(), before + 10);
+}
+
+}  // namespace

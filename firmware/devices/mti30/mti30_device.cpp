@@ -127,6 +127,7 @@ void Mti30Device::step_failed(int64_t now_ns) {
 }
 
 void Mti30Device::tick(int64_t now_ns) {
+    release_partial(now_ns);
     if (is_command_state(state_)) {
         if (!timer_.expired(now_ns)) return;
         if (timer_.retry(now_ns)) send_for_state();
@@ -149,9 +150,20 @@ void Mti30Device::tick(int64_t now_ns) {
 }
 
 void Mti30Device::on_bytes(std::span<const uint8_t> bytes, int64_t recv_ns, int64_t now_ns) {
+    last_bytes_ns_ = now_ns;
+    last_recv_ns_ = recv_ns;
     framer_.feed(bytes);
     xbus::FrameView f;
     while (framer_.next(f)) handle_frame(f, recv_ns, now_ns);
+}
+
+void Mti30Device::release_partial(int64_t now_ns) {
+    if (framer_.pending_bytes() == 0 || now_ns - last_bytes_ns_ < p_.partial_frame_timeout_ns)
+        return;
+    ++counters_.partial_timeouts;
+    framer_.finish();
+    xbus::FrameView f;
+    while (framer_.next(f)) handle_frame(f, last_recv_ns_, now_ns);
 }
 
 bool Mti30Device::output_matches(std::span<const uint8_t> payload) const {

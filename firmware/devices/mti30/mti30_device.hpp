@@ -40,6 +40,11 @@ struct Mti30Params {
     uint32_t baud_bps = 115200;        // streaming line rate
     uint32_t initial_baud_bps = 115200;// rate the device answers at (factory default)
     int64_t stale_ns = 200'000'000;    // no MTData2 for this long while streaming: reconfigure
+    // A candidate frame still waiting for bytes after the line has been quiet this long is
+    // given up (its bytes rescanned one by one): a false start in the last bytes of a burst
+    // would otherwise hold the valid frames behind it until the device sends again, which
+    // during configuration or at shutdown may be never. Far above USB serial's chunk gaps.
+    int64_t partial_frame_timeout_ns = 50'000'000;
     RetryParams retry{};
     // Accept only MTi 10-series device ids (0368xxxx RS232+USB, 0369 RS422, 036B RS485:
     // imu.md §1.3). Off for the MTi-G-710 captures and other families.
@@ -62,6 +67,7 @@ struct Mti30Counters {
     uint64_t stale = 0;             // data stopped while streaming
     uint64_t wrong_device = 0;
     uint64_t readback_mismatch = 0; // applied output configuration differs from the request
+    uint64_t partial_timeouts = 0;  // partial candidates given up after a quiet line
 };
 
 // One decoded MTData2 message as the daemon publishes it.
@@ -106,6 +112,7 @@ private:
     void enter(Mti30State s, int64_t now_ns);
     void send_for_state();
     void handle_frame(const xbus::FrameView& f, int64_t recv_ns, int64_t now_ns);
+    void release_partial(int64_t now_ns);
     void handle_mtdata2(const xbus::FrameView& f, int64_t recv_ns);
     bool reply_advances(const xbus::FrameView& f, int64_t now_ns);
     void step_failed(int64_t now_ns);
@@ -123,6 +130,8 @@ private:
     uint64_t device_id_ = 0;
     uint32_t line_baud_ = 0;
     int64_t last_sample_ns_ = 0;
+    int64_t last_bytes_ns_ = 0;  // when on_bytes last ran
+    int64_t last_recv_ns_ = 0;   // its chunk's receive stamp
     int64_t streaming_since_ns_ = 0;
     bool have_counter_ = false;
     uint16_t last_counter_ = 0;

@@ -104,6 +104,7 @@ void Vn100Device::step_failed(int64_t now_ns) {
 }
 
 void Vn100Device::tick(int64_t now_ns) {
+    release_partial(now_ns);
     if (is_command_state(state_)) {
         if (!timer_.expired(now_ns)) return;
         if (timer_.retry(now_ns)) send_for_state();
@@ -122,7 +123,16 @@ void Vn100Device::tick(int64_t now_ns) {
 }
 
 void Vn100Device::on_bytes(std::span<const uint8_t> bytes, int64_t recv_ns, int64_t now_ns) {
+    last_bytes_ns_ = now_ns;
+    last_recv_ns_ = recv_ns;
     framer_.feed(bytes, [&](const vn100::Frame& f) { handle_frame(f, recv_ns, now_ns); });
+}
+
+// Mti30Device::release_partial: a false start at the end of a burst gives up its hold.
+void Vn100Device::release_partial(int64_t now_ns) {
+    if (framer_.buffered() == 0 || now_ns - last_bytes_ns_ < p_.partial_frame_timeout_ns) return;
+    ++counters_.partial_timeouts;
+    framer_.finish([&](const vn100::Frame& f) { handle_frame(f, last_recv_ns_, now_ns); });
 }
 
 void Vn100Device::handle_frame(const vn100::Frame& f, int64_t recv_ns, int64_t now_ns) {

@@ -36,6 +36,8 @@ struct Vn100Params {
     uint32_t baud_bps = 115200;
     uint32_t initial_baud_bps = 115200;
     int64_t stale_ns = 200'000'000;
+    // As Mti30Params::partial_frame_timeout_ns.
+    int64_t partial_frame_timeout_ns = 50'000'000;
     RetryParams retry{};
     vn100::ChecksumMode checksum = vn100::ChecksumMode::kXor8;
 };
@@ -57,6 +59,7 @@ struct Vn100Counters {
     uint64_t reconnects = 0;
     uint64_t stale = 0;
     uint64_t readback_mismatch = 0;
+    uint64_t partial_timeouts = 0;  // partial candidates given up after a quiet line
     int last_error_code = 0;
 };
 
@@ -96,6 +99,7 @@ private:
     void enter(Vn100State s, int64_t now_ns);
     void send_for_state();
     void handle_frame(const vn100::Frame& f, int64_t recv_ns, int64_t now_ns);
+    void release_partial(int64_t now_ns);
     void handle_binary(const vn100::Frame& f, int64_t recv_ns);
     void handle_reply(const vn100::Frame& f, int64_t recv_ns, int64_t now_ns);
     void step_failed(int64_t now_ns);
@@ -109,6 +113,8 @@ private:
     vn100::BinaryOutputConfig requested_;
     uint32_t line_baud_ = 0;
     int64_t last_sample_ns_ = 0;
+    int64_t last_bytes_ns_ = 0;  // when on_bytes last ran
+    int64_t last_recv_ns_ = 0;   // its chunk's receive stamp
     bool have_time_ = false;
     uint64_t last_time_ns_ = 0;
     Vn100Counters counters_;
