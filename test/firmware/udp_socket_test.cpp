@@ -118,8 +118,9 @@ TEST(UdpReceiver, KernelStampsOnTheMonotonicClock) {
         // offset sample's own uncertainty (the window tolerance of RealtimeMonoMap).
         EXPECT_GE(d.recv_mono_ns, sent_ns[i] - kMs / 2);
         EXPECT_LE(d.recv_mono_ns, d.user_mono_ns + kMs / 2);
-        // "Within a few ms" of user space: 20 ms bound for a loaded 2-core CI machine.
-        EXPECT_LT(d.user_mono_ns - d.recv_mono_ns, 20 * kMs);
+        // Close to user space: 200 ms bounds a loaded 2-core CI machine under qemu, and still
+        // catches a realtime stamp used as monotonic (decades apart) or a wrong offset sign.
+        EXPECT_LT(d.user_mono_ns - d.recv_mono_ns, 200 * kMs);
         if (i > 0) {
             EXPECT_GT(d.recv_mono_ns, meta[i - 1].recv_mono_ns);
         }

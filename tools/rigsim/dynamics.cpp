@@ -63,7 +63,9 @@ RigidBody::Deriv RigidBody::derivative(double t, const BodyState& s) const {
             // friction against its part about the normal
             const Vec3 wn = w_world.dot(c.n) * c.n, wt = w_world - wn;
             const double e2 = cp_.w_eps_radps * cp_.w_eps_radps;
-            tau_world -= cp_.rolling_arm_m * fn / std::sqrt(wt.squaredNorm() + e2) * wt +
+            const double arm =
+                c.p_m.x() > cp_.runout_x_m ? cp_.runout_rolling_arm_m : cp_.rolling_arm_m;
+            tau_world -= arm * fn / std::sqrt(wt.squaredNorm() + e2) * wt +
                          cp_.spin_arm_m * fn / std::sqrt(wn.squaredNorm() + e2) * wn;
         }
     }

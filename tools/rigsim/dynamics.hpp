@@ -46,6 +46,11 @@ struct ContactParams {
     // Spin (drilling) friction: a contact is a patch, not a point, so turning about the normal
     // meets friction too (mu times the patch's mean radius).
     double spin_arm_m = 0.03;
+    // Past x = runout_x_m (world frame: the foot of the TIGS hill) the ground is long grass
+    // and soft soil: rolling resistance runout_rolling_arm_m, which stops the rig within a few
+    // metres of the foot (the paper's runs tumble 5-10 m in all).
+    double runout_x_m = 1e9;
+    double runout_rolling_arm_m = 0.03;
     double w_eps_radps = 0.3;
 
     double k_Npm() const { return 1.0 / (1.0 / k_ground_Npm + 1.0 / k_cage_Npm); }

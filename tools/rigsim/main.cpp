@@ -24,6 +24,9 @@ const char* kHelp =
     "      one run of SUITE (tigs | hrmc) into DIR\n"
     "  rigsim suite SUITE --runs 32 --out DIR [--first-seed N] [--lcm] [--duration S]\n"
     "      a whole suite: DIR/run_000 ... (seeds first-seed ...), progress on stderr\n"
+    "  rigsim survey SUITE [--runs 32] [--first-seed N]\n"
+    "      the motion and IMU statistics of a suite's seeds without ray casting or files\n"
+    "      (fast), each against the suite's target range (docs/rigsim.md)\n"
     "  rigsim stats DIR...\n"
     "      statistics of run folders (or folders of runs) beside the paper's Table 1\n"
     "  rigsim bench [SUITE] [--duration S]\n"
@@ -106,6 +109,11 @@ Args parse(int argc, char** argv) {
             usage_error("suite needs SUITE (tigs or hrmc)");
         a.suite = pos[1];
         if (a.out.empty()) usage_error("--out DIR is required");
+        if (a.runs < 1) usage_error("--runs must be >= 1");
+    } else if (a.cmd == "survey") {
+        if (pos.size() != 2 || (pos[1] != "tigs" && pos[1] != "hrmc"))
+            usage_error("survey needs SUITE (tigs or hrmc)");
+        a.suite = pos[1];
         if (a.runs < 1) usage_error("--runs must be >= 1");
     } else if (a.cmd == "stats") {
         a.dirs.assign(pos.begin() + 1, pos.end());
@@ -209,6 +217,60 @@ int stats(const Args& a) {
     return 0;
 }
 
+// Target ranges of a suite (the and paper Table 1's): a run outside one is flagged.
+struct Range {
+    const char* name;
+    double lo, hi;
+};
+
+int survey(const Args& a) {
+    const bool tigs = a.suite == "tigs";
+    // TIGS: pushed down the hill, tumbling 5-10 m in 10-15 s, peaks 12-19 rad/s, VN-100
+    // impacts 50-160 m/s^2, the MTi-30 saturating in every run. HRMC: <= 6 rad/s, <= 66 m/s^2.
+    const Range r_w = tigs ? Range{"max|w|", 12.0, 19.0} : Range{"max|w|", 0.0, 6.0};
+    // The paper's 157.8 m/s^2 is the VN-100's own reading, whose axes clip at 16 g (156.9):
+    // compared with the largest axis reading here; the norm is printed beside it.
+    const Range r_a = tigs ? Range{"axis|a|", 50.0, 160.0} : Range{"axis|a|", 0.0, 66.0};
+    const Range r_d = tigs ? Range{"disp", 5.0, 10.0} : Range{"disp", 0.0, 1e9};
+    const Range r_t = tigs ? Range{"dur", 10.0, 16.0} : Range{"dur", 10.0, 20.0};
+    RunOptions opt = a.opt;
+    opt.lidar = false;
+    std::printf("%5s %7s %7s %7s %8s %8s %8s %9s %6s  %s\n", "seed", "dur_s", "rest_s", "disp_m",
+                "max|w|", "axis|a|", "max|a|", "true|a|", "sat_ep", "outside the target");
+    int n_out = 0, n_sat = 0;
+    double lo_w = 1e9, hi_w = 0, lo_a = 1e9, hi_a = 0, lo_d = 1e9, hi_d = 0;
+    for (int i = 0; i < a.runs; ++i) {
+        const uint64_t seed = a.first_seed + static_cast<uint64_t>(i);
+        const Scenario sc = make(a.suite, seed, a.duration);
+        const RunStats st = simulate_run(sc, opt).stats;
+        std::string flags;
+        const auto check = [&](const Range& r, double v) {
+            if (v < r.lo || v > r.hi) flags += std::string(flags.empty() ? "" : ", ") + r.name;
+        };
+        check(r_w, st.max_omega_radps);
+        check(r_a, st.max_accel_axis_mps2);
+        check(r_d, st.displacement_m);
+        check(r_t, st.duration_s);
+        if (tigs && st.mti30_sat_episodes == 0) flags += std::string(flags.empty() ? "" : ", ") + "no saturation";
+        n_out += flags.empty() ? 0 : 1;
+        n_sat += st.mti30_sat_episodes > 0 ? 1 : 0;
+        lo_w = std::min(lo_w, st.max_omega_radps), hi_w = std::max(hi_w, st.max_omega_radps);
+        lo_a = std::min(lo_a, st.max_accel_axis_mps2), hi_a = std::max(hi_a, st.max_accel_axis_mps2);
+        lo_d = std::min(lo_d, st.displacement_m), hi_d = std::max(hi_d, st.displacement_m);
+        std::printf("%5llu %7.2f %7.2f %7.2f %8.2f %8.1f %8.1f %9.1f %6d  %s\n",
+                    static_cast<unsigned long long>(seed), st.duration_s, st.rest_s,
+                    st.displacement_m, st.max_omega_radps, st.max_accel_axis_mps2, st.max_accel_mps2,
+                    st.max_accel_true_mps2, st.mti30_sat_episodes, flags.c_str());
+        std::fflush(stdout);
+    }
+    std::printf("\n%s, %d runs: max|w| %.1f-%.1f rad/s (target %.0f-%.0f), VN-100 largest axis |a| %.0f-%.0f "
+                "m/s^2 (%.0f-%.0f), displacement %.1f-%.1f m, MTi-30 saturated in %d; %d runs "
+                "outside a target\n",
+                a.suite.c_str(), a.runs, lo_w, hi_w, r_w.lo, r_w.hi, lo_a, hi_a, r_a.lo, r_a.hi,
+                lo_d, hi_d, n_sat, n_out);
+    return 0;
+}
+
 int bench(const Args& a) {
     using Clock = std::chrono::steady_clock;
     const auto t0 = Clock::now();
@@ -234,6 +296,7 @@ int main(int argc, char** argv) {
     try {
         if (a.cmd == "stats") return stats(a);
         if (a.cmd == "bench") return bench(a);
+        if (a.cmd == "survey") return survey(a);
         if (a.cmd == "suite") {
             for (int i = 0; i < a.runs; ++i) {
                 const auto t0 = std::chrono::steady_clock::now();

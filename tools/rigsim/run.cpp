@@ -358,6 +358,7 @@ RunOutput simulate_run(const Scenario& sc, const RunOptions& opt) {
     }
     for (const ImuOutput& o : o_vn) {
         st.max_accel_mps2 = std::max(st.max_accel_mps2, o.accel_mps2.norm());
+        st.max_accel_axis_mps2 = std::max(st.max_accel_axis_mps2, o.accel_mps2.cwiseAbs().maxCoeff());
         if (o.accel_clip[0] || o.accel_clip[1] || o.accel_clip[2]) ++st.vn100_accel_clip_samples;
     }
     out.seconds_imu = since(t0);
@@ -522,6 +523,7 @@ RunOutput simulate_run(const Scenario& sc, const RunOptions& opt) {
          "ip: 192.168.1.200 -> 192.168.1.102, ports: [6699, 7788]}\nscene:\n"
       << sc.description << "statistics:\n"
       << "  duration_s: " << fmt("%.4f", st.duration_s) << "\n  max_accel_mps2: " << fmt("%.3f", st.max_accel_mps2)
+      << "\n  max_accel_axis_mps2: " << fmt("%.3f", st.max_accel_axis_mps2)
       << "\n  max_accel_true_mps2: " << fmt("%.3f", st.max_accel_true_mps2)
       << "\n  max_omega_radps: " << fmt("%.4f", st.max_omega_radps)
       << "\n  mti30_sat_episodes: " << st.mti30_sat_episodes

@@ -25,6 +25,7 @@ struct RunOptions {
 struct RunStats {
     double duration_s = 0.0;
     double max_accel_mps2 = 0.0;       // max |accel| of the VN-100's output samples (as measured)
+    double max_accel_axis_mps2 = 0.0;  // max |accel_i| over the VN-100's axes (clips at 16 g)
     double max_accel_true_mps2 = 0.0;  // max |true specific force| at the MTi-30, physics rate
     double max_omega_radps = 0.0;      // max |true angular velocity|
     int mti30_sat_episodes = 0;        // runs of consecutive MTi-30 samples with a gyro clip flag

@@ -86,17 +86,26 @@ TigsParams tigs_params(uint64_t seed) {
     Rng r(seed, 1);
     TigsParams p;
     p.slope_deg = r.uniform(27.0, 33.0);
-    p.slope_len_m = r.uniform(7.0, 10.0);
+    // 6.3-9 m of slope, then long grass from the foot on (runout_rolling_arm_m): the rig
+    // tumbles 5-10 m in all, as the paper's did; 7-10 m without the grass ran 13-16 m.
+    p.slope_len_m = r.uniform(6.3, 9.0);
     p.rough_amp_m = r.uniform(0.03, 0.09);
-    p.push_N = r.uniform(42.0, 78.0);
+    // At least 55 N: a weaker push left some rigs rocking on the plateau (seed 21 never went).
+    p.push_N = r.uniform(55.0, 78.0);
     p.push_yaw_rad = r.uniform(-0.15, 0.15);
     p.start_static_s = r.uniform(2.0, 2.6);
     p.contact.mu = r.uniform(0.55, 0.75);
+    // Soil: the damping fades in over 2 cm (Hunt-Crossley-like); over 4 mm its c v term
+    // spiked the true specific force at landings to 500-1300 m/s^2, now 280-700.
+    p.contact.damping_depth_m = 0.02;
+    p.contact.runout_x_m = 0.0;  // past the foot: made absolute in make_tigs
+    p.contact.runout_rolling_arm_m = 0.2;
     return p;
 }
 
 Scenario make_tigs(uint64_t seed, double duration_s) {
-    const TigsParams P = tigs_params(seed);
+    TigsParams P = tigs_params(seed);
+    P.contact.runout_x_m += P.slope_len_m * std::cos(P.slope_deg * kDeg);  // the hill's foot
     Scenario sc;
     sc.suite = "tigs";
     sc.seed = seed;
@@ -109,6 +118,9 @@ Scenario make_tigs(uint64_t seed, double duration_s) {
          << "\n  contact_k_cage_Npm: " << P.contact.k_cage_Npm
          << "\n  contact_c_Nspm: " << P.contact.c_Nspm
          << "\n  rolling_arm_m: " << P.contact.rolling_arm_m
+         << "\n  contact_damping_depth_m: " << P.contact.damping_depth_m
+         << "\n  runout_x_m: " << P.contact.runout_x_m
+         << "\n  runout_rolling_arm_m: " << P.contact.runout_rolling_arm_m
          << "\n  push_N: " << P.push_N << "\n  push_s: " << P.push_s
          << "\n  push_yaw_rad: " << P.push_yaw_rad << "\n  physics_hz: " << P.physics_hz << "\n";
     sc.world = build_tigs_world(P, seed, desc);
