@@ -2,8 +2,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <string>
 
 #include "dynamics.hpp"
+#include "scenes.hpp"
 
 using namespace tumble::rigsim;
 
@@ -70,10 +73,13 @@ World flat_ground() {
 }
 }  // namespace
 
+// The defaults and the TIGS soil (damping faded in over 2 cm instead of 4 mm).
 TEST(Dynamics, DroppedRigContactsLast5To20msAndComesToRest) {
+    for (const ContactParams& cp : {ContactParams{}, tigs_params(0).contact}) {
+    SCOPED_TRACE("damping_depth_m " + std::to_string(cp.damping_depth_m));
     const World w = flat_ground();
     const RigParams rig = RigParams::tigs();
-    RigidBody b(rig, &w, ContactParams{}, 1e-4);
+    RigidBody b(rig, &w, cp, 1e-4);
     BodyState s;
     // flat on a face, 0.3 m above the ground
     s.p_m = Vec3(0, 0, rig.cage_half_m + 0.3) + rig.com_rig_m;
@@ -98,6 +104,9 @@ TEST(Dynamics, DroppedRigContactsLast5To20msAndComesToRest) {
     EXPECT_TRUE(b.asleep()) << "still moving after 6 s";
     // at rest on a face: the face centre just under the surface (static sink m g / k ~ 1 mm)
     EXPECT_NEAR(b.state().p_m.z(), rig.cage_half_m + rig.com_rig_m.z(), 0.01);
+    std::printf("damping depth %.3f m: pulse %.1f ms, peak %.0f m/s^2\n", cp.damping_depth_m,
+                (end - start) * 1e3, peak_a);
+    }
 }
 
 TEST(Dynamics, CageSupportMapIsTheFarthestPointOfAConvexEnvelope) {

@@ -16,7 +16,7 @@ TEST(TigsScenario, RunsTumbleSaturateAndComeToRestWithinTheHillsReach) {
         const Scenario sc = make_tigs(seed, 0.0);
         const RunStats st = simulate_run(sc, opt).stats;
         SCOPED_TRACE("seed " + std::to_string(seed));
-        // The survey's spread over 32 seeds is 8-17 rad/s and 2.9-11.7 m; these six sit inside
+        // The survey's spread over 32 seeds is 7.9-15.3 rad/s and 3.0-11.8 m; these six sit inside
         // the paper's ranges with margin for a changed draw, not for a changed model.
         EXPECT_GT(st.max_omega_radps, 11.5);
         EXPECT_LT(st.max_omega_radps, 19.0);

@@ -95,9 +95,10 @@ TigsParams tigs_params(uint64_t seed) {
     p.push_yaw_rad = r.uniform(-0.15, 0.15);
     p.start_static_s = r.uniform(2.0, 2.6);
     p.contact.mu = r.uniform(0.55, 0.75);
-    // Soil: the damping fades in over 2 cm (Hunt-Crossley-like); over 4 mm its c v term
-    // spiked the true specific force at landings to 500-1300 m/s^2, now 280-700.
-    p.contact.damping_depth_m = 0.02;
+    // Soil: the damping fades in over 12 mm (Hunt-Crossley-like); over 4 mm its c v term
+    // spiked the true specific force at landings to 500-1300 m/s^2, now 325-896; 20 mm
+    // stretched a face drop's pulse past 20 ms (test/sim/dynamics_test.cpp).
+    p.contact.damping_depth_m = 0.012;
     p.contact.runout_x_m = 0.0;  // past the foot: made absolute in make_tigs
     p.contact.runout_rolling_arm_m = 0.2;
     return p;
