@@ -12,10 +12,10 @@ RigidBody::RigidBody(const RigParams& rig, const World* world, const ContactPara
     bound_m_ = cage_bounding_radius_m(rig);
 }
 
-void RigidBody::set_state(const BodyState& s, double t_s) {
+void RigidBody::set_state(const BodyState& s, double t_s, bool asleep) {
     s_ = s;
     t_ = t_s;
-    asleep_ = false;
+    asleep_ = asleep;
     slow_s_ = 0.0;
 }
 

@@ -77,7 +77,8 @@ public:
     RigidBody(const RigParams& rig, const World* world, const ContactParams& contact,
               double dt_s);
 
-    void set_state(const BodyState& s, double t_s);
+    // asleep: the body stays exactly at rest until a push wakes it (a settled start).
+    void set_state(const BodyState& s, double t_s, bool asleep = false);
     void add_push(const Push& p) { pushes_.push_back(p); }
     void set_gravity(bool on) { gravity_on_ = on; }
     void set_sleep(const SleepParams& p, bool enabled) { sleep_ = p; sleep_enabled_ = enabled; }

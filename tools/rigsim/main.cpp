@@ -252,6 +252,11 @@ int survey(const Args& a) {
         check(r_d, st.displacement_m);
         check(r_t, st.duration_s);
         if (tigs && st.mti30_sat_episodes == 0) flags += std::string(flags.empty() ? "" : ", ") + "no saturation";
+        // The start must be static (SLAM takes gravity and the gyro bias from it).
+        double w_before = 0.0;
+        for (const Kinematics& k : sc.traj)
+            if (k.t_s < sc.t_push_s) w_before = std::max(w_before, k.s.w_radps.norm());
+        if (w_before > 1e-6) flags += std::string(flags.empty() ? "" : ", ") + "moves before the push";
         n_out += flags.empty() ? 0 : 1;
         n_sat += st.mti30_sat_episodes > 0 ? 1 : 0;
         lo_w = std::min(lo_w, st.max_omega_radps), hi_w = std::max(hi_w, st.max_omega_radps);

@@ -80,6 +80,32 @@ World build_tigs_world(const TigsParams& P, uint64_t seed, std::ostringstream& d
     return w;
 }
 
+// The rig upright at yaw q0 with its cage centre above xy_m, lowered until its lowest point
+// is 4 mm above the soil and lifted until no part of the cage touches (bumps under its edges).
+BodyState placed_on_ground(const RigParams& rig, const World& world, const Quat& q0, Vec3 pos) {
+    const Vec3 low = pos + q0 * cage_support_rig(rig, q0.conjugate() * -Vec3::UnitZ());
+    pos.z() += 0.004 - (low.z() - world.terrain.height(low.x(), low.y()));
+    const Mat3 R0 = q0.toRotationMatrix();
+    for (int it = 0; it < 20; ++it) {
+        ConvexBody cage;
+        cage.centre_m = pos;
+        cage.radius_m = cage_bounding_radius_m(rig);
+        cage.support = [&](const Vec3& d) -> Vec3 {
+            return pos + R0 * cage_support_rig(rig, R0.transpose() * d);
+        };
+        ContactPoint cps[8];
+        const int n = world.convex_contacts(cage, cps, 8);
+        double lift = 0.0;
+        for (int i = 0; i < n; ++i) lift = std::max(lift, cps[i].depth_m / cps[i].n.z() + 0.002);
+        if (lift <= 0.0) break;
+        pos.z() += lift;
+    }
+    BodyState s;
+    s.q = q0;
+    s.p_m = pos + q0 * rig.com_rig_m;
+    return s;
+}
+
 }  // namespace
 
 TigsParams tigs_params(uint64_t seed) {
@@ -126,41 +152,28 @@ Scenario make_tigs(uint64_t seed, double duration_s) {
          << "\n  push_yaw_rad: " << P.push_yaw_rad << "\n  physics_hz: " << P.physics_hz << "\n";
     sc.world = build_tigs_world(P, seed, desc);
 
-    // Place the rig on the plateau just behind the edge and let it settle (before t = 0).
+    // Place the rig on the plateau behind the edge and let it settle (before t = 0). Where the
+    // fillet already tilts the ground (and bumps tip it) the cage may not come to rest, or
+    // creep towards the edge: then it is set down 0.15 m farther back, up to 8 times. It
+    // starts asleep at t = 0, exactly still until the push (the static start SLAM needs).
     RigidBody body(sc.rig, &sc.world, P.contact, sc.dt_s);
     const double h = sc.rig.cage_half_m;
     const Quat q0(Eigen::AngleAxisd(P.push_yaw_rad, Vec3::UnitZ()));
     const Vec3 fwd = q0 * Vec3::UnitX();
-    Vec3 pos = -(h + 0.25) * fwd;
-    const Vec3 low = pos + q0 * cage_support_rig(sc.rig, q0.conjugate() * -Vec3::UnitZ());
-    pos.z() += 0.004 - (low.z() - sc.world.terrain.height(low.x(), low.y()));
-    // The ground under the rest of the cage may stand higher than under its lowest point
-    // (bumps): lift the cage until nothing touches, then let it settle.
-    const Mat3 R0 = q0.toRotationMatrix();
-    for (int it = 0; it < 20; ++it) {
-        ConvexBody cage;
-        cage.centre_m = pos;
-        cage.radius_m = cage_bounding_radius_m(sc.rig);
-        cage.support = [&](const Vec3& d) -> Vec3 {
-            return pos + R0 * cage_support_rig(sc.rig, R0.transpose() * d);
-        };
-        ContactPoint cps[8];
-        const int n = sc.world.convex_contacts(cage, cps, 8);
-        double lift = 0.0;
-        for (int i = 0; i < n; ++i) lift = std::max(lift, cps[i].depth_m / cps[i].n.z() + 0.002);
-        if (lift <= 0.0) break;
-        pos.z() += lift;
+    BodyState rest;
+    double back_m = 0.25;
+    for (int attempt = 0; attempt < 8; ++attempt, back_m += 0.15) {
+        const BodyState s0 = placed_on_ground(sc.rig, sc.world, q0, -(h + back_m) * fwd);
+        body.set_state(s0, -3.0);
+        while (!body.asleep() && body.t() < 0.0) body.step();
+        rest = body.state();
+        const double crept_m = (rest.p_m - s0.p_m).head<2>().norm();
+        if (body.asleep() && crept_m < 0.05) break;
     }
-    BodyState s0;
-    s0.q = q0;
-    s0.p_m = pos + q0 * sc.rig.com_rig_m;
-    body.set_state(s0, -3.0);
-    while (!body.asleep() && body.t() < 0.0) body.step();
-    BodyState rest = body.state();
     rest.v_mps.setZero();
     rest.w_radps.setZero();
-    body.set_state(rest, 0.0);
-    // settle again instantly into sleep at t = 0 (already at rest)
+    body.set_state(rest, 0.0, true);
+    desc << "  placed_behind_edge_m: " << back_m << "\n";
     sc.t_push_s = P.start_static_s;
     Push push;
     push.t0_s = P.start_static_s;
