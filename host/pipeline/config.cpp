@@ -101,7 +101,9 @@ void read_mapper(config::Reader& r, MapperConfig& c) {
     r.get("icp.trim_min_ratio", c.reg.icp.trim.min_ratio, 0.05, 1.0);
     r.get("icp.trim_max_ratio", c.reg.icp.trim.max_ratio, 0.05, 1.0);
     r.get("stretch.velocity_prior_sigma_mps", c.reg.stretcher.velocity_prior_sigma_mps, 1e-6, 100.0);
+    // Used by both registrations; the [stretch] key is its first name, still read.
     r.get("stretch.velocity_feedback_gain", c.reg.velocity_feedback_gain, 0.0, 4.0);
+    r.get("mapper.velocity_feedback_gain", c.reg.velocity_feedback_gain, 0.0, 4.0);
     r.get("stretch.stretch_sigma", c.reg.stretcher.stretch_sigma, 1e-9, 1.0);
     r.get("stretch.max_iterations", c.reg.stretcher.max_iterations, 1, 100);
     r.get("static.max_gyro_radps", c.imu_buffer.stat.max_gyro_radps, 0.0, 10.0);

@@ -41,6 +41,20 @@ Eigen::Isometry3d lidar_pose(const stretch::BodyPose& T_w_b, const Eigen::Isomet
     return T_w_b.isometry() * T_b_l;
 }
 
+// The next prior's start velocity: the IMU-carried one (the prior's end velocity turned by
+// the correction Lambda), which alone is open-loop integration (accelerometer bias, saturated
+// impacts: it drifted to ~1 m/s with the rig at rest on the 12.5 s rigsim runs, and each prior
+// then ends dv*T off), plus velocity feedback from the lidar: the registration moved the end
+// pose by (target - prior_end), and gain g removes about g/2 of a velocity error per scan
+// (the rigid fit of a scan spread over the interval corrects half of the end offset) while
+// adding g x the end-pose noise / T. g = 2, the full correction, diverged on rigsim
+// (docs/stretch.md "Velocity feedback"). Both registrations use it.
+Eigen::Vector3d carried_velocity(const stretch::BodyPose& Lambda, const Eigen::Vector3d& v_prior_end,
+                                 const stretch::BodyPose& prior_end, const stretch::BodyPose& target,
+                                 double scan_s, double gain) {
+    return Lambda.q_w_b * v_prior_end + gain * (target.p_w_m - prior_end.p_w_m) / scan_s;
+}
+
 class IcpRegistration final : public Registration {
 public:
     explicit IcpRegistration(const RegistrationParams& p) : p_(p), icp_(p.icp) {
@@ -51,8 +65,11 @@ public:
 
     void register_scan(const RegistrationInput& in, const map::VoxelMap& map,
                        RegistrationOutput& out) override {
+        imu::NavState start = in.prev_end;
+        if (carry_ && start.t_s == carry_->t_s) start.v_w_mps = carry_->v_w_mps;
+        carry_.reset();
         const stretch::PriorTrajectory prior =
-            stretch::build_prior(in.prev_end, in.samples, in.t_end_s, in.g_w_mps2, p_.stretcher.prior);
+            stretch::build_prior(start, in.samples, in.t_end_s, in.g_w_mps2, p_.stretcher.prior);
         out.cov_v_m2ps2 = prior_velocity_covariance(prior, p_.stretcher.velocity_prior_sigma_mps);
         out.stretch_solves = 0;
         out.ran_icp = false;
@@ -83,7 +100,14 @@ public:
             out.states = prior.states;
             return;
         }
-        out.states = stretch::moved_rigidly(prior.states, stretch::BodyPose::from(out.icp.correction));
+        const stretch::BodyPose Lambda = stretch::BodyPose::from(out.icp.correction);
+        out.states = stretch::moved_rigidly(prior.states, Lambda);
+        const stretch::BodyPose prior_end = prior.states.back().pose();
+        const stretch::BodyPose target = Lambda * prior_end;
+        carry_ = imu::NavState{in.t_end_s, target.q_w_b, target.p_w_m,
+                               carried_velocity(Lambda, prior.states.back().v_w_mps, prior_end,
+                                                target, in.t_end_s - in.prev_end.t_s,
+                                                p_.velocity_feedback_gain)};
         const auto pm = icp_.points_map();
         out.points_map_m.assign(pm.begin(), pm.end());
     }
@@ -92,6 +116,7 @@ private:
     RegistrationParams p_;
     icp::Icp icp_;
     std::vector<filters::LidarPoint> deskewed_;
+    std::optional<imu::NavState> carry_;  // end state for the next prior (velocity feedback)
 };
 
 // Stretch-ICP (docs/stretch.md "Registration schemes"). kRigidThenStretch: the rigid ICP of
@@ -147,21 +172,6 @@ private:
         out.max_stretch_end_error_m = std::max(out.max_stretch_end_error_m, rep.end_translation_error_m);
     }
 
-    // The next prior's start velocity: the IMU-carried one, which alone is open-loop
-    // integration (accelerometer bias, saturated impacts: it drifted to ~1 m/s with the rig at
-    // rest on the 12.5 s rigsim runs, and a hard start pose then accumulates the registration's
-    // pull toward the smeared scan, v*T/2 per scan), plus velocity feedback from the lidar. A
-    // velocity error dv makes the prior's end dv*T off and the rigid fit of the scan (points
-    // spread over the scan) corrects about half of that, so gain g removes g/2 of dv per scan
-    // and adds g x the end-pose noise / T (g = 2, the full correction, diverged on rigsim;
-    // docs/stretch.md "Velocity feedback").
-    Eigen::Vector3d carried_velocity(const stretch::BodyPose& Lambda,
-                                     const stretch::BodyPose& prior_end,
-                                     const stretch::BodyPose& target, double scan_s) const {
-        const Eigen::Vector3d v_imu = Lambda.q_w_b * ds_.prior().states.back().v_w_mps;
-        return v_imu + p_.velocity_feedback_gain * (target.p_w_m - prior_end.p_w_m) / scan_s;
-    }
-
     // A stretch is kept when Ceres' solution is usable and meets the target to within
     // max_end_error_m (sigma_S = 1e-6 holds it to ~1e-9 m when the solve is sound).
     bool sound(const stretch::StretchReport& rep) const {
@@ -205,7 +215,8 @@ private:
         const stretch::StretchReport rep = ds_.stretch(target);
         record(rep, out);
         carry_ = imu::NavState{in.t_end_s, target.q_w_b, target.p_w_m,
-                               carried_velocity(Lambda, prior_end, target, in.t_end_s - t0)};
+                               carried_velocity(Lambda, prior.states.back().v_w_mps, prior_end,
+                                                target, in.t_end_s - t0, p_.velocity_feedback_gain)};
         if (!sound(rep)) {
             // The rigid result for this scan (with its boundary jump) rather than a bad stretch.
             out.stretch_fallback = true;

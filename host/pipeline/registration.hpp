@@ -65,10 +65,11 @@ struct RegistrationParams {
     StretchScheme stretch_scheme = StretchScheme::kRigidThenStretch;
     /// A stretch missing its end target by more than this [m, rad] falls back to rigid ICP.
     double max_stretch_end_error_m = 1e-3;
-    /// Stretch-ICP: share of the registration's end-position correction, per second of scan,
+    /// Both methods: share of the registration's end-position correction, per second of scan,
     /// added to the IMU-carried velocity for the next prior [1] (docs/stretch.md "Velocity
-    /// feedback"). 0 = open-loop IMU velocity (drifted to 0.7-7 m/s at rest on rigsim); 2 is
-    /// the full correction and diverged; 0.5 was best on the rigsim runs measured.
+    /// feedback"). 0 = open-loop IMU velocity (drifted to 0.7-7 m/s at rest on rigsim, and the
+    /// ICP then took 30-40 iterations a scan at rest); 2 is the full correction and diverged;
+    /// 0.5 was best on the rigsim runs measured.
     double velocity_feedback_gain = 0.5;
     stretch::StretcherParams stretcher;  ///< .prior is shared by both methods
     Eigen::Isometry3d T_imu_lidar = Eigen::Isometry3d::Identity();
