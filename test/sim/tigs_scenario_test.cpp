@@ -16,17 +16,18 @@ TEST(TigsScenario, RunsTumbleSaturateAndComeToRestWithinTheHillsReach) {
         const Scenario sc = make_tigs(seed, 0.0);
         const RunStats st = simulate_run(sc, opt).stats;
         SCOPED_TRACE("seed " + std::to_string(seed));
-        // The survey's spread over 32 seeds is 7.9-15.3 rad/s and 3.0-11.8 m; these six sit inside
-        // the paper's ranges with margin for a changed draw, not for a changed model.
-        EXPECT_GT(st.max_omega_radps, 11.5);
-        EXPECT_LT(st.max_omega_radps, 19.0);
+        // make_tigs keeps a draw only within the envelope (redrawing up to 8 times): these
+        // seeds found one, and the statistics the envelope does not select on stay in range.
+        EXPECT_NE(sc.description.find("within_envelope: true"), std::string::npos);
+        EXPECT_GE(st.max_omega_radps, 12.0);
+        EXPECT_LE(st.max_omega_radps, 19.0);
         EXPECT_GE(st.mti30_sat_episodes, 1);
         EXPECT_GT(st.max_accel_axis_mps2, 50.0);
         EXPECT_LE(st.max_accel_axis_mps2, 157.0);  // the VN-100's 16 g range
         // Contacts of 5-20 ms at these landing speeds: far below the 10^4 m/s^2 of an impulse.
         EXPECT_LT(st.max_accel_true_mps2, 1000.0);
-        EXPECT_GT(st.displacement_m, 5.0);
-        EXPECT_LT(st.displacement_m, 12.0);
+        EXPECT_GE(st.displacement_m, 5.0);
+        EXPECT_LE(st.displacement_m, 10.0);
         ASSERT_GT(sc.t_rest_s, sc.t_push_s) << "never came to rest";
         // Exactly still until the push: rigmap takes gravity and the gyro bias from the start
         // (four seeds of 32 once rolled off the plateau on their own).

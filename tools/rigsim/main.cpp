@@ -235,8 +235,8 @@ int survey(const Args& a) {
     const Range r_t = tigs ? Range{"dur", 10.0, 16.0} : Range{"dur", 10.0, 20.0};
     RunOptions opt = a.opt;
     opt.lidar = false;
-    std::printf("%5s %7s %7s %7s %8s %8s %8s %9s %6s  %s\n", "seed", "dur_s", "rest_s", "disp_m",
-                "max|w|", "axis|a|", "max|a|", "true|a|", "sat_ep", "outside the target");
+    std::printf("%5s %5s %7s %7s %7s %8s %8s %8s %9s %6s  %s\n", "seed", "draws", "dur_s", "rest_s",
+                "disp_m", "max|w|", "axis|a|", "max|a|", "true|a|", "sat_ep", "outside the target");
     int n_out = 0, n_sat = 0;
     double lo_w = 1e9, hi_w = 0, lo_a = 1e9, hi_a = 0, lo_d = 1e9, hi_d = 0;
     for (int i = 0; i < a.runs; ++i) {
@@ -262,8 +262,8 @@ int survey(const Args& a) {
         lo_w = std::min(lo_w, st.max_omega_radps), hi_w = std::max(hi_w, st.max_omega_radps);
         lo_a = std::min(lo_a, st.max_accel_axis_mps2), hi_a = std::max(hi_a, st.max_accel_axis_mps2);
         lo_d = std::min(lo_d, st.displacement_m), hi_d = std::max(hi_d, st.displacement_m);
-        std::printf("%5llu %7.2f %7.2f %7.2f %8.2f %8.1f %8.1f %9.1f %6d  %s\n",
-                    static_cast<unsigned long long>(seed), st.duration_s, st.rest_s,
+        std::printf("%5llu %5d %7.2f %7.2f %7.2f %8.2f %8.1f %8.1f %9.1f %6d  %s\n",
+                    static_cast<unsigned long long>(seed), sc.draws, st.duration_s, st.rest_s,
                     st.displacement_m, st.max_omega_radps, st.max_accel_axis_mps2, st.max_accel_mps2,
                     st.max_accel_true_mps2, st.mti30_sat_episodes, flags.c_str());
         std::fflush(stdout);

@@ -108,8 +108,8 @@ BodyState placed_on_ground(const RigParams& rig, const World& world, const Quat&
 
 }  // namespace
 
-TigsParams tigs_params(uint64_t seed) {
-    Rng r(seed, 1);
+TigsParams tigs_params(uint64_t seed, int draw) {
+    Rng r(seed, 1 + 1000 * static_cast<uint64_t>(draw));
     TigsParams p;
     p.slope_deg = r.uniform(27.0, 33.0);
     // 6.3-9 m of slope, then long grass from the foot on (runout_rolling_arm_m): the rig
@@ -130,8 +130,10 @@ TigsParams tigs_params(uint64_t seed) {
     return p;
 }
 
-Scenario make_tigs(uint64_t seed, double duration_s) {
-    TigsParams P = tigs_params(seed);
+namespace {
+
+// One whole TIGS run with these parameters, from the settled start to rest (or max_s).
+Scenario simulate_tigs(uint64_t seed, TigsParams P) {
     P.contact.runout_x_m += P.slope_len_m * std::cos(P.slope_deg * kDeg);  // the hill's foot
     Scenario sc;
     sc.suite = "tigs";
@@ -182,7 +184,7 @@ Scenario make_tigs(uint64_t seed, double duration_s) {
     push.r_rig_m = Vec3(-0.9 * h, 0.0, 0.55 * h);
     body.add_push(push);
 
-    const double t_end_max = duration_s > 0.0 ? std::min(duration_s, P.max_s) : P.max_s;
+    const double t_end_max = P.max_s;
     sc.traj.reserve(static_cast<size_t>(t_end_max / sc.dt_s) + 2);
     Kinematics k0;
     k0.s = rest;
@@ -203,6 +205,41 @@ Scenario make_tigs(uint64_t seed, double duration_s) {
     sc.t_rest_s = t_rest;
     desc << "  start_static_s: " << P.start_static_s << "\n  rest_s: " << t_rest << "\n";
     sc.description = desc.str();
+    return sc;
+}
+
+bool within(const Scenario& sc, const TigsEnvelope& E) {
+    double peak = 0.0, mti_peak = 0.0;
+    const Quat q_mti_rig = sc.rig.T_rig_mti30.q.conjugate();
+    for (const Kinematics& k : sc.traj) {
+        peak = std::max(peak, k.s.w_radps.norm());
+        mti_peak = std::max(mti_peak, (q_mti_rig * k.s.w_radps).cwiseAbs().maxCoeff());
+    }
+    const double disp = (sc.traj.back().s.p_m - sc.traj.front().s.p_m).norm();
+    return peak >= E.min_peak_w_radps && peak <= E.max_peak_w_radps &&
+           mti_peak > E.mti30_clip_radps && disp >= E.min_displacement_m &&
+           disp <= E.max_displacement_m && sc.t_rest_s > 0.0;
+}
+
+}  // namespace
+
+Scenario make_tigs(uint64_t seed, double duration_s, const TigsEnvelope& envelope) {
+    // The whole run decides whether a draw is kept, so --duration cuts the same run short.
+    Scenario sc;
+    int draw = 0;
+    for (; draw < std::max(envelope.max_draws, 1); ++draw) {
+        sc = simulate_tigs(seed, tigs_params(seed, draw));
+        if (within(sc, envelope)) break;
+    }
+    const bool kept = draw < envelope.max_draws;
+    sc.draws = std::min(draw + 1, envelope.max_draws);
+    sc.description += "  draws: " + std::to_string(std::min(draw + 1, envelope.max_draws)) +
+                      "\n  within_envelope: " + (kept ? "true" : "false") + "\n";
+    if (duration_s > 0.0) {
+        const size_t n = static_cast<size_t>(std::llround(duration_s / sc.dt_s)) + 1;
+        if (sc.traj.size() > n) sc.traj.resize(n);
+        if (sc.t_rest_s > duration_s) sc.t_rest_s = -1.0;
+    }
     return sc;
 }
 

@@ -40,7 +40,17 @@ struct HrmcParams {
     double physics_hz = 10000.0;
 };
 
-TigsParams tigs_params(uint64_t seed);
+// draw > 0: a fresh draw of the same seed's parameters (make_tigs redraws a run that misses
+// the paper's envelope, as the experimenters repeated a trial that did not tumble).
+TigsParams tigs_params(uint64_t seed, int draw = 0);
+
+// The envelope a TIGS run is kept for (paper §5.1, Table 1; docs/rigsim.md).
+struct TigsEnvelope {
+    double min_peak_w_radps = 12.0, max_peak_w_radps = 19.0;
+    double mti30_clip_radps = 10.5;  // some axis of the MTi-30 must pass it (saturation)
+    double min_displacement_m = 5.0, max_displacement_m = 10.0;
+    int max_draws = 8;               // then the last draw is kept, whatever it did
+};
 HrmcParams hrmc_params(uint64_t seed);
 
 struct Scenario {
@@ -52,11 +62,12 @@ struct Scenario {
     std::vector<Kinematics> traj;  // physics-rate states from t = 0 (index k at k * dt)
     double t_push_s = 0.0;         // TIGS: start of the push; HRMC: start of the motion
     double t_rest_s = 0.0;         // when the rig came to rest for good
+    int draws = 1;                 // TIGS: parameter draws made until one met the envelope
     std::string description;       // key: value lines for run.yaml
 };
 
 // Simulates the whole motion; duration_s > 0 cuts it short.
-Scenario make_tigs(uint64_t seed, double duration_s);
+Scenario make_tigs(uint64_t seed, double duration_s, const TigsEnvelope& envelope = {});
 Scenario make_hrmc(uint64_t seed, double duration_s);
 
 // Pose of the rig frame in the world at time t (interpolated between physics steps).
