@@ -162,6 +162,7 @@ int stats(const Args& a) {
     struct Agg {
         int n = 0, sat_runs = 0, episodes = 0;
         double amax = 0, atrue = 0, wmax = 0, wmin = 1e9, amin = 1e9, sat_time = 0, dur = 0;
+        double axis_max = 0, axis_min = 1e9, disp_max = 0, disp_min = 1e9;
     };
     std::map<std::string, Agg> by_suite;
     std::printf("%-40s %-5s %9s %9s %9s %6s %8s %7s\n", "run", "suite", "max|a|", "true|a|",
@@ -184,6 +185,10 @@ int stats(const Args& a) {
         A.amax = std::max(A.amax, g("max_accel_mps2"));
         A.amin = std::min(A.amin, g("max_accel_mps2"));
         A.atrue = std::max(A.atrue, g("max_accel_true_mps2"));
+        A.axis_max = std::max(A.axis_max, g("max_accel_axis_mps2"));
+        A.axis_min = std::min(A.axis_min, g("max_accel_axis_mps2"));
+        A.disp_max = std::max(A.disp_max, g("displacement_m"));
+        A.disp_min = std::min(A.disp_min, g("displacement_m"));
         A.wmax = std::max(A.wmax, g("max_omega_radps"));
         A.wmin = std::min(A.wmin, g("max_omega_radps"));
         A.episodes += static_cast<int>(g("mti30_sat_episodes"));
@@ -204,7 +209,13 @@ int stats(const Args& a) {
                     (std::to_string(static_cast<int>(std::lround(A.amax))) + " (runs " +
                      std::to_string(static_cast<int>(std::lround(A.amin))) + "-)").c_str(),
                     tigs ? "157.8" : "66.6");
+        char ax[64];
+        std::snprintf(ax, sizeof ax, "%.0f (runs %.0f-)", A.axis_max, A.axis_min);
+        std::printf("  %-32s %-22s %-22s\n", "largest VN-100 axis [m/s^2]", ax,
+                    tigs ? "157.8 (16 g range)" : "66.6");
         std::printf("  %-32s %-22.1f %-22s\n", "max true specific force [m/s^2]", A.atrue, "-");
+        std::snprintf(ax, sizeof ax, "%.1f-%.1f", A.disp_min, A.disp_max);
+        std::printf("  %-32s %-22s %-22s\n", "start-to-end displacement [m]", ax, tigs ? "5-10" : "-");
         char w[64];
         std::snprintf(w, sizeof w, "%.1f (runs %.1f-)", A.wmax, A.wmin);
         std::printf("  %-32s %-22s %-22s\n", "max angular speed [rad/s]", w, tigs ? "18.6" : "6.0");
