@@ -568,6 +568,36 @@ void Daemon::periodic(int64_t now) {
     }
 }
 
+namespace {
+
+// The health of one IMU (docs/rigd.md "Health"): both device classes expose the same counters;
+// `missing` is what each counts as lost samples (MTi-30: packet-counter gaps, VN-100: the
+// samples missing across TimeStartup jumps).
+template <typename Device>
+rig::device_health_t imu_health(const char* name, const Device& dev, const time::PassiveSync& sync,
+                                uint64_t missing) {
+    const auto& c = dev.counters();
+    const auto& f = dev.framer_counters();
+    rig::device_health_t d{};
+    d.name = name;
+    d.state = static_cast<int8_t>(dev.state());
+    d.state_name = devices::to_string(dev.state());
+    d.frames = static_cast<int64_t>(f.frames);
+    d.checksum_errors = static_cast<int64_t>(f.checksum_errors + f.length_errors);
+    d.resync_bytes = static_cast<int64_t>(f.resync_bytes);
+    d.gaps = static_cast<int64_t>(missing);
+    d.drops = static_cast<int64_t>(c.decode_errors + f.overflow_bytes);
+    d.duplicates = static_cast<int64_t>(c.duplicates);
+    d.reorders = static_cast<int64_t>(c.reorders);
+    d.reconnects = static_cast<int64_t>(c.reconnects);
+    d.last_frame_ns = dev.last_sample_ns();
+    d.clock_offset_ns = sync.valid() ? sync.offset_ns_at(0) : 0.0;
+    d.clock_drift_ppm = sync.drift_ppm();
+    return d;
+}
+
+}  // namespace
+
 void Daemon::publish_health(int64_t now) {
     rig::health_t h{};
     const auto clocks = drivers::sample_clocks();
@@ -596,44 +626,8 @@ void Daemon::publish_health(int64_t now) {
         d.clock_drift_ppm = rs16_sync_.drift_ppm();
         h.devices.push_back(d);
     }
-    if (mti_dev_) {
-        const auto& c = mti_dev_->counters();
-        const auto& f = mti_dev_->framer_counters();
-        rig::device_health_t d{};
-        d.name = "mti30";
-        d.state = static_cast<int8_t>(mti_dev_->state());
-        d.state_name = devices::to_string(mti_dev_->state());
-        d.frames = static_cast<int64_t>(f.frames);
-        d.checksum_errors = static_cast<int64_t>(f.checksum_errors + f.length_errors);
-        d.resync_bytes = static_cast<int64_t>(f.resync_bytes);
-        d.gaps = static_cast<int64_t>(c.gaps);
-        d.drops = static_cast<int64_t>(c.decode_errors + f.overflow_bytes);
-        d.duplicates = static_cast<int64_t>(c.duplicates);
-        d.reorders = static_cast<int64_t>(c.reorders);
-        d.reconnects = static_cast<int64_t>(c.reconnects);
-        d.last_frame_ns = mti_dev_->last_sample_ns();
-        d.clock_drift_ppm = mti_sync_.drift_ppm();
-        h.devices.push_back(d);
-    }
-    if (vn_dev_) {
-        const auto& c = vn_dev_->counters();
-        const auto& f = vn_dev_->framer_counters();
-        rig::device_health_t d{};
-        d.name = "vn100";
-        d.state = static_cast<int8_t>(vn_dev_->state());
-        d.state_name = devices::to_string(vn_dev_->state());
-        d.frames = static_cast<int64_t>(f.frames);
-        d.checksum_errors = static_cast<int64_t>(f.checksum_errors + f.length_errors);
-        d.resync_bytes = static_cast<int64_t>(f.resync_bytes);
-        d.gaps = static_cast<int64_t>(c.missing);
-        d.drops = static_cast<int64_t>(c.decode_errors + f.overflow_bytes);
-        d.duplicates = static_cast<int64_t>(c.duplicates);
-        d.reorders = static_cast<int64_t>(c.reorders);
-        d.reconnects = static_cast<int64_t>(c.reconnects);
-        d.last_frame_ns = vn_dev_->last_sample_ns();
-        d.clock_drift_ppm = vn_sync_.drift_ppm();
-        h.devices.push_back(d);
-    }
+    if (mti_dev_) h.devices.push_back(imu_health("mti30", *mti_dev_, mti_sync_, mti_dev_->counters().gaps));
+    if (vn_dev_) h.devices.push_back(imu_health("vn100", *vn_dev_, vn_sync_, vn_dev_->counters().missing));
     h.num_devices = static_cast<int32_t>(h.devices.size());
     pub_->publish(channels::kHealth, h, now);
 }
