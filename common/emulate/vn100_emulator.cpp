@@ -6,25 +6,11 @@ namespace tumble::emulate {
 
 using namespace vn100;
 
-Vn100Emulator::Vn100Emulator(const Vn100EmulatorParams& p) : p_(p), line_baud_(p.baud_bps) {
-    out_.reserve(1 << 16);
-}
-
-void Vn100Emulator::consume(size_t n) {
-    n = std::min(n, out_.size());
-    out_.erase(out_.begin(), out_.begin() + static_cast<long>(n));
-    if (switch_at_ == static_cast<size_t>(-1)) return;
-    if (n >= switch_at_) {
-        line_baud_ = next_baud_;
-        switch_at_ = static_cast<size_t>(-1);
-    } else {
-        switch_at_ -= n;
-    }
-}
+Vn100Emulator::Vn100Emulator(const Vn100EmulatorParams& p) : p_(p), out_(p.baud_bps) {}
 
 void Vn100Emulator::send_sentence(std::string_view body) {
     const Command c = make_command(body, ChecksumMode::kXor8);
-    out_.insert(out_.end(), c.buf.begin(), c.buf.begin() + static_cast<long>(c.len));
+    out_.push(std::span<const uint8_t>(reinterpret_cast<const uint8_t*>(c.buf.data()), c.len));
 }
 
 void Vn100Emulator::send_error(int code) {
@@ -61,8 +47,7 @@ void Vn100Emulator::handle(const Frame& f) {
                     std::find(std::begin(ok), std::end(ok), baud) == std::end(ok))
                     return send_error(7);
                 send_sentence(echo);
-                switch_at_ = out_.size();  // the reply leaves at the old rate (imu.md §2.1)
-                next_baud_ = baud;
+                out_.switch_baud_after_queued(baud);  // the reply leaves at the old rate (imu.md §2.1)
                 return;
             }
             case kRegAdor:
@@ -103,7 +88,7 @@ bool Vn100Emulator::on_recorded_packet(std::span<const uint8_t> packet, int64_t 
     }
     if (!async_on_) return false;
     if (!configured_) {
-        out_.insert(out_.end(), packet.begin(), packet.end());
+        out_.push(packet);
         ++counters_.sent_packets;
         return true;
     }
@@ -121,7 +106,7 @@ bool Vn100Emulator::on_recorded_packet(std::span<const uint8_t> packet, int64_t 
         outp_.common.time_startup_ns = static_cast<uint64_t>(now_ns - t0_ns_) + 1'000'000'000u;
     const size_t n = encode_packet(outp_, tx_);
     if (n == 0) return false;
-    out_.insert(out_.end(), tx_.begin(), tx_.begin() + static_cast<long>(n));
+    out_.push(std::span<const uint8_t>(tx_).first(n));
     ++counters_.sent_packets;
     return true;
 }
@@ -133,7 +118,7 @@ size_t Vn100Emulator::on_recorded_bytes(std::span<const uint8_t> bytes, int64_t 
     }
     const bool passthrough = async_on_ && !configured_;
     if (passthrough) {
-        out_.insert(out_.end(), bytes.begin(), bytes.end());
+        out_.push(bytes);
         counters_.passthrough_bytes += bytes.size();
     }
     size_t sent = 0;

@@ -13,6 +13,7 @@
 #include <span>
 #include <vector>
 
+#include "emulate/serial_out.hpp"
 #include "vn100/vn_ascii.hpp"
 #include "vn100/vn_binary.hpp"
 #include "vn100/vn_framer.hpp"
@@ -48,13 +49,11 @@ public:
     // capture, logger text and all); afterwards each binary packet in it is re-encoded by
     // on_recorded_packet(). Returns the packets sent.
     size_t on_recorded_bytes(std::span<const uint8_t> bytes, int64_t now_ns);
-    std::span<const uint8_t> output() const {
-        return std::span<const uint8_t>(out_).first(std::min(out_.size(), switch_at_));
-    }
-    void consume(size_t n);
+    std::span<const uint8_t> output() const { return out_.output(); }
+    void consume(size_t n) { out_.consume(n); }
 
     bool async_on() const { return async_on_; }
-    uint32_t line_baud_bps() const { return line_baud_; }
+    uint32_t line_baud_bps() const { return out_.line_baud_bps(); }
     const vn100::BinaryOutputConfig& binary_output() const { return bin_; }
     bool configured_by_host() const { return configured_; }
     const Vn100EmulatorCounters& counters() const { return counters_; }
@@ -68,11 +67,8 @@ private:
     Vn100EmulatorParams p_;
     vn100::Framer host_framer_;
     vn100::Framer recorded_framer_;
-    std::vector<uint8_t> out_;
+    SerialOut out_;
     bool async_on_ = true;
-    uint32_t line_baud_;
-    size_t switch_at_ = static_cast<size_t>(-1);
-    uint32_t next_baud_ = 0;
     vn100::BinaryOutputConfig bin_;
     bool configured_ = false;
     double phase_ = 0.0;

@@ -7,24 +7,10 @@ namespace tumble::emulate {
 using namespace xbus;
 
 XsensEmulator::XsensEmulator(const XsensEmulatorParams& p)
-    : p_(p), measuring_(p.start_in_measurement), line_baud_(p.baud_bps), stored_baud_(p.baud_bps) {
-    out_.reserve(1 << 16);
-}
-
-void XsensEmulator::consume(size_t n) {
-    n = std::min(n, out_.size());
-    out_.erase(out_.begin(), out_.begin() + static_cast<long>(n));
-    if (switch_at_ == static_cast<size_t>(-1)) return;
-    if (n >= switch_at_) {
-        line_baud_ = next_baud_;
-        switch_at_ = static_cast<size_t>(-1);
-    } else {
-        switch_at_ -= n;
-    }
-}
+    : p_(p), out_(p.baud_bps), measuring_(p.start_in_measurement), stored_baud_(p.baud_bps) {}
 
 void XsensEmulator::reply(size_t n) {
-    out_.insert(out_.end(), tx_.begin(), tx_.begin() + static_cast<long>(n));
+    out_.push(std::span<const uint8_t>(tx_).first(n));
 }
 
 void XsensEmulator::on_host_bytes(std::span<const uint8_t> bytes) {
@@ -39,8 +25,7 @@ void XsensEmulator::reset_device() {
     // The new rate takes effect on reset (imu.md §1.1); the device wakes up and, without a
     // WakeUpAck within 500 ms, goes to measurement: the host's GoToConfig catches it.
     ++counters_.resets;
-    switch_at_ = out_.size();  // the ResetAck before this point leaves at the old rate
-    next_baud_ = stored_baud_;
+    out_.switch_baud_after_queued(stored_baud_);  // the ResetAck before it leaves at the old rate
     measuring_ = true;
     reply(encode_wake_up(tx_));
 }
@@ -176,7 +161,7 @@ bool XsensEmulator::on_recorded_sample(std::span<const uint8_t> payload) {
 size_t XsensEmulator::on_recorded_bytes(std::span<const uint8_t> bytes) {
     const bool passthrough = measuring_ && !configured_by_host_;
     if (passthrough) {
-        out_.insert(out_.end(), bytes.begin(), bytes.end());
+        out_.push(bytes);
         counters_.passthrough_bytes += bytes.size();
     }
     // The framer runs in every state, so a frame cut across chunks is whole when the mode

@@ -12,6 +12,7 @@
 #include <span>
 #include <vector>
 
+#include "emulate/serial_out.hpp"
 #include "xbus/mtdata2.hpp"
 #include "xbus/xbus_framer.hpp"
 #include "xbus/xbus_messages.hpp"
@@ -54,13 +55,11 @@ public:
     // Device bytes waiting to go to the host at line_baud_bps(); call consume() with what was
     // written. After a Reset the reply still leaves at the old rate: output() stops at the
     // switch, and consuming up to it moves the line to the new rate.
-    std::span<const uint8_t> output() const {
-        return std::span<const uint8_t>(out_).first(std::min(out_.size(), switch_at_));
-    }
-    void consume(size_t n);
+    std::span<const uint8_t> output() const { return out_.output(); }
+    void consume(size_t n) { out_.consume(n); }
 
     bool measuring() const { return measuring_; }
-    uint32_t line_baud_bps() const { return line_baud_; }
+    uint32_t line_baud_bps() const { return out_.line_baud_bps(); }
     const xbus::OutputConfiguration& output_configuration() const { return config_; }
     bool configured_by_host() const { return configured_by_host_; }
     const XsensEmulatorCounters& counters() const { return counters_; }
@@ -74,13 +73,10 @@ private:
     XsensEmulatorParams p_;
     xbus::Framer host_framer_;
     xbus::Framer recorded_framer_;
-    std::vector<uint8_t> out_;
+    SerialOut out_;
     std::array<uint8_t, 2048> tx_{};
     bool measuring_ = true;
-    uint32_t line_baud_;
     uint32_t stored_baud_;
-    size_t switch_at_ = static_cast<size_t>(-1);  // output offset where the rate changes
-    uint32_t next_baud_ = 0;
     xbus::OutputConfiguration config_;
     bool configured_by_host_ = false;
     std::array<double, xbus::kMaxOutputConfigEntries> phase_{};  // decimation accumulators
