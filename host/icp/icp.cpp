@@ -70,15 +70,8 @@ void Icp::match(const map::VoxelMap& map) {
     };
     for (std::size_t j = 0; j < points_map_.size(); ++j) {
         if (knn_.size() == 1) {
-            // The previous iteration's match bounds this one's search (exact; docs/icp.md).
             map::Neighbour nb;
-            const map::MapPoint* hint = params_.matcher.warm_start ? hint_[j] : nullptr;
-            if (map.nearest(points_map_[j], max_dist, nb, hint)) {
-                hint_[j] = nb.point;
-                add(nb, j);
-            } else {
-                hint_[j] = nullptr;
-            }
+            if (map.nearest(points_map_[j], max_dist, nb)) add(nb, j);
             continue;
         }
         const std::size_t n = map.knn(points_map_[j], max_dist, knn_);
@@ -115,7 +108,6 @@ IcpResult Icp::register_scan(const Reading& reading,
         return res;
     }
     time_weights(reading);
-    hint_.assign(n, nullptr);  // map points may move between registrations (remove_far)
 
     IterationState state;
     state.T_map_reading = T_init;

@@ -49,9 +49,6 @@ namespace tumble::icp {
 struct MatcherParams {
     std::size_t knn = 1;      ///< matches per reading point (prototype: 8; see docs/icp.md)
     double max_dist_m = 1.0;  ///< matches farther than this are discarded (prototype: 1)
-    /// Bound each query by its previous iteration's match (exact: the same matches; off only
-    /// to measure what it saves, rigmap_bench with `icp.warm_start = false`).
-    bool warm_start = true;
 };
 
 struct CheckerParams {
@@ -149,7 +146,6 @@ private:
     IcpParams params_;
     std::vector<Eigen::Vector3d> points_map_;
     std::vector<Match> matches_;
-    std::vector<const map::MapPoint*> hint_;  // per reading point: its last match
     std::vector<double> dist2_;
     std::vector<double> trim_scratch_;
     std::vector<double> time_w_;

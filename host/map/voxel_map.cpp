@@ -94,20 +94,9 @@ void VoxelMap::visit_cells(const Eigen::Vector3d& q_m,
     }
 }
 
-bool VoxelMap::nearest(const Eigen::Vector3d& q_m, double max_dist_m, Neighbour& out,
-                       const MapPoint* hint) const {
+bool VoxelMap::nearest(const Eigen::Vector3d& q_m, double max_dist_m, Neighbour& out) const {
     double bound2 = std::numeric_limits<double>::infinity();
     const MapPoint* best = nullptr;
-    if (hint != nullptr) {
-        // Searching only within the hint's distance is exact: the nearest point is no farther.
-        // The bound is widened by a relative 1e-9 so a point at the hint's own distance that
-        // comes earlier in visiting order still wins, as it would without the hint.
-        const double d2 = (hint->p_m - q_m).squaredNorm();
-        if (d2 < max_dist_m * max_dist_m) {
-            bound2 = d2 * (1.0 + 1e-9) + 1e-18;
-            max_dist_m = std::sqrt(bound2);
-        }
-    }
     visit_cells(q_m, max_dist_m, bound2, [&](const Voxel& vox) {
         for (const MapPoint& pt : vox.points) {
             const double d2 = (pt.p_m - q_m).squaredNorm();

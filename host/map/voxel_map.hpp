@@ -64,11 +64,8 @@ public:
     static constexpr int kMaxShell = 4;
     double max_exact_radius_m() const { return kMaxShell * params_.voxel_size_m; }
 
-    /// The nearest map point within max_dist_m; false if none. `hint` (a map point, e.g. the
-    /// query's match in the previous ICP iteration) bounds the search by its distance: the
-    /// same answer, found in far fewer cells when the query has hardly moved.
-    bool nearest(const Eigen::Vector3d& q_m, double max_dist_m, Neighbour& out,
-                 const MapPoint* hint = nullptr) const;
+    /// The nearest map point within max_dist_m; false if none.
+    bool nearest(const Eigen::Vector3d& q_m, double max_dist_m, Neighbour& out) const;
 
     /// Up to out.size() nearest map points within max_dist_m, ascending distance (ties: earlier
     /// insertion first within a cell). Returns the count found.

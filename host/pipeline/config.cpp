@@ -97,7 +97,6 @@ void read_mapper(config::Reader& r, MapperConfig& c) {
     if (r.get("map.max_points_per_voxel", n, 1, 1000)) c.map.max_points_per_voxel = static_cast<std::size_t>(n);
     if (r.get("icp.max_iterations", n, 1, 1000)) c.reg.icp.checks.max_iterations = static_cast<std::size_t>(n);
     r.get("icp.max_dist_m", c.reg.icp.matcher.max_dist_m, 0.01, 10.0);
-    r.get("icp.warm_start", c.reg.icp.matcher.warm_start);
     r.get("icp.trim_min_ratio", c.reg.icp.trim.min_ratio, 0.05, 1.0);
     r.get("icp.trim_max_ratio", c.reg.icp.trim.max_ratio, 0.05, 1.0);
     r.get("stretch.velocity_prior_sigma_mps", c.reg.stretcher.velocity_prior_sigma_mps, 1e-6, 100.0);

@@ -55,19 +55,29 @@ Eigen::Vector3d carried_velocity(const stretch::BodyPose& Lambda, const Eigen::V
     return Lambda.q_w_b * v_prior_end + gain * (target.p_w_m - prior_end.p_w_m) / scan_s;
 }
 
+// The next prior's start: the previous end state with the carried velocity, when `carry` was
+// left for that very end (the mapper may have restarted the trajectory since). Used once.
+imu::NavState prior_start(const imu::NavState& prev_end, std::optional<imu::NavState>& carry) {
+    imu::NavState start = prev_end;
+    if (carry && start.t_s == carry->t_s) start.v_w_mps = carry->v_w_mps;
+    carry.reset();
+    return start;
+}
+
+icp::IcpParams with_time_weights(icp::IcpParams p, bool on) {
+    p.quadratic_time_weights = on;  // (t_i/T)^2: Stretch-ICP only (paper §5.2)
+    return p;
+}
+
 class IcpRegistration final : public Registration {
 public:
-    explicit IcpRegistration(const RegistrationParams& p) : p_(p), icp_(p.icp) {
-        p_.icp.quadratic_time_weights = false;  // Stretch-ICP only (paper §5.2)
-        icp_ = icp::Icp(p_.icp);
-    }
+    explicit IcpRegistration(const RegistrationParams& p)
+        : p_(p), icp_(with_time_weights(p.icp, false)) {}
     const char* name() const override { return "icp"; }
 
     void register_scan(const RegistrationInput& in, const map::VoxelMap& map,
                        RegistrationOutput& out) override {
-        imu::NavState start = in.prev_end;
-        if (carry_ && start.t_s == carry_->t_s) start.v_w_mps = carry_->v_w_mps;
-        carry_.reset();
+        const imu::NavState start = prior_start(in.prev_end, carry_);
         const stretch::PriorTrajectory prior =
             stretch::build_prior(start, in.samples, in.t_end_s, in.g_w_mps2, p_.stretcher.prior);
         out.cov_v_m2ps2 = prior_velocity_covariance(prior, p_.stretcher.velocity_prior_sigma_mps);
@@ -123,30 +133,22 @@ private:
 // the prior-deskewed scan (the baseline's registration) gives the end pose, the Data Stretcher
 // bends the prior from the previous end (B, hard) to it (S, hard) and every point is deskewed
 // on the stretched trajectory. The next scan's prior starts from the stretched end pose with
-// the IMU-carried velocity (Lambda applied to the prior's end velocity): the stretched velocity
-// is the registration's end noise divided by the scan time (0.3-2 m/s through impacts on
-// rigsim, against 0.05 m/s for the IMU-carried one), and a prior that starts that wrong makes
-// the next registration worse. kPerIteration is the paper's loop (S2 at every ICP iteration,
+// carried_velocity() (IMU-carried plus the lidar's feedback), not the stretched end velocity:
+// that is the registration's end noise divided by the scan time (0.3-2 m/s through impacts on
+// rigsim), and a prior that starts that wrong makes the next registration worse. kPerIteration is the paper's loop (S2 at every ICP iteration,
 // time weights): measured to drift on rigsim (docs/stretch.md), kept for comparison.
 class StretchRegistration final : public Registration {
 public:
     explicit StretchRegistration(const RegistrationParams& p)
-        : p_(p), icp_(p.icp), rigid_(p.icp), ds_(p.stretcher) {
-        icp::IcpParams weighted = p.icp;
-        weighted.quadratic_time_weights = true;  // (t_i/T)^2, paper §5.2
-        icp_ = icp::Icp(weighted);
-        icp::IcpParams rigid = p.icp;
-        rigid.quadratic_time_weights = false;  // the baseline's registration
-        rigid_ = icp::Icp(rigid);
-    }
+        : p_(p),
+          icp_(with_time_weights(p.icp, true)),
+          rigid_(with_time_weights(p.icp, false)),  // the baseline's registration
+          ds_(p.stretcher) {}
     const char* name() const override { return "stretch"; }
 
     void register_scan(const RegistrationInput& in, const map::VoxelMap& map,
                        RegistrationOutput& out) override {
-        imu::NavState start = in.prev_end;
-        if (carry_ && start.t_s == carry_->t_s) start.v_w_mps = carry_->v_w_mps;
-        carry_.reset();
-        ds_.begin_scan(start, in.samples, in.t_end_s, in.g_w_mps2);
+        ds_.begin_scan(prior_start(in.prev_end, carry_), in.samples, in.t_end_s, in.g_w_mps2);
         out.cov_v_m2ps2 = prior_velocity_covariance(ds_.prior(), p_.stretcher.velocity_prior_sigma_mps);
         out.stretch_solves = 0;
         out.stretch_iterations = 0;

@@ -118,39 +118,6 @@ TEST_F(MapOracle, NearestAndKnnMatchKdTreeFlann) {
     EXPECT_GT(found, 500);  // the comparison covered real hits, not only empty space
 }
 
-// A hint (the ICP's previous match) only narrows the search: with the query's true nearest
-// point, a nearby one, a far one or a point beyond the radius as hint, the answer is the very
-// point the unhinted search returns.
-TEST_F(MapOracle, HintedNearestIsTheSameAnswer) {
-    std::mt19937 rng(5);
-    std::uniform_real_distribution<double> ux(-14.0, 14.0), uy(-11.0, 11.0), uz(-0.2, 4.0);
-    std::uniform_int_distribution<std::size_t> pick(0, order_.size() - 1);
-    std::normal_distribution<double> jitter(0.0, 0.05);
-    int hinted_hits = 0;
-    for (int i = 0; i < 3000; ++i) {
-        const Eigen::Vector3d q(ux(rng), uy(rng), uz(rng));
-        Neighbour plain;
-        const bool got = map_.nearest(q, 1.0, plain);
-        // The hints: the answer itself, the answer of a query moved by ~5 cm (an ICP step),
-        // and a random map point (mostly beyond the radius).
-        Neighbour moved;
-        const MapPoint* near_hint =
-            map_.nearest(q + Eigen::Vector3d(jitter(rng), jitter(rng), jitter(rng)), 1.0, moved)
-                ? moved.point
-                : nullptr;
-        for (const MapPoint* hint : {got ? plain.point : nullptr, near_hint, order_[pick(rng)]}) {
-            Neighbour h;
-            const bool got_h = map_.nearest(q, 1.0, h, hint);
-            ASSERT_EQ(got_h, got) << i;
-            if (!got) continue;
-            EXPECT_EQ(h.point, plain.point) << i;
-            EXPECT_EQ(h.dist2_m2, plain.dist2_m2) << i;
-            ++hinted_hits;
-        }
-    }
-    EXPECT_GT(hinted_hits, 1500);
-}
-
 // Normals: the same 20 neighbours as PCL's kd-tree, and PCL's own double-precision plane fit
 // (computeMeanAndCovarianceMatrix + eigen33) gives the same normal to 1e-6 rad up to sign.
 // Excluded: points whose 20th neighbour is beyond the map's normal radius (ours then uses

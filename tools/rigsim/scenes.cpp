@@ -125,7 +125,7 @@ TigsParams tigs_params(uint64_t seed, int draw) {
     // spiked the true specific force at landings to 500-1300 m/s^2, now 325-896; 20 mm
     // stretched a face drop's pulse past 20 ms (test/sim/dynamics_test.cpp).
     p.contact.damping_depth_m = 0.012;
-    p.contact.runout_x_m = 0.0;  // past the foot: made absolute in make_tigs
+    p.contact.runout_x_m = p.slope_len_m * std::cos(p.slope_deg * kDeg);  // the hill's foot
     p.contact.runout_rolling_arm_m = 0.2;
     return p;
 }
@@ -133,8 +133,7 @@ TigsParams tigs_params(uint64_t seed, int draw) {
 namespace {
 
 // One whole TIGS run with these parameters, from the settled start to rest (or max_s).
-Scenario simulate_tigs(uint64_t seed, TigsParams P) {
-    P.contact.runout_x_m += P.slope_len_m * std::cos(P.slope_deg * kDeg);  // the hill's foot
+Scenario simulate_tigs(uint64_t seed, const TigsParams& P) {
     Scenario sc;
     sc.suite = "tigs";
     sc.seed = seed;
