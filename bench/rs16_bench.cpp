@@ -9,12 +9,11 @@
 #include <new>
 #include <vector>
 
+#include "../test/support/alloc_counter.hpp"
 #include "pcap/net.hpp"
 #include "pcap/pcap.hpp"
 #include "rs16/msop.hpp"
 #include "rs16/points.hpp"
-
-#include "../test/support/alloc_counter.hpp"
 
 namespace {
 
@@ -31,7 +30,8 @@ std::vector<std::array<uint8_t, kPacketBytes>> packets(size_t n) {
         in.start_azimuth_cdeg = static_cast<double>((k * 480) % 36000);
         for (size_t f = 0; f < 24; ++f)
             for (size_t l = 0; l < 16; ++l)
-                in.range_m[f][l] = 1.0 + static_cast<double>((k * 7 + f * 13 + l * 31) % 1500) * 0.1;
+                in.range_m[f][l] =
+                    1.0 + static_cast<double>((k * 7 + f * 13 + l * 31) % 1500) * 0.1;
         encode_msop(build_msop(in), v[k]);
     }
     return v;

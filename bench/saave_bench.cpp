@@ -13,9 +13,8 @@
 #include <random>
 #include <vector>
 
-#include "saave/pipeline.hpp"
-
 #include "../test/support/alloc_counter.hpp"
+#include "saave/pipeline.hpp"
 
 namespace {
 using namespace tumble::saave;
@@ -83,8 +82,8 @@ void BM_CausalPipeline(benchmark::State& state) {
     }
     const std::uint64_t allocs = tumble::test::allocations() - before;
     set_rate_counters(state, static_cast<double>(state.iterations()), allocs);
-    state.counters["estimated_frac"] =
-        static_cast<double>(pipe.counters().estimates) / static_cast<double>(pipe.counters().samples);
+    state.counters["estimated_frac"] = static_cast<double>(pipe.counters().estimates) /
+                                       static_cast<double>(pipe.counters().samples);
 }
 BENCHMARK(BM_CausalPipeline)->Arg(0)->Arg(1)->ArgName("all_options");
 
@@ -99,8 +98,8 @@ std::vector<SampleMeasurement> measurements(std::size_t n) {
         const PipelineInput& in = inputs[k % inputs.size()];
         const Detection d = det.detect(in.gyro_radps, in.gyro_clip, in.accel_mps2, in.accel_clip);
         EstimatorInput ein{in.gyro_radps, in.accel_mps2, d.gyro_saturated, d.accel_clipped};
-        v.push_back(make_measurement(0.01 * static_cast<double>(k), est.estimate(ein),
-                                     in.gyro_radps, p));
+        v.push_back(
+            make_measurement(0.01 * static_cast<double>(k), est.estimate(ein), in.gyro_radps, p));
     }
     return v;
 }
@@ -120,8 +119,8 @@ void BM_FixedLag(benchmark::State& state) {
         k = (k + 1) % meas.size();
         t_s += 0.01;
     }
-    set_rate_counters(state, static_cast<double>(state.iterations()),
-                      tumble::test::allocations() - before);
+    set_rate_counters(
+        state, static_cast<double>(state.iterations()), tumble::test::allocations() - before);
 }
 BENCHMARK(BM_FixedLag)->Arg(10)->Arg(50)->ArgName("lag");
 
@@ -135,8 +134,8 @@ void BM_FullRts(benchmark::State& state) {
         rts.smooth();
         benchmark::DoNotOptimize(rts.at(meas.size() / 2).omega_radps);
     }
-    set_rate_counters(state,
-                      static_cast<double>(state.iterations()) * static_cast<double>(meas.size()), 0);
+    set_rate_counters(
+        state, static_cast<double>(state.iterations()) * static_cast<double>(meas.size()), 0);
     state.counters.erase("allocs_per_sample");
 }
 BENCHMARK(BM_FullRts)->Unit(benchmark::kMillisecond);

@@ -14,10 +14,9 @@
 #include <string>
 #include <vector>
 
+#include "../test/support/alloc_counter.hpp"
 #include "vn100/vn_binary.hpp"
 #include "vn100/vn_framer.hpp"
-
-#include "../test/support/alloc_counter.hpp"
 
 namespace {
 
@@ -55,8 +54,7 @@ std::vector<uint8_t> rig_stream(size_t packets) {
 }
 
 // Frames and decodes `data` in serial-sized reads; returns binary packets decoded.
-uint64_t run_once(Framer& f, const std::vector<uint8_t>& data, size_t read_bytes,
-                  float& sink) {
+uint64_t run_once(Framer& f, const std::vector<uint8_t>& data, size_t read_bytes, float& sink) {
     uint64_t packets = 0;
     const auto on = [&](const Frame& fr) {
         if (fr.kind != FrameKind::kBinary) return;
@@ -75,8 +73,12 @@ uint64_t run_once(Framer& f, const std::vector<uint8_t>& data, size_t read_bytes
 
 // wall_s: wall-clock time of the timed loop (the machine is shared, so CPU time is the
 // benchmark's own figure and wall time the honest one for a real-time budget).
-void report(benchmark::State& state, uint64_t bytes, uint64_t packets, uint64_t frames,
-            uint64_t allocs, double wall_s) {
+void report(benchmark::State& state,
+            uint64_t bytes,
+            uint64_t packets,
+            uint64_t frames,
+            uint64_t allocs,
+            double wall_s) {
     state.SetBytesProcessed(static_cast<int64_t>(bytes));
     state.counters["packets_per_s"] =
         benchmark::Counter(static_cast<double>(packets), benchmark::Counter::kIsRate);

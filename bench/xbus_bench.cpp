@@ -11,11 +11,10 @@
 #include <string>
 #include <vector>
 
+#include "../test/support/alloc_counter.hpp"
 #include "xbus/mtdata2.hpp"
 #include "xbus/xbus_framer.hpp"
 #include "xbus/xbus_messages.hpp"
-
-#include "../test/support/alloc_counter.hpp"
 
 namespace {
 
@@ -68,9 +67,9 @@ void BM_XbusFramerDecoder(benchmark::State& state) {
     state.counters["frames_per_s"] =
         benchmark::Counter(static_cast<double>(frames), benchmark::Counter::kIsRate);
     // How many 400 Hz MTi-30 streams one core could lex and decode (bytes/s over 21.6 kB/s).
-    state.counters["x_mti30_400hz"] = benchmark::Counter(
-        static_cast<double>(bytes) / (kMti30FrameBytes * kMti30RateHz),
-        benchmark::Counter::kIsRate);
+    state.counters["x_mti30_400hz"] =
+        benchmark::Counter(static_cast<double>(bytes) / (kMti30FrameBytes * kMti30RateHz),
+                           benchmark::Counter::kIsRate);
     state.counters["allocs_per_frame"] =
         frames ? static_cast<double>(allocs) / static_cast<double>(frames) : 0.0;
     if (framer.counters().checksum_errors || framer.counters().resync_bytes)
@@ -122,8 +121,8 @@ void BM_XbusMti30Frame(benchmark::State& state) {
                             static_cast<int64_t>(stream.size()));
     state.counters["frames_per_s"] =
         benchmark::Counter(static_cast<double>(frames), benchmark::Counter::kIsRate);
-    state.counters["x_mti30_400hz"] = benchmark::Counter(static_cast<double>(frames) / kMti30RateHz,
-                                                         benchmark::Counter::kIsRate);
+    state.counters["x_mti30_400hz"] =
+        benchmark::Counter(static_cast<double>(frames) / kMti30RateHz, benchmark::Counter::kIsRate);
     state.counters["allocs_per_frame"] =
         frames ? static_cast<double>(allocs) / static_cast<double>(frames) : 0.0;
 }

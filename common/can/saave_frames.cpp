@@ -7,8 +7,20 @@ namespace tumble::can {
 namespace {
 
 // Index of each signal in its frame's table (keep in the order of the tables below).
-enum StatusSig { kSatX, kSatY, kSatZ, kHealthy, kStatusCounter, kSourceX, kSourceY, kSourceZ,
-                 kAccelClipped, kRejectReason, kPacketCounter, kAgeUs };
+enum StatusSig {
+    kSatX,
+    kSatY,
+    kSatZ,
+    kHealthy,
+    kStatusCounter,
+    kSourceX,
+    kSourceY,
+    kSourceZ,
+    kAccelClipped,
+    kRejectReason,
+    kPacketCounter,
+    kAgeUs
+};
 enum RateSig { kOmegaX, kOmegaY, kOmegaZ, kRateCounter, kValidX, kValidY, kValidZ };
 enum SigmaSig { kSigmaX, kSigmaY, kSigmaZ, kSigmaCounter };
 
@@ -155,7 +167,9 @@ EncodeResult encode(const SaaveStatus& msg) {
     EncodeResult r{empty_frame(kSaaveStatusId), 0};
     for (std::size_t a = 0; a < 3; ++a) {
         put(r.frame, kStatusSignals[kSatX + a], flag(msg.saturated[a]), r.saturated_signals);
-        put(r.frame, kStatusSignals[kSourceX + a], static_cast<double>(msg.source[a]),
+        put(r.frame,
+            kStatusSignals[kSourceX + a],
+            static_cast<double>(msg.source[a]),
             r.saturated_signals);
     }
     put(r.frame, kStatusSignals[kHealthy], flag(msg.healthy), r.saturated_signals);

@@ -15,10 +15,10 @@ struct SignalLayout {
     const char* name;
     uint16_t start_bit;  // DBC start bit: the LSB, Intel bit numbering (byte*8 + bit)
     uint8_t length_bits;
-    bool is_signed;      // two's complement
-    double scale;        // physical = raw * scale + offset
+    bool is_signed;  // two's complement
+    double scale;    // physical = raw * scale + offset
     double offset;
-    double min;          // physical range [min, max]; encode saturates to it
+    double min;  // physical range [min, max]; encode saturates to it
     double max;
     const char* unit;
 };
@@ -58,13 +58,13 @@ enum class AxisSource : uint8_t { kGyro = 0, kEstimate = 1, kPrior = 2 };
 
 struct SaaveStatus {
     std::array<bool, 3> saturated{};
-    bool healthy = false;        // rigd's IMU device healthy (data fresh, counters sane)
-    uint8_t counter = 0;         // 4-bit rolling counter, same in the three frames of a sample
+    bool healthy = false;  // rigd's IMU device healthy (data fresh, counters sane)
+    uint8_t counter = 0;   // 4-bit rolling counter, same in the three frames of a sample
     std::array<AxisSource, 3> source{};
-    bool accel_clipped = false;  // estimates rejected while the accelerometer clips
-    uint8_t reject_reason = 0;   // rig/saave_state_t reject_reason
-    uint16_t packet_counter = 0; // Xsens PacketCounter of the sample (correlates with the log)
-    uint16_t age_us = 0;         // measurement instant to send time, saturated at 65535
+    bool accel_clipped = false;   // estimates rejected while the accelerometer clips
+    uint8_t reject_reason = 0;    // rig/saave_state_t reject_reason
+    uint16_t packet_counter = 0;  // Xsens PacketCounter of the sample (correlates with the log)
+    uint16_t age_us = 0;          // measurement instant to send time, saturated at 65535
 };
 
 struct SaaveRate {

@@ -15,7 +15,8 @@ bool is_capture(std::span<const uint8_t> file) {
     return file.size() >= kMagicLen && std::memcmp(file.data(), kMagic, kMagicLen) == 0;
 }
 
-Reader::Reader(std::span<const uint8_t> file) : file_(file), pos_(is_capture(file) ? kMagicLen : 0) {}
+Reader::Reader(std::span<const uint8_t> file)
+    : file_(file), pos_(is_capture(file) ? kMagicLen : 0) {}
 
 ReadStatus Reader::next(Chunk& out) {
     if (pos_ == file_.size()) return ReadStatus::kEnd;

@@ -30,24 +30,24 @@ enum class ReadStatus { kOk, kEnd, kTruncated, kBadLength };
 bool is_capture(std::span<const uint8_t> file);
 
 class Reader {
-public:
+  public:
     explicit Reader(std::span<const uint8_t> file);
     // Next chunk; kEnd at a clean end, kTruncated / kBadLength with offset() naming the record.
     ReadStatus next(Chunk& out);
     size_t offset() const { return pos_; }
 
-private:
+  private:
     std::span<const uint8_t> file_;
     size_t pos_;
 };
 
 class Writer {
-public:
+  public:
     Writer();
     void append(int64_t recv_ns, std::span<const uint8_t> bytes);
     const std::vector<uint8_t>& bytes() const { return buf_; }
 
-private:
+  private:
     std::vector<uint8_t> buf_;
 };
 

@@ -8,11 +8,16 @@ namespace tumble::config {
 
 std::string Value::kind_name() const {
     switch (kind) {
-        case Kind::kString: return "a string";
-        case Kind::kInt: return "an integer";
-        case Kind::kFloat: return "a number";
-        case Kind::kBool: return "a boolean";
-        case Kind::kArray: return "an array";
+        case Kind::kString:
+            return "a string";
+        case Kind::kInt:
+            return "an integer";
+        case Kind::kFloat:
+            return "a number";
+        case Kind::kBool:
+            return "a boolean";
+        case Kind::kArray:
+            return "an array";
     }
     return "?";
 }
@@ -20,7 +25,7 @@ std::string Value::kind_name() const {
 namespace {
 
 class Parser {
-public:
+  public:
     Parser(std::string_view text, Document& doc) : s_(text), doc_(doc) {}
 
     std::optional<ParseError> run() {
@@ -28,8 +33,14 @@ public:
             skip_blank();
             if (pos_ >= s_.size()) break;
             const char c = s_[pos_];
-            if (c == '\n') { next_line(); continue; }
-            if (c == '#') { skip_comment(); continue; }
+            if (c == '\n') {
+                next_line();
+                continue;
+            }
+            if (c == '#') {
+                skip_comment();
+                continue;
+            }
             if (c == '[') {
                 if (!table_header()) return err_;
             } else if (!key_value()) {
@@ -39,14 +50,18 @@ public:
         return std::nullopt;
     }
 
-private:
+  private:
     bool fail(const std::string& m) {
         err_ = ParseError{line_, m};
         return false;
     }
-    void next_line() { ++pos_; ++line_; }
+    void next_line() {
+        ++pos_;
+        ++line_;
+    }
     void skip_blank() {
-        while (pos_ < s_.size() && (s_[pos_] == ' ' || s_[pos_] == '\t' || s_[pos_] == '\r')) ++pos_;
+        while (pos_ < s_.size() && (s_[pos_] == ' ' || s_[pos_] == '\t' || s_[pos_] == '\r'))
+            ++pos_;
     }
     void skip_comment() {
         while (pos_ < s_.size() && s_[pos_] != '\n') ++pos_;
@@ -80,7 +95,8 @@ private:
     }
     bool table_header() {
         ++pos_;
-        if (pos_ < s_.size() && s_[pos_] == '[') return fail("arrays of tables ([[...]]) are not supported");
+        if (pos_ < s_.size() && s_[pos_] == '[')
+            return fail("arrays of tables ([[...]]) are not supported");
         std::string path;
         if (!key_path(path)) return false;
         if (pos_ >= s_.size() || s_[pos_] != ']') return fail("expected ']' after the table name");
@@ -93,7 +109,8 @@ private:
     bool key_value() {
         std::string key;
         if (!key_path(key)) return false;
-        if (pos_ >= s_.size() || s_[pos_] != '=') return fail("expected '=' after key '" + key + "'");
+        if (pos_ >= s_.size() || s_[pos_] != '=')
+            return fail("expected '=' after key '" + key + "'");
         ++pos_;
         const std::string full = table_.empty() ? key : table_ + "." + key;
         Value v;
@@ -105,12 +122,23 @@ private:
     }
     bool value(Value& v, const std::string& key) {
         skip_blank();
-        if (pos_ >= s_.size() || s_[pos_] == '\n') return fail("missing value for key '" + key + "'");
+        if (pos_ >= s_.size() || s_[pos_] == '\n')
+            return fail("missing value for key '" + key + "'");
         const char c = s_[pos_];
         if (c == '"') return string_value(v);
         if (c == '[') return array_value(v, key);
-        if (s_.substr(pos_, 4) == "true") { v.kind = Value::Kind::kBool; v.b = true; pos_ += 4; return true; }
-        if (s_.substr(pos_, 5) == "false") { v.kind = Value::Kind::kBool; v.b = false; pos_ += 5; return true; }
+        if (s_.substr(pos_, 4) == "true") {
+            v.kind = Value::Kind::kBool;
+            v.b = true;
+            pos_ += 4;
+            return true;
+        }
+        if (s_.substr(pos_, 5) == "false") {
+            v.kind = Value::Kind::kBool;
+            v.b = false;
+            pos_ += 5;
+            return true;
+        }
         return number_value(v, key);
     }
     bool string_value(Value& v) {
@@ -122,11 +150,20 @@ private:
             if (c == '\\') {
                 if (++pos_ >= s_.size()) return fail("unterminated string");
                 switch (s_[pos_]) {
-                    case 'n': c = '\n'; break;
-                    case 't': c = '\t'; break;
-                    case '"': c = '"'; break;
-                    case '\\': c = '\\'; break;
-                    default: return fail("unknown escape in string");
+                    case 'n':
+                        c = '\n';
+                        break;
+                    case 't':
+                        c = '\t';
+                        break;
+                    case '"':
+                        c = '"';
+                        break;
+                    case '\\':
+                        c = '\\';
+                        break;
+                    default:
+                        return fail("unknown escape in string");
                 }
             }
             v.str.push_back(c);
@@ -146,14 +183,20 @@ private:
         const char* first = tok.data();
         const char* last = tok.data() + tok.size();
         if (*first == '+') ++first;
-        const bool is_float = tok.find_first_of(".eE") != std::string::npos &&
-                              tok.rfind("0x", 0) != 0;
+        const bool is_float =
+            tok.find_first_of(".eE") != std::string::npos && tok.rfind("0x", 0) != 0;
         if (!is_float) {
             int base = 10;
             std::string_view body(first, static_cast<size_t>(last - first));
-            if (body.starts_with("0x")) { base = 16; first += 2; }
+            if (body.starts_with("0x")) {
+                base = 16;
+                first += 2;
+            }
             auto r = std::from_chars(first, last, v.i, base);
-            if (r.ec == std::errc() && r.ptr == last) { v.kind = Value::Kind::kInt; return true; }
+            if (r.ec == std::errc() && r.ptr == last) {
+                v.kind = Value::Kind::kInt;
+                return true;
+            }
         } else {
             auto r = std::from_chars(first, last, v.f);
             if (r.ec == std::errc() && r.ptr == last && std::isfinite(v.f)) {
@@ -174,7 +217,10 @@ private:
         for (;;) {
             skip_space_and_comments();
             if (pos_ >= s_.size()) return unterminated();
-            if (s_[pos_] == ']') { ++pos_; return true; }
+            if (s_[pos_] == ']') {
+                ++pos_;
+                return true;
+            }
             Value e;
             e.line = line_;
             if (!value(e, key)) return false;
@@ -182,8 +228,14 @@ private:
             v.array.push_back(std::move(e));
             skip_space_and_comments();
             if (pos_ >= s_.size()) return unterminated();
-            if (s_[pos_] == ',') { ++pos_; continue; }
-            if (pos_ < s_.size() && s_[pos_] == ']') { ++pos_; return true; }
+            if (s_[pos_] == ',') {
+                ++pos_;
+                continue;
+            }
+            if (pos_ < s_.size() && s_[pos_] == ']') {
+                ++pos_;
+                return true;
+            }
             return fail("expected ',' or ']' in the array of key '" + key + "'");
         }
     }
@@ -191,7 +243,10 @@ private:
         for (;;) {
             skip_blank();
             if (pos_ < s_.size() && s_[pos_] == '#') skip_comment();
-            if (pos_ < s_.size() && s_[pos_] == '\n') { next_line(); continue; }
+            if (pos_ < s_.size() && s_[pos_] == '\n') {
+                next_line();
+                continue;
+            }
             return;
         }
     }
@@ -248,8 +303,9 @@ bool Reader::get(const std::string& key, double& out, double min, double max) {
     }
     const double x = v->as_double();
     if (x < min || x > max) {
-        error(key, "value " + std::to_string(x) + " out of range [" + std::to_string(min) + ", " +
-                       std::to_string(max) + "]");
+        error(key,
+              "value " + std::to_string(x) + " out of range [" + std::to_string(min) + ", " +
+                  std::to_string(max) + "]");
         return false;
     }
     out = x;
@@ -264,8 +320,9 @@ bool Reader::get(const std::string& key, int64_t& out, int64_t min, int64_t max)
         return false;
     }
     if (v->i < min || v->i > max) {
-        error(key, "value " + std::to_string(v->i) + " out of range [" + std::to_string(min) +
-                       ", " + std::to_string(max) + "]");
+        error(key,
+              "value " + std::to_string(v->i) + " out of range [" + std::to_string(min) + ", " +
+                  std::to_string(max) + "]");
         return false;
     }
     out = v->i;
@@ -301,7 +358,8 @@ bool Reader::get(const std::string& key, std::string& out) {
     return true;
 }
 
-bool Reader::get_one_of(const std::string& key, std::string& out,
+bool Reader::get_one_of(const std::string& key,
+                        std::string& out,
                         const std::vector<std::string>& allowed) {
     std::string s;
     if (!get(key, s)) return false;

@@ -46,7 +46,7 @@ std::optional<ParseError> parse(std::string_view text, Document& out);
 // Typed access that collects every problem as one line naming the file, line and key, and
 // reports keys nobody asked for (typos) as unknown.
 class Reader {
-public:
+  public:
     Reader(const Document& doc, std::string file) : doc_(doc), file_(std::move(file)) {}
 
     // Each get leaves `out` unchanged when the key is absent (the struct's default stays).
@@ -56,7 +56,8 @@ public:
     bool get(const std::string& key, int& out, int min, int max);
     bool get(const std::string& key, bool& out);
     bool get(const std::string& key, std::string& out);
-    bool get_one_of(const std::string& key, std::string& out,
+    bool get_one_of(const std::string& key,
+                    std::string& out,
                     const std::vector<std::string>& allowed);
     bool get_vec(const std::string& key, double* out, size_t n);
     bool has(const std::string& key) const;
@@ -70,7 +71,7 @@ public:
     const std::vector<std::string>& errors() const { return errors_; }
     const std::string& file() const { return file_; }
 
-private:
+  private:
     const Value* find(const std::string& key);
     const Document& doc_;
     std::string file_;

@@ -62,22 +62,32 @@ std::optional<FaultSpec> fail(std::string* error, std::string_view text, const s
 
 const char* fault_kind_name(FaultKind k) {
     switch (k) {
-        case FaultKind::kDrop: return "drop";
-        case FaultKind::kDuplicate: return "dup";
-        case FaultKind::kReorder: return "reorder";
-        case FaultKind::kCorrupt: return "corrupt";
-        case FaultKind::kStall: return "stall";
-        case FaultKind::kUnplug: return "unplug";
-        case FaultKind::kMute: return "mute";
+        case FaultKind::kDrop:
+            return "drop";
+        case FaultKind::kDuplicate:
+            return "dup";
+        case FaultKind::kReorder:
+            return "reorder";
+        case FaultKind::kCorrupt:
+            return "corrupt";
+        case FaultKind::kStall:
+            return "stall";
+        case FaultKind::kUnplug:
+            return "unplug";
+        case FaultKind::kMute:
+            return "mute";
     }
     return "?";
 }
 
 const char* fault_device_name(FaultDevice d) {
     switch (d) {
-        case FaultDevice::kRs16: return "rs16";
-        case FaultDevice::kMti30: return "mti30";
-        case FaultDevice::kVn100: return "vn100";
+        case FaultDevice::kRs16:
+            return "rs16";
+        case FaultDevice::kMti30:
+            return "mti30";
+        case FaultDevice::kVn100:
+            return "vn100";
     }
     return "?";
 }
@@ -106,16 +116,21 @@ std::optional<FaultSpec> parse_fault(std::string_view text, size_t index, std::s
     s.text = std::string(text);
     s.seed = 1 + index;
     const auto k = kind_from(parts[0]);
-    if (!k) return fail(error, text, "unknown kind '" + std::string(parts[0]) +
-                                         "' (drop, dup, reorder, corrupt, stall, unplug, mute)");
+    if (!k)
+        return fail(error,
+                    text,
+                    "unknown kind '" + std::string(parts[0]) +
+                        "' (drop, dup, reorder, corrupt, stall, unplug, mute)");
     const auto d = device_from(parts[1]);
-    if (!d) return fail(error, text, "unknown device '" + std::string(parts[1]) +
-                                         "' (rs16, mti30, vn100)");
+    if (!d)
+        return fail(
+            error, text, "unknown device '" + std::string(parts[1]) + "' (rs16, mti30, vn100)");
     s.kind = *k;
     s.device = *d;
     for (size_t i = 2; i < parts.size(); ++i) {
         const size_t eq = parts[i].find('=');
-        if (eq == std::string_view::npos) return fail(error, text, "expected key=value in '" + std::string(parts[i]) + "'");
+        if (eq == std::string_view::npos)
+            return fail(error, text, "expected key=value in '" + std::string(parts[i]) + "'");
         const std::string_view key = parts[i].substr(0, eq), val = parts[i].substr(eq + 1);
         int64_t ns = 0;
         if (key == "rate") {
@@ -125,14 +140,17 @@ std::optional<FaultSpec> parse_fault(std::string_view text, size_t index, std::s
             if (!parse_duration_ns(val, &ns)) return fail(error, text, "bad time in at=");
             s.at_ns = ns;
         } else if (key == "for") {
-            if (!parse_duration_ns(val, &ns) || ns == 0) return fail(error, text, "bad duration in for=");
+            if (!parse_duration_ns(val, &ns) || ns == 0)
+                return fail(error, text, "bad duration in for=");
             s.for_ns = ns;
         } else if (key == "count") {
-            if (!parse_u64(val, &s.count) || s.count == 0) return fail(error, text, "count must be >= 1");
+            if (!parse_u64(val, &s.count) || s.count == 0)
+                return fail(error, text, "count must be >= 1");
         } else if (key == "seed") {
             if (!parse_u64(val, &s.seed)) return fail(error, text, "bad seed");
         } else {
-            return fail(error, text, "unknown key '" + std::string(key) + "' (rate, at, for, count, seed)");
+            return fail(
+                error, text, "unknown key '" + std::string(key) + "' (rate, at, for, count, seed)");
         }
     }
     if (s.for_ns && !s.at_ns) return fail(error, text, "for= needs at=");
@@ -140,11 +158,13 @@ std::optional<FaultSpec> parse_fault(std::string_view text, size_t index, std::s
         if (s.kind == FaultKind::kReorder && s.device != FaultDevice::kRs16)
             return fail(error, text, "reorder applies to rs16 datagrams only");
         if (s.rate > 0 && s.count > 0) return fail(error, text, "give rate= or count=, not both");
-        if (s.count > 0 && (s.for_ns || !s.at_ns)) return fail(error, text, "count= needs at= and no for=");
+        if (s.count > 0 && (s.for_ns || !s.at_ns))
+            return fail(error, text, "count= needs at= and no for=");
         if (s.rate == 0 && !s.at_ns) return fail(error, text, "needs rate= or at=");
         if (s.rate == 0 && !s.for_ns && s.count == 0) s.count = 1;  // at= alone: one unit
     } else {
-        if (s.rate > 0 || s.count > 0) return fail(error, text, "rate=/count= apply to drop, dup, reorder, corrupt");
+        if (s.rate > 0 || s.count > 0)
+            return fail(error, text, "rate=/count= apply to drop, dup, reorder, corrupt");
         if (s.kind == FaultKind::kUnplug && s.device == FaultDevice::kRs16)
             return fail(error, text, "unplug applies to the serial devices (use stall:rs16)");
         if (s.kind != FaultKind::kMute && (!s.at_ns || !s.for_ns))
@@ -191,11 +211,20 @@ UnitFaults FaultInjector::on_unit(int64_t t_ns) {
     for (Active& a : active_) {
         if (!is_unit_fault(a.spec.kind) || !hits(a, t_ns)) continue;
         switch (a.spec.kind) {
-            case FaultKind::kDrop: u.drop = true; break;
-            case FaultKind::kDuplicate: u.duplicate = true; break;
-            case FaultKind::kReorder: u.reorder = true; break;
-            case FaultKind::kCorrupt: u.corrupt = true; break;
-            default: break;
+            case FaultKind::kDrop:
+                u.drop = true;
+                break;
+            case FaultKind::kDuplicate:
+                u.duplicate = true;
+                break;
+            case FaultKind::kReorder:
+                u.reorder = true;
+                break;
+            case FaultKind::kCorrupt:
+                u.corrupt = true;
+                break;
+            default:
+                break;
         }
     }
     if (u.drop) u.duplicate = u.reorder = u.corrupt = false;  // nothing left to change

@@ -30,12 +30,12 @@ const char* fault_device_name(FaultDevice d);
 struct FaultSpec {
     FaultKind kind = FaultKind::kDrop;
     FaultDevice device = FaultDevice::kRs16;
-    double rate = 0.0;                 // per-unit probability (0: not a rate fault)
-    std::optional<int64_t> at_ns;      // window start on the replay clock
-    std::optional<int64_t> for_ns;     // window length (absent: open-ended or count)
-    uint64_t count = 0;                // units from `at` (0: not a count fault)
+    double rate = 0.0;              // per-unit probability (0: not a rate fault)
+    std::optional<int64_t> at_ns;   // window start on the replay clock
+    std::optional<int64_t> for_ns;  // window length (absent: open-ended or count)
+    uint64_t count = 0;             // units from `at` (0: not a count fault)
     uint64_t seed = 0;
-    std::string text;                  // as given, for the log
+    std::string text;  // as given, for the log
 };
 
 // Parses one --fault argument; `index` is its position (for the default seed). On failure
@@ -62,7 +62,7 @@ struct WindowFaults {
 
 // All faults of one device.
 class FaultInjector {
-public:
+  public:
     void add(const FaultSpec& s);
     // Decides the per-unit faults for the next unit at replay time t_ns (call once per unit,
     // in order: count faults count units).
@@ -77,7 +77,7 @@ public:
     const std::vector<FaultSpec>& specs() const { return specs_; }
     bool empty() const { return specs_.empty(); }
 
-private:
+  private:
     struct Active {
         FaultSpec spec;
         uint64_t rng;

@@ -13,7 +13,8 @@
 
 namespace tumble::emulate {
 
-bool load_serial_capture(std::span<const uint8_t> file, std::vector<TimedBytes>* out,
+bool load_serial_capture(std::span<const uint8_t> file,
+                         std::vector<TimedBytes>* out,
                          std::string* error) {
     if (!capture::is_capture(file)) {
         *error = "not a TBLCAP1 serial capture";
@@ -44,8 +45,8 @@ std::vector<size_t> sample_frame_ends(std::span<const uint8_t> file, RawStream k
     std::vector<size_t> ends;
     size_t cursor = 0;
     const auto locate = [&](std::span<const uint8_t> frame) {
-        const auto it = std::search(file.begin() + static_cast<long>(cursor), file.end(),
-                                    frame.begin(), frame.end());
+        const auto it = std::search(
+            file.begin() + static_cast<long>(cursor), file.end(), frame.begin(), frame.end());
         if (it == file.end()) return;
         cursor = static_cast<size_t>(it - file.begin()) + frame.size();
         ends.push_back(cursor);
@@ -69,8 +70,10 @@ std::vector<size_t> sample_frame_ends(std::span<const uint8_t> file, RawStream k
 
 }  // namespace
 
-std::vector<TimedBytes> split_raw_stream(std::span<const uint8_t> file, RawStream kind,
-                                         double rate_hz, int64_t t0_ns) {
+std::vector<TimedBytes> split_raw_stream(std::span<const uint8_t> file,
+                                         RawStream kind,
+                                         double rate_hz,
+                                         int64_t t0_ns) {
     std::vector<TimedBytes> out;
     const std::vector<size_t> ends = sample_frame_ends(file, kind);
     const double period_ns = 1e9 / (rate_hz > 0 ? rate_hz : 100.0);
@@ -85,8 +88,10 @@ std::vector<TimedBytes> split_raw_stream(std::span<const uint8_t> file, RawStrea
     return out;
 }
 
-bool load_rs16_pcap(std::span<const uint8_t> file, std::vector<Rs16Datagram>* out,
-                    Rs16LoadCounters* counters, std::string* error) {
+bool load_rs16_pcap(std::span<const uint8_t> file,
+                    std::vector<Rs16Datagram>* out,
+                    Rs16LoadCounters* counters,
+                    std::string* error) {
     pcap::Reader r;
     if (!r.open(file)) {
         *error = r.error();
@@ -110,8 +115,10 @@ bool load_rs16_pcap(std::span<const uint8_t> file, std::vector<Rs16Datagram>* ou
             ++counters->skipped;
             continue;
         }
-        const bool msop = std::equal(rs16::kMsopMagic.begin(), rs16::kMsopMagic.end(), d.payload.begin());
-        const bool difop = std::equal(rs16::kDifopMagic.begin(), rs16::kDifopMagic.end(), d.payload.begin());
+        const bool msop =
+            std::equal(rs16::kMsopMagic.begin(), rs16::kMsopMagic.end(), d.payload.begin());
+        const bool difop =
+            std::equal(rs16::kDifopMagic.begin(), rs16::kDifopMagic.end(), d.payload.begin());
         if (!msop && !difop) {
             ++counters->skipped;
             continue;

@@ -21,8 +21,8 @@ Rs16Emulator::Rs16Emulator(const Rs16EmulatorParams& p) : p_(p) {
     eth.mac = {0x00, 0x1C, 0x23, 0x17, 0x4A, 0xCC};
     eth.ports = {rs16::kMsopPort, rs16::kMsopPort, rs16::kDifopPort, rs16::kDifopPort};
     state_.eth_raw = rs16::build_eth(eth);
-    state_.vert_angle_raw = rs16::vert_angles_to_raw(
-        {-15, -13, -11, -9, -7, -5, -3, -1, 15, 13, 11, 9, 7, 5, 3, 1});
+    state_.vert_angle_raw =
+        rs16::vert_angles_to_raw({-15, -13, -11, -9, -7, -5, -3, -1, 15, 13, 11, 9, 7, 5, 3, 1});
 }
 
 bool Rs16Emulator::on_recorded_difop(std::span<const uint8_t> in,

@@ -37,7 +37,7 @@ struct Rs16EmulatorCounters {
 enum class UcwpResult : uint8_t { kApplied, kBadPacket, kIllegalRpm, kIgnored };
 
 class Rs16Emulator {
-public:
+  public:
     explicit Rs16Emulator(const Rs16EmulatorParams& p = {});
 
     // A recorded DIFOP reaches its time: `out` gets what the device sends now. The first
@@ -56,7 +56,7 @@ public:
     const Rs16EmulatorCounters& counters() const { return counters_; }
     void set_mute(bool mute) { p_.answer_ucwp = !mute; }
 
-private:
+  private:
     Rs16EmulatorParams p_;
     rs16::Difop state_{};
     bool seeded_ = false;    // a recorded DIFOP has been seen

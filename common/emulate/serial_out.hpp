@@ -12,10 +12,12 @@
 namespace tumble::emulate {
 
 class SerialOut {
-public:
+  public:
     explicit SerialOut(uint32_t baud_bps) : line_baud_(baud_bps) { out_.reserve(1 << 16); }
 
-    void push(std::span<const uint8_t> bytes) { out_.insert(out_.end(), bytes.begin(), bytes.end()); }
+    void push(std::span<const uint8_t> bytes) {
+        out_.insert(out_.end(), bytes.begin(), bytes.end());
+    }
     // The line goes to `baud_bps` once everything queued so far has been consumed.
     void switch_baud_after_queued(uint32_t baud_bps) {
         switch_at_ = out_.size();
@@ -38,7 +40,7 @@ public:
     }
     uint32_t line_baud_bps() const { return line_baud_; }
 
-private:
+  private:
     static constexpr size_t kNoSwitch = static_cast<size_t>(-1);
     std::vector<uint8_t> out_;
     uint32_t line_baud_;

@@ -42,12 +42,14 @@ void Vn100Emulator::handle(const Frame& f) {
         switch (r.reg) {
             case kRegBaudRate: {
                 uint32_t baud = 0;
-                constexpr uint32_t ok[] = {9600, 19200, 38400, 57600, 115200, 128000, 230400, 460800, 921600};
+                constexpr uint32_t ok[] = {
+                    9600, 19200, 38400, 57600, 115200, 128000, 230400, 460800, 921600};
                 if (r.n_params < 1 || !parse_u32(r.params[0], 10, baud) ||
                     std::find(std::begin(ok), std::end(ok), baud) == std::end(ok))
                     return send_error(7);
                 send_sentence(echo);
-                out_.switch_baud_after_queued(baud);  // the reply leaves at the old rate (imu.md §2.1)
+                out_.switch_baud_after_queued(
+                    baud);  // the reply leaves at the old rate (imu.md §2.1)
                 return;
             }
             case kRegAdor:

@@ -38,7 +38,7 @@ struct Vn100EmulatorCounters {
 };
 
 class Vn100Emulator {
-public:
+  public:
     explicit Vn100Emulator(const Vn100EmulatorParams& p = {});
 
     void on_host_bytes(std::span<const uint8_t> bytes);
@@ -59,7 +59,7 @@ public:
     const Vn100EmulatorCounters& counters() const { return counters_; }
     void set_mute(bool mute) { p_.answer_config = !mute; }
 
-private:
+  private:
     void handle(const vn100::Frame& f);
     void send_sentence(std::string_view body);
     void send_error(int code);

@@ -9,9 +9,7 @@ using namespace xbus;
 XsensEmulator::XsensEmulator(const XsensEmulatorParams& p)
     : p_(p), out_(p.baud_bps), measuring_(p.start_in_measurement), stored_baud_(p.baud_bps) {}
 
-void XsensEmulator::reply(size_t n) {
-    out_.push(std::span<const uint8_t>(tx_).first(n));
-}
+void XsensEmulator::reply(size_t n) { out_.push(std::span<const uint8_t>(tx_).first(n)); }
 
 void XsensEmulator::on_host_bytes(std::span<const uint8_t> bytes) {
     const uint64_t resync_before = host_framer_.counters().resync_bytes;
@@ -151,7 +149,8 @@ bool XsensEmulator::on_recorded_sample(std::span<const uint8_t> payload) {
     outmsg_.packet_counter = packet_counter_++;
     std::array<uint8_t, 1024> payload_out{};
     const size_t m = encode_mtdata2(outmsg_, payload_out);
-    const size_t n = encode_frame(mid::kMtData2, std::span<const uint8_t>(payload_out.data(), m), tx_);
+    const size_t n =
+        encode_frame(mid::kMtData2, std::span<const uint8_t>(payload_out.data(), m), tx_);
     if (m == 0 || n == 0) return false;
     reply(n);
     ++counters_.sent_frames;

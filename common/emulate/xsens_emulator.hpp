@@ -28,18 +28,18 @@ struct XsensEmulatorParams {
 };
 
 struct XsensEmulatorCounters {
-    uint64_t commands = 0;       // host frames answered
-    uint64_t ignored = 0;        // host frames not answered (mute, unknown)
-    uint64_t host_bad_bytes = 0; // resync bytes in what the host sent
-    uint64_t sent_frames = 0;    // MTData2 streamed
-    uint64_t decimated = 0;      // recorded samples not sent (rate below the source's)
+    uint64_t commands = 0;        // host frames answered
+    uint64_t ignored = 0;         // host frames not answered (mute, unknown)
+    uint64_t host_bad_bytes = 0;  // resync bytes in what the host sent
+    uint64_t sent_frames = 0;     // MTData2 streamed
+    uint64_t decimated = 0;       // recorded samples not sent (rate below the source's)
     uint64_t resets = 0;
     uint64_t passthrough_bytes = 0;  // recorded bytes sent as recorded (host never configured)
     uint64_t recorded_dropped = 0;   // recorded frames not sent (config state, decode failure)
 };
 
 class XsensEmulator {
-public:
+  public:
     explicit XsensEmulator(const XsensEmulatorParams& p = {});
 
     // What the host wrote. Replies are appended to the output.
@@ -65,7 +65,7 @@ public:
     const XsensEmulatorCounters& counters() const { return counters_; }
     void set_mute(bool mute) { p_.answer_config = !mute; }
 
-private:
+  private:
     void handle(const xbus::FrameView& f);
     void reply(size_t n);
     void reset_device();

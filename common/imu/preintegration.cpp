@@ -17,7 +17,9 @@ void Preintegrator::reset() {
     pim_.bias = bias;
 }
 
-void Preintegrator::integrate(const Vector3d& omega_radps, const Vector3d& accel_mps2, double dt_s) {
+void Preintegrator::integrate(const Vector3d& omega_radps,
+                              const Vector3d& accel_mps2,
+                              double dt_s) {
     integrate(omega_radps, accel_mps2, dt_s, noise_.gyro_psd_rad2ps * Matrix3d::Identity());
 }
 

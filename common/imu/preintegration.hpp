@@ -58,9 +58,9 @@ struct NavState {
 struct Preintegrated {
     double dt_s = 0.0;
     Eigen::Quaterniond dR = Eigen::Quaterniond::Identity();  // R_i^T R_j
-    Eigen::Vector3d dv_mps = Eigen::Vector3d::Zero();         // R_i^T (v_j - v_i - g dt)
-    Eigen::Vector3d dp_m = Eigen::Vector3d::Zero();           // R_i^T (p_j - p_i - v_i dt - g dt^2/2)
-    Mat9 cov = Mat9::Zero();                                  // of [dphi, dv, dp]
+    Eigen::Vector3d dv_mps = Eigen::Vector3d::Zero();        // R_i^T (v_j - v_i - g dt)
+    Eigen::Vector3d dp_m = Eigen::Vector3d::Zero();  // R_i^T (p_j - p_i - v_i dt - g dt^2/2)
+    Mat9 cov = Mat9::Zero();                         // of [dphi, dv, dp]
     // Bias Jacobians (dR(b + db) ~= dR Exp(dR_dbg db_g), dv(b + db) ~= dv + dv_dbg db_g + ...).
     Eigen::Matrix3d dR_dbg = Eigen::Matrix3d::Zero();
     Eigen::Matrix3d dv_dbg = Eigen::Matrix3d::Zero();
@@ -71,7 +71,7 @@ struct Preintegrated {
 };
 
 class Preintegrator {
-public:
+  public:
     explicit Preintegrator(const Biases& bias = {}, const NoiseParams& noise = {});
 
     // Restarts at the identity (Sigma_i = 0), keeping bias and noise.
@@ -91,7 +91,7 @@ public:
     const Preintegrated& result() const { return pim_; }
     const NoiseParams& noise() const { return noise_; }
 
-private:
+  private:
     Preintegrated pim_;
     NoiseParams noise_;
 };

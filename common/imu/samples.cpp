@@ -15,8 +15,10 @@ double hold_switch_s(std::span<const ImuSample> samples, std::size_t k, SampleHo
 }  // namespace
 
 std::size_t held_sample(std::span<const ImuSample> samples, double t_s, SampleHold hold) {
-    const auto it = std::upper_bound(samples.begin(), samples.end(), t_s,
-                                     [](double t, const ImuSample& s) { return t < s.t_s; });
+    const auto it =
+        std::upper_bound(samples.begin(), samples.end(), t_s, [](double t, const ImuSample& s) {
+            return t < s.t_s;
+        });
     if (it == samples.begin()) return 0;
     const std::size_t k = static_cast<std::size_t>(it - samples.begin()) - 1;
     if (hold == SampleHold::kCentred && k + 1 < samples.size() &&
@@ -53,7 +55,9 @@ void integrate_interval(Preintegrator& pre,
         double t_end = t_b_s;
         if (k + 1 < samples.size()) t_end = std::min(t_b_s, hold_switch_s(samples, k, hold));
         if (t_end > t) {
-            pre.integrate(samples[k].omega_radps, samples[k].accel_mps2, t_end - t,
+            pre.integrate(samples[k].omega_radps,
+                          samples[k].accel_mps2,
+                          t_end - t,
                           gyro_psd_of(samples, k, pre.noise()));
             t = t_end;
         }

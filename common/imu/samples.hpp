@@ -34,7 +34,8 @@ enum class SampleHold : std::uint8_t { kForward, kCentred };
 
 // Index of the sample held at t. kForward: the last with t_k <= t; kCentred: the nearest
 // (the later one at a midpoint). 0 when t precedes every sample. Samples sorted; empty -> 0.
-std::size_t held_sample(std::span<const ImuSample> samples, double t_s,
+std::size_t held_sample(std::span<const ImuSample> samples,
+                        double t_s,
                         SampleHold hold = SampleHold::kForward);
 
 // Continuous gyro density of sample k [rad^2/s]: its discrete covariance times its own sample

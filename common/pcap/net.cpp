@@ -55,13 +55,20 @@ NetStatus parse_ipv4(std::span<const uint8_t> ip, UdpDatagram& out) {
 
 const char* net_status_name(NetStatus s) {
     switch (s) {
-        case NetStatus::kOk: return "ok";
-        case NetStatus::kUnsupportedLink: return "unsupported link type";
-        case NetStatus::kNotIpv4: return "not IPv4";
-        case NetStatus::kNotUdp: return "not UDP";
-        case NetStatus::kFragment: return "IPv4 fragment";
-        case NetStatus::kTruncated: return "truncated";
-        case NetStatus::kBadHeader: return "bad header";
+        case NetStatus::kOk:
+            return "ok";
+        case NetStatus::kUnsupportedLink:
+            return "unsupported link type";
+        case NetStatus::kNotIpv4:
+            return "not IPv4";
+        case NetStatus::kNotUdp:
+            return "not UDP";
+        case NetStatus::kFragment:
+            return "IPv4 fragment";
+        case NetStatus::kTruncated:
+            return "truncated";
+        case NetStatus::kBadHeader:
+            return "bad header";
     }
     return "unknown";
 }
@@ -96,9 +103,7 @@ NetStatus parse_udp(uint32_t link_type, std::span<const uint8_t> f, UdpDatagram&
     }
 }
 
-uint16_t ipv4_header_checksum(std::span<const uint8_t> header) {
-    return fold(ones_sum(header, 0));
-}
+uint16_t ipv4_header_checksum(std::span<const uint8_t> header) { return fold(ones_sum(header, 0)); }
 
 uint16_t udp_checksum(uint32_t src_ip, uint32_t dst_ip, std::span<const uint8_t> udp) {
     uint32_t acc = (src_ip >> 16) + (src_ip & 0xFFFFu) + (dst_ip >> 16) + (dst_ip & 0xFFFFu);
@@ -107,7 +112,8 @@ uint16_t udp_checksum(uint32_t src_ip, uint32_t dst_ip, std::span<const uint8_t>
     return c == 0 ? 0xFFFF : c;  // RFC 768: a computed 0 is sent as all ones
 }
 
-size_t build_udp_frame(const UdpFrameSpec& s, std::span<const uint8_t> payload,
+size_t build_udp_frame(const UdpFrameSpec& s,
+                       std::span<const uint8_t> payload,
                        std::span<uint8_t> out) {
     const bool vlan = s.vlan_id >= 0;
     const size_t n = udp_frame_bytes(payload.size(), vlan);

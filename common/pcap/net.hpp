@@ -9,10 +9,10 @@
 namespace tumble::pcap {
 
 // Link types (tcpdump.org LINKTYPE_* values) the parser understands.
-inline constexpr uint32_t kLinkEthernet = 1;   // DLT_EN10MB
-inline constexpr uint32_t kLinkRaw = 101;      // LINKTYPE_RAW: starts at the IP header
-inline constexpr uint32_t kLinkLinuxSll = 113; // Linux "cooked" capture (tcpdump -i any)
-inline constexpr uint32_t kLinkIpv4 = 228;     // LINKTYPE_IPV4
+inline constexpr uint32_t kLinkEthernet = 1;    // DLT_EN10MB
+inline constexpr uint32_t kLinkRaw = 101;       // LINKTYPE_RAW: starts at the IP header
+inline constexpr uint32_t kLinkLinuxSll = 113;  // Linux "cooked" capture (tcpdump -i any)
+inline constexpr uint32_t kLinkIpv4 = 228;      // LINKTYPE_IPV4
 
 inline constexpr size_t kEthHeaderBytes = 14;
 inline constexpr size_t kIpv4HeaderBytes = 20;  // without options
@@ -60,7 +60,8 @@ struct UdpFrameSpec {
 
 // Ethernet + IPv4 + UDP bytes in `out`; returns the frame length, or 0 when `out` is too small
 // or the payload does not fit one unfragmented datagram.
-size_t build_udp_frame(const UdpFrameSpec& spec, std::span<const uint8_t> payload,
+size_t build_udp_frame(const UdpFrameSpec& spec,
+                       std::span<const uint8_t> payload,
                        std::span<uint8_t> out);
 inline constexpr size_t udp_frame_bytes(size_t payload, bool vlan) {
     return kEthHeaderBytes + (vlan ? 4 : 0) + kIpv4HeaderBytes + kUdpHeaderBytes + payload;

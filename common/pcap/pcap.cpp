@@ -39,8 +39,8 @@ int64_t to_ns(uint64_t ts, uint64_t units_per_s) {
     // Saturate instead of overflowing: a corrupt timestamp past 2262 must not be UB.
     int64_t ns = 0;
     if (s > static_cast<uint64_t>(INT64_MAX / kNsPerS) ||
-        __builtin_add_overflow(static_cast<int64_t>(s) * kNsPerS, static_cast<int64_t>(frac_ns),
-                               &ns))
+        __builtin_add_overflow(
+            static_cast<int64_t>(s) * kNsPerS, static_cast<int64_t>(frac_ns), &ns))
         return INT64_MAX;
     return ns;
 }
@@ -121,9 +121,9 @@ ReadStatus Reader::next_classic(Packet& out) {
     const uint8_t* h = file_.data() + rec;
     const uint32_t caplen = u32(h + 8);
     if (caplen > kMaxCaplen)
-        return fail("record caplen " + std::to_string(caplen) + " exceeds " +
-                        std::to_string(kMaxCaplen),
-                    rec);
+        return fail(
+            "record caplen " + std::to_string(caplen) + " exceeds " + std::to_string(kMaxCaplen),
+            rec);
     if (file_.size() - rec - kClassicRecordHeader < caplen) {
         error_ = "record data truncated" + at(rec);
         return ReadStatus::kTruncated;
@@ -208,9 +208,12 @@ ReadStatus Reader::next_pcapng(Packet& out) {
         if (load_le32(p) == kBlockShb) {
             // The byte-order magic decides how this section's lengths are read.
             const uint32_t bom = load_le32(p + 8);
-            if (bom == kByteOrderMagic) big_endian_ = false;
-            else if (bswap32(bom) == kByteOrderMagic) big_endian_ = true;
-            else return fail("bad pcapng byte-order magic", blk + 8);
+            if (bom == kByteOrderMagic)
+                big_endian_ = false;
+            else if (bswap32(bom) == kByteOrderMagic)
+                big_endian_ = true;
+            else
+                return fail("bad pcapng byte-order magic", blk + 8);
         }
         const uint32_t type = u32(p);
         const size_t len = u32(p + 4);
@@ -305,8 +308,7 @@ void Writer::append(int64_t ts_ns, std::span<const uint8_t> frame) {
     std::copy_n(frame.begin(), caplen, h + kClassicRecordHeader);
 }
 
-void Writer::append_udp(int64_t ts_ns, const UdpFrameSpec& spec,
-                        std::span<const uint8_t> payload) {
+void Writer::append_udp(int64_t ts_ns, const UdpFrameSpec& spec, std::span<const uint8_t> payload) {
     frame_.resize(udp_frame_bytes(payload.size(), spec.vlan_id >= 0));
     const size_t n = build_udp_frame(spec, payload, frame_);
     append(ts_ns, std::span<const uint8_t>(frame_.data(), n));

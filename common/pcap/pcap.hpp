@@ -20,7 +20,7 @@ inline constexpr uint32_t kMaxCaplen = 262144;
 inline constexpr size_t kMaxInterfaces = 64;
 
 struct Packet {
-    int64_t ts_ns = 0;  // capture time, ns since 1970 (pcapng: after if_tsoffset)
+    int64_t ts_ns = 0;   // capture time, ns since 1970 (pcapng: after if_tsoffset)
     bool has_ts = true;  // false for a pcapng Simple Packet Block
     uint32_t link_type = kLinkEthernet;
     uint32_t interface_id = 0;
@@ -37,7 +37,7 @@ enum class ReadStatus : uint8_t {
 };
 
 class Reader {
-public:
+  public:
     // Reads the file header. False (with error()) when the file is neither format.
     bool open(std::span<const uint8_t> file);
     ReadStatus next(Packet& out);
@@ -46,7 +46,7 @@ public:
     size_t offset() const { return pos_; }
     uint64_t skipped_blocks() const { return skipped_blocks_; }
 
-private:
+  private:
     struct Interface {
         uint32_t link_type = kLinkEthernet;
         uint32_t snaplen = 0;
@@ -83,8 +83,9 @@ enum class TimeResolution : uint8_t { kMicro, kNano };
 
 // Classic pcap, little-endian, version 2.4.
 class Writer {
-public:
-    explicit Writer(TimeResolution res = TimeResolution::kMicro, uint32_t link_type = kLinkEthernet,
+  public:
+    explicit Writer(TimeResolution res = TimeResolution::kMicro,
+                    uint32_t link_type = kLinkEthernet,
                     uint32_t snaplen = 65535);
     // One record; bytes beyond snaplen are cut (orig_len keeps the full length).
     void append(int64_t ts_ns, std::span<const uint8_t> frame);
@@ -92,7 +93,7 @@ public:
     void append_udp(int64_t ts_ns, const UdpFrameSpec& spec, std::span<const uint8_t> payload);
     const std::vector<uint8_t>& bytes() const { return buf_; }
 
-private:
+  private:
     TimeResolution res_;
     uint32_t snaplen_;
     std::vector<uint8_t> buf_;

@@ -60,9 +60,11 @@ Rig default_rig() {
     r.com_rig_m = Eigen::Vector3d(0.0, 0.0, -0.06);
     SensorPose lidar{"rs16", Eigen::Vector3d::Zero(), Eigen::Quaterniond::Identity()};
     // The authors' lever arm (method.md, SAAVE prototype), with the MTi-30 axes on the rig's.
-    SensorPose mti{"mti30", r.com_rig_m + Eigen::Vector3d(-0.022, -0.085, 0.055),
+    SensorPose mti{"mti30",
+                   r.com_rig_m + Eigen::Vector3d(-0.022, -0.085, 0.055),
                    Eigen::Quaterniond::Identity()};
-    SensorPose vn{"vn100", r.com_rig_m + Eigen::Vector3d(0.040, 0.070, 0.045),
+    SensorPose vn{"vn100",
+                  r.com_rig_m + Eigen::Vector3d(0.040, 0.070, 0.045),
                   Eigen::Quaterniond::Identity()};
     r.sensors = {lidar, mti, vn};
     ImuCalib mti_cal;
@@ -72,8 +74,8 @@ Rig default_rig() {
     vn_cal.gyro_saturation_radps = 34.9;          // 2000 deg/s (imu.md §2.5: not confirmed)
     vn_cal.accel_saturation_mps2 = 16 * 9.80665;  // 16 g (imu.md §2.5: not confirmed)
     // Noise densities: typical VN-100 figures, not confirmed from a datasheet (imu.md §2.5).
-    vn_cal.gyro_noise_density = 6.11e-5;          // 0.0035 deg/s/sqrt(Hz)
-    vn_cal.accel_noise_density = 1.37e-3;         // 0.14 mg/sqrt(Hz)
+    vn_cal.gyro_noise_density = 6.11e-5;   // 0.0035 deg/s/sqrt(Hz)
+    vn_cal.accel_noise_density = 1.37e-3;  // 0.14 mg/sqrt(Hz)
     r.imus = {mti_cal, vn_cal};
     return r;
 }

@@ -21,14 +21,14 @@ struct SensorPose {
 };
 
 struct ImuCalib {
-    std::string name;                     // matches a SensorPose
-    double gyro_saturation_radps = 10.5;  // configured saturation point per axis
-    double accel_saturation_mps2 = 200.0; // accelerometer range per axis
-    double gyro_noise_density = 5.236e-4; // rad/s/sqrt(Hz): MTi-30, 0.03 deg/s/sqrt(Hz)
-    double accel_noise_density = 5.886e-4;// m/s^2/sqrt(Hz): MTi-30, 60 ug/sqrt(Hz)
-    double gyro_bias_walk = 1.0e-5;       // rad/s^2/sqrt(Hz)
-    double accel_bias_walk = 1.0e-4;      // m/s^3/sqrt(Hz)
-    double rate_hz = 100.0;               // output rate
+    std::string name;                       // matches a SensorPose
+    double gyro_saturation_radps = 10.5;    // configured saturation point per axis
+    double accel_saturation_mps2 = 200.0;   // accelerometer range per axis
+    double gyro_noise_density = 5.236e-4;   // rad/s/sqrt(Hz): MTi-30, 0.03 deg/s/sqrt(Hz)
+    double accel_noise_density = 5.886e-4;  // m/s^2/sqrt(Hz): MTi-30, 60 ug/sqrt(Hz)
+    double gyro_bias_walk = 1.0e-5;         // rad/s^2/sqrt(Hz)
+    double accel_bias_walk = 1.0e-4;        // m/s^3/sqrt(Hz)
+    double rate_hz = 100.0;                 // output rate
 };
 
 struct Rig {

@@ -57,8 +57,10 @@ std::vector<std::string> from_message(const rig::calibration_t& m, Rig& out) {
         SensorPose s;
         s.name = p.name;
         s.p_rig_sensor_m = get3(p.p_rig_sensor_m);
-        s.q_rig_sensor = Eigen::Quaterniond(p.q_rig_sensor_wxyz[0], p.q_rig_sensor_wxyz[1],
-                                            p.q_rig_sensor_wxyz[2], p.q_rig_sensor_wxyz[3]);
+        s.q_rig_sensor = Eigen::Quaterniond(p.q_rig_sensor_wxyz[0],
+                                            p.q_rig_sensor_wxyz[1],
+                                            p.q_rig_sensor_wxyz[2],
+                                            p.q_rig_sensor_wxyz[3]);
         r.sensors.push_back(s);
     }
     r.imus.clear();

@@ -12,12 +12,12 @@ inline constexpr size_t kPacketBytes = 1248;
 inline constexpr uint16_t kMsopPort = 6699;
 inline constexpr uint16_t kDifopPort = 7788;
 
-inline constexpr std::array<uint8_t, 8> kMsopMagic = {0x55, 0xAA, 0x05, 0x0A,
-                                                      0x5A, 0xA5, 0x50, 0xA0};
-inline constexpr std::array<uint8_t, 8> kDifopMagic = {0xA5, 0xFF, 0x00, 0x5A,
-                                                       0x11, 0x11, 0x55, 0x55};
-inline constexpr std::array<uint8_t, 8> kUcwpMagic = {0xAA, 0x00, 0xFF, 0x11,
-                                                      0x22, 0x22, 0xAA, 0xAA};
+inline constexpr std::array<uint8_t, 8> kMsopMagic = {
+    0x55, 0xAA, 0x05, 0x0A, 0x5A, 0xA5, 0x50, 0xA0};
+inline constexpr std::array<uint8_t, 8> kDifopMagic = {
+    0xA5, 0xFF, 0x00, 0x5A, 0x11, 0x11, 0x55, 0x55};
+inline constexpr std::array<uint8_t, 8> kUcwpMagic = {
+    0xAA, 0x00, 0xFF, 0x11, 0x22, 0x22, 0xAA, 0xAA};
 
 // §1.2: 12 blocks of 100 bytes from offset 42, each with 32 records of 3 bytes.
 inline constexpr size_t kBlocks = 12;

@@ -46,7 +46,8 @@ DecodeStatus decode_difop(std::span<const uint8_t> b, Difop& d) {
     std::copy_n(p + o::kSwVer, 2, d.sw_ver.begin());
     d.utc_time = load_ymd(p + o::kUtcTime);
     d.cur_rpm = load_be16(p + o::kCurRpm);
-    for (size_t i = 0; i < kLasers; ++i) d.vert_angle_raw[i] = load_be24(p + o::kVertAngles + 3 * i);
+    for (size_t i = 0; i < kLasers; ++i)
+        d.vert_angle_raw[i] = load_be24(p + o::kVertAngles + 3 * i);
     return DecodeStatus::kOk;
 }
 
@@ -72,15 +73,19 @@ void encode_difop(const Difop& d, std::span<uint8_t, kPacketBytes> out) {
     p[o::kTail + 1] = 0xF0;
 }
 
-double difop_rpm(const Difop& d) { return d.mot_spd_rpm == 0 ? 600.0 : static_cast<double>(d.mot_spd_rpm); }
+double difop_rpm(const Difop& d) {
+    return d.mot_spd_rpm == 0 ? 600.0 : static_cast<double>(d.mot_spd_rpm);
+}
 
 bool vertical_angles_flashed(const Difop& d) {
     // Bytes 1165..1168: the three bytes of id 0 and the first byte of id 1.
     const uint32_t a = d.vert_angle_raw[0], b = d.vert_angle_raw[1];
-    const uint8_t bytes[4] = {static_cast<uint8_t>(a >> 16), static_cast<uint8_t>(a >> 8),
-                              static_cast<uint8_t>(a), static_cast<uint8_t>(b >> 16)};
-    return !std::all_of(std::begin(bytes), std::end(bytes),
-                        [](uint8_t x) { return x == 0x00 || x == 0xFF; });
+    const uint8_t bytes[4] = {static_cast<uint8_t>(a >> 16),
+                              static_cast<uint8_t>(a >> 8),
+                              static_cast<uint8_t>(a),
+                              static_cast<uint8_t>(b >> 16)};
+    return !std::all_of(
+        std::begin(bytes), std::end(bytes), [](uint8_t x) { return x == 0x00 || x == 0xFF; });
 }
 
 VerticalAngles vertical_angles(const Difop& d) {
@@ -113,13 +118,16 @@ double range_resolution_m(const Difop& d) {
 
 ReturnMode return_mode(const Difop& d) {
     static constexpr uint8_t kMinBot[3] = {0x08, 0x02, 0x09};
-    const bool trusted = !std::lexicographical_compare(d.bot_frm.begin(), d.bot_frm.begin() + 3,
-                                                       kMinBot, kMinBot + 3);
+    const bool trusted = !std::lexicographical_compare(
+        d.bot_frm.begin(), d.bot_frm.begin() + 3, kMinBot, kMinBot + 3);
     if (!trusted) return ReturnMode::kStrongest;
     switch (d.return_mode_byte) {
-        case 0x00: return ReturnMode::kDual;
-        case 0x02: return ReturnMode::kLast;
-        default: return ReturnMode::kStrongest;
+        case 0x00:
+            return ReturnMode::kDual;
+        case 0x02:
+            return ReturnMode::kLast;
+        default:
+            return ReturnMode::kStrongest;
     }
 }
 

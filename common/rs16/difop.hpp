@@ -41,9 +41,9 @@ inline constexpr size_t kTail = 1246;
 }  // namespace difop_offset
 
 struct Difop {
-    uint16_t mot_spd_rpm = 600;               // set rotation rate; 0 is read as 600 (RSD)
+    uint16_t mot_spd_rpm = 600;                // set rotation rate; 0 is read as 600 (RSD)
     std::array<uint8_t, kEthBytes> eth_raw{};  // as on the wire: UCWP must echo it exactly
-    uint16_t fov_start_cdeg = 0;              // 0.01°, 0..36000
+    uint16_t fov_start_cdeg = 0;               // 0.01°, 0..36000
     uint16_t fov_end_cdeg = 36000;
     uint16_t motor_phase_deg = 0;
     std::array<uint8_t, 5> top_frm{};

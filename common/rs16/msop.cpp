@@ -87,8 +87,8 @@ MsopRaw build_msop(const MsopBuildInput& in) {
     raw.header_time = t ? *t : YmdTime{};
     store_temperature(in.temperature_c, raw.temp_lo, raw.temp_hi);
     for (size_t blk = 0; blk < kBlocks; ++blk) {
-        const double az = std::round(in.start_azimuth_cdeg +
-                                     in.block_step_cdeg * static_cast<double>(blk));
+        const double az =
+            std::round(in.start_azimuth_cdeg + in.block_step_cdeg * static_cast<double>(blk));
         const double wrapped = az - 36000.0 * std::floor(az / 36000.0);
         raw.azimuth_cdeg[blk] = static_cast<uint16_t>(static_cast<unsigned>(wrapped) % 36000u);
         for (size_t r = 0; r < kRecordsPerBlock; ++r) {

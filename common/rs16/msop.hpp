@@ -13,7 +13,7 @@ namespace tumble::rs16 {
 
 // The packet as on the wire, fields unscaled. Fixed size: decoding allocates nothing.
 struct MsopRaw {
-    YmdTime header_time{};  // §1.1.1, time of the first point
+    YmdTime header_time{};   // §1.1.1, time of the first point
     uint8_t model_byte = 0;  // §1.1 byte 30 (value table not known)
     uint8_t temp_lo = 0;     // §1.1.2 bytes 38, 39
     uint8_t temp_hi = 0;

@@ -55,12 +55,13 @@ uint32_t ScanSplitter::gap_from_azimuth(const MsopRaw& pkt) const {
     return static_cast<uint32_t>(std::lround(lost));
 }
 
-SplitResult ScanSplitter::feed(const MsopRaw& pkt, std::optional<int64_t> header_utc_ns,
+SplitResult ScanSplitter::feed(const MsopRaw& pkt,
+                               std::optional<int64_t> header_utc_ns,
                                ReturnMode mode) {
     SplitResult r;
     if (have_prev_) {
-        r.missing_packets = header_utc_ns ? gap_from_time(*header_utc_ns, mode)
-                                          : gap_from_azimuth(pkt);
+        r.missing_packets =
+            header_utc_ns ? gap_from_time(*header_utc_ns, mode) : gap_from_azimuth(pkt);
     }
     // The very first block has no predecessor; from then on every block is compared.
     uint16_t prev = have_prev_ ? prev_last_az_ : pkt.azimuth_cdeg[0];

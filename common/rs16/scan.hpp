@@ -21,12 +21,12 @@ struct SplitResult {
     // Block index (0..11) of the first block of a new scan in this packet, or -1 when the
     // whole packet continues the current scan.
     int new_scan_block = -1;
-    uint64_t scan_index = 0;     // scan of the packet's last block, from 0
+    uint64_t scan_index = 0;       // scan of the packet's last block, from 0
     uint32_t missing_packets = 0;  // gap found before this packet
 };
 
 class ScanSplitter {
-public:
+  public:
     explicit ScanSplitter(ScanSplitParams p = {});
 
     // `header_utc_ns` from the packet (nullopt if its time was invalid: the gap check then
@@ -34,13 +34,13 @@ public:
     SplitResult feed(const MsopRaw& pkt, std::optional<int64_t> header_utc_ns, ReturnMode mode);
 
     uint64_t packets() const { return packets_; }
-    uint64_t gaps() const { return gaps_; }                  // gap events
-    uint64_t missing_packets() const { return missing_; }    // packets lost, summed
+    uint64_t gaps() const { return gaps_; }                 // gap events
+    uint64_t missing_packets() const { return missing_; }   // packets lost, summed
     uint64_t time_backsteps() const { return backsteps_; }  // header time did not advance
-    uint64_t time_jumps() const { return time_jumps_; }      // advanced by more than kMaxGapNs
+    uint64_t time_jumps() const { return time_jumps_; }     // advanced by more than kMaxGapNs
     void reset();
 
-private:
+  private:
     bool crosses(uint16_t prev_cdeg, uint16_t cur_cdeg) const;
     uint32_t gap_from_time(int64_t t_ns, ReturnMode mode);
     uint32_t gap_from_azimuth(const MsopRaw& pkt) const;

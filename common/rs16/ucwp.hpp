@@ -35,7 +35,8 @@ struct Ucwp {
 inline constexpr bool is_legal_rpm(uint16_t rpm) { return rpm == 300 || rpm == 600 || rpm == 1200; }
 
 // nullopt when rpm is not 300/600/1200 or the time is outside 2000..2255.
-std::optional<Ucwp> ucwp_from_difop(const Difop& d, uint16_t rpm,
+std::optional<Ucwp> ucwp_from_difop(const Difop& d,
+                                    uint16_t rpm,
                                     std::optional<int64_t> utc_ns = std::nullopt);
 
 // Bytes 48..1247 are zero: the sources do not specify them (§4.2).

@@ -97,8 +97,8 @@ std::optional<YmdTime> utc_ns_to_ymd(int64_t utc_ns) {
 }
 
 bool ymd_is_zero(const YmdTime& t) {
-    return t.year_since_2000 == 0 && t.month == 0 && t.day == 0 && t.hour == 0 &&
-           t.minute == 0 && t.second == 0 && t.millisecond == 0 && t.microsecond == 0;
+    return t.year_since_2000 == 0 && t.month == 0 && t.day == 0 && t.hour == 0 && t.minute == 0 &&
+           t.second == 0 && t.millisecond == 0 && t.microsecond == 0;
 }
 
 }  // namespace tumble::rs16

@@ -13,7 +13,7 @@ struct YmdTime {
     uint8_t day = 1;              // 1..31
     uint8_t hour = 0;
     uint8_t minute = 0;
-    uint8_t second = 0;  // 0..60 (60: a leap second, counted as timegm does)
+    uint8_t second = 0;        // 0..60 (60: a leap second, counted as timegm does)
     uint16_t millisecond = 0;  // 0..999
     uint16_t microsecond = 0;  // 0..999
 };

@@ -21,7 +21,8 @@ Detection Detector::detect(const std::array<double, 3>& gyro_radps,
     return d;
 }
 
-void EpisodeTracker::update(double t_s, const Detection& detection,
+void EpisodeTracker::update(double t_s,
+                            const Detection& detection,
                             const std::array<double, 3>& gyro_radps) {
     double peak = 0.0;
     for (std::uint8_t i = 0; i < 3; ++i) {
@@ -32,7 +33,9 @@ void EpisodeTracker::update(double t_s, const Detection& detection,
     track(Episode::kAnyAxis, detection.saturated_count > 0, t_s, peak);
 }
 
-void EpisodeTracker::track(std::uint8_t axis, bool saturated, double t_s,
+void EpisodeTracker::track(std::uint8_t axis,
+                           bool saturated,
+                           double t_s,
                            double abs_reading_radps) {
     Episode& e = open_[axis];
     if (!saturated) {

@@ -19,7 +19,7 @@ struct Detection {
 /// Per axis: saturated when the device flags clipping or |ω̃| ≥ saturation point − margin.
 /// Accelerometer: clipped when any axis is flagged or |ã_i| ≥ range − margin.
 class Detector {
-public:
+  public:
     Detector(const ImuParams& imu, const DetectorParams& params) : imu_(imu), params_(params) {}
 
     Detection detect(const std::array<double, 3>& gyro_radps,
@@ -27,7 +27,7 @@ public:
                      const std::array<double, 3>& accel_mps2,
                      const std::array<bool, 3>& accel_clip) const;
 
-private:
+  private:
     ImuParams imu_;
     DetectorParams params_;
 };
@@ -47,7 +47,7 @@ struct Episode {
 /// (plain function pointer: no std::function allocation) and into a ring of the last
 /// kRingSize episodes.
 class EpisodeTracker {
-public:
+  public:
     static constexpr std::size_t kRingSize = 16;
     using Callback = void (*)(void* user, const Episode& episode);
 
@@ -71,7 +71,7 @@ public:
     /// i = 0 is the most recently closed episode.
     const Episode& recent(std::size_t i) const;
 
-private:
+  private:
     void close(std::uint8_t axis);
     void track(std::uint8_t axis, bool saturated, double t_s, double abs_reading_radps);
 

@@ -8,16 +8,26 @@ namespace tumble::saave {
 
 const char* reject_reason_name(RejectReason reason) {
     switch (reason) {
-        case RejectReason::kNone: return "none";
-        case RejectReason::kNoAxis: return "no_axis";
-        case RejectReason::kDegenerateLeverArm: return "degenerate_lever_arm";
-        case RejectReason::kAccelClipped: return "accel_clipped";
-        case RejectReason::kTwoAxesSaturated: return "two_axes_saturated";
-        case RejectReason::kAllAxesSaturated: return "all_axes_saturated";
-        case RejectReason::kNegativeRadicand: return "negative_radicand";
-        case RejectReason::kContact: return "contact";
-        case RejectReason::kTangentialInconsistent: return "tangential_inconsistent";
-        case RejectReason::kDegenerateAxis: return "degenerate_axis";
+        case RejectReason::kNone:
+            return "none";
+        case RejectReason::kNoAxis:
+            return "no_axis";
+        case RejectReason::kDegenerateLeverArm:
+            return "degenerate_lever_arm";
+        case RejectReason::kAccelClipped:
+            return "accel_clipped";
+        case RejectReason::kTwoAxesSaturated:
+            return "two_axes_saturated";
+        case RejectReason::kAllAxesSaturated:
+            return "all_axes_saturated";
+        case RejectReason::kNegativeRadicand:
+            return "negative_radicand";
+        case RejectReason::kContact:
+            return "contact";
+        case RejectReason::kTangentialInconsistent:
+            return "tangential_inconsistent";
+        case RejectReason::kDegenerateAxis:
+            return "degenerate_axis";
     }
     return "unknown";
 }
@@ -65,8 +75,10 @@ double sign_of(double x) { return x < 0.0 ? -1.0 : 1.0; }
 }  // namespace
 
 // Eqs. 5 and 6, with options (a) and (c). Fills out.omega_radps on success.
-RejectReason Estimator::solve(const EstimatorInput& in, const Eigen::Vector3d& e,
-                              EstimatorResult& out, std::uint8_t n_saturated) const {
+RejectReason Estimator::solve(const EstimatorInput& in,
+                              const Eigen::Vector3d& e,
+                              EstimatorResult& out,
+                              std::uint8_t n_saturated) const {
     // Eq. 5: r = t − (t·e)e, the lever arm orthogonal to the axis (Assumption 4).
     const Eigen::Vector3d r = lever_arm_m_ - lever_arm_m_.dot(e) * e;
     const double r_norm = r.norm();
@@ -78,9 +90,9 @@ RejectReason Estimator::solve(const EstimatorInput& in, const Eigen::Vector3d& e
     out.tangential_mps2 = a.dot(e.cross(r_hat));
     out.omega_sq_rad2ps2 = out.centripetal_mps2 / r_norm;
     if (params_.options.tangential_check &&
-        std::abs(out.tangential_mps2) > params_.max_tangential_ratio *
-                                                std::max(out.centripetal_mps2, 0.0) +
-                                            params_.tangential_slack_mps2) {
+        std::abs(out.tangential_mps2) >
+            params_.max_tangential_ratio * std::max(out.centripetal_mps2, 0.0) +
+                params_.tangential_slack_mps2) {
         return RejectReason::kTangentialInconsistent;
     }
     // Eq. 6: what |ω|² leaves after the unsaturated axes.
@@ -103,9 +115,9 @@ RejectReason Estimator::solve(const EstimatorInput& in, const Eigen::Vector3d& e
     }
     for (std::size_t i = 0; i < 3; ++i) {
         if (!in.saturated[i]) continue;
-        const double part =
-            n_saturated > 1 ? clipped_norm * std::abs(e[static_cast<Eigen::Index>(i)]) / share
-                            : clipped_norm;
+        const double part = n_saturated > 1
+                                ? clipped_norm * std::abs(e[static_cast<Eigen::Index>(i)]) / share
+                                : clipped_norm;
         // The true rate is at least the clipping point; the sign is the clipped reading's.
         out.omega_radps[i] =
             sign_of(in.gyro_radps[i]) * std::max(part, imu_.gyro_saturation_radps[i]);
@@ -113,14 +125,15 @@ RejectReason Estimator::solve(const EstimatorInput& in, const Eigen::Vector3d& e
     return RejectReason::kNone;
 }
 
-void Estimator::update_flight(const EstimatorInput& in, const EstimatorResult& candidate,
+void Estimator::update_flight(const EstimatorInput& in,
+                              const EstimatorResult& candidate,
                               std::uint8_t n_saturated) {
     // ω reference: the reading when nothing clips, this sample's estimate when it was formed,
     // else the previous output (docs/saave.md "Option (b)").
     Eigen::Vector3d w;
     if (n_saturated == 0 || candidate.reason == RejectReason::kNone) {
-        w = Eigen::Vector3d(candidate.omega_radps[0], candidate.omega_radps[1],
-                            candidate.omega_radps[2]);
+        w = Eigen::Vector3d(
+            candidate.omega_radps[0], candidate.omega_radps[1], candidate.omega_radps[2]);
     } else if (has_last_omega_) {
         w = last_omega_radps_;
     } else {

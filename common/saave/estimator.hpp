@@ -37,7 +37,7 @@ struct EstimatorInput {
     std::array<double, 3> gyro_radps{};
     std::array<double, 3> accel_mps2{};
     std::array<bool, 3> saturated{false, false, false};  // from the Detector
-    bool accel_clipped = false;                           // from the Detector
+    bool accel_clipped = false;                          // from the Detector
 };
 
 struct EstimatorResult {
@@ -61,13 +61,13 @@ struct EstimatorResult {
 /// contact_enter_samples consecutive samples above contact_above_mps2; in between the state
 /// holds. Starts in contact (nothing known yet).
 class FlightClassifier {
-public:
+  public:
     explicit FlightClassifier(const FlightClassifierParams& params) : params_(params) {}
     bool update(double com_specific_force_mps2);
     bool in_flight() const { return in_flight_; }
     void reset() { *this = FlightClassifier(params_); }
 
-private:
+  private:
     FlightClassifierParams params_;
     bool in_flight_ = false;
     std::uint32_t below_run_ = 0;
@@ -75,7 +75,7 @@ private:
 };
 
 class Estimator {
-public:
+  public:
     Estimator(const ImuParams& imu, const EstimatorParams& params);
 
     /// One sample. Updates the previous axis from an output with no rejected axis whose
@@ -90,10 +90,13 @@ public:
     bool in_flight() const { return flight_.in_flight(); }
     void reset();
 
-private:
-    RejectReason solve(const EstimatorInput& in, const Eigen::Vector3d& e, EstimatorResult& out,
+  private:
+    RejectReason solve(const EstimatorInput& in,
+                       const Eigen::Vector3d& e,
+                       EstimatorResult& out,
                        std::uint8_t n_saturated) const;
-    void update_flight(const EstimatorInput& in, const EstimatorResult& candidate,
+    void update_flight(const EstimatorInput& in,
+                       const EstimatorResult& candidate,
                        std::uint8_t n_saturated);
 
     ImuParams imu_;

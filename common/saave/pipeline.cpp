@@ -4,7 +4,8 @@
 
 namespace tumble::saave {
 
-SampleMeasurement make_measurement(double t_s, const EstimatorResult& result,
+SampleMeasurement make_measurement(double t_s,
+                                   const EstimatorResult& result,
                                    const std::array<double, 3>& gyro_radps,
                                    const PipelineParams& params) {
     SampleMeasurement m;
@@ -13,11 +14,13 @@ SampleMeasurement make_measurement(double t_s, const EstimatorResult& result,
         AxisMeasurement& a = m.axis[i];
         switch (result.source[i]) {
             case AxisSource::kGyro:
-                a = {MeasurementKind::kValue, result.omega_radps[i],
+                a = {MeasurementKind::kValue,
+                     result.omega_radps[i],
                      params.smoother.gyro_var_rad2ps2};
                 break;
             case AxisSource::kEstimate:
-                a = {MeasurementKind::kValue, result.omega_radps[i],
+                a = {MeasurementKind::kValue,
+                     result.omega_radps[i],
                      params.smoother.estimate_var_rad2ps2};
                 break;
             case AxisSource::kRejected:

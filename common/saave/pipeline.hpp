@@ -49,12 +49,13 @@ struct PipelineCounters {
 /// The smoother input for one estimator result: gyro axes with the gyro variance, estimates
 /// with the estimate variance, rejected axes with nothing or (option d) the lower bound
 /// sign(ω̃)·ω ≥ saturation point. Shared by rigd's path and rigmap's batch smoothing.
-SampleMeasurement make_measurement(double t_s, const EstimatorResult& result,
+SampleMeasurement make_measurement(double t_s,
+                                   const EstimatorResult& result,
                                    const std::array<double, 3>& gyro_radps,
                                    const PipelineParams& params);
 
 class Pipeline {
-public:
+  public:
     explicit Pipeline(const PipelineParams& params);
 
     PipelineStatus step(const PipelineInput& in, PipelineOutput& out);
@@ -68,7 +69,7 @@ public:
     const CausalFilter& filter() const { return filter_; }
     const PipelineParams& params() const { return params_; }
 
-private:
+  private:
     PipelineParams params_;
     Detector detector_;
     Estimator estimator_;

@@ -98,15 +98,20 @@ AxisGauss truncate_lower(const AxisGauss& x, double signed_bound_radps) {
 
 AxisGauss apply(const AxisGauss& predicted, const AxisMeasurement& m) {
     switch (m.kind) {
-        case MeasurementKind::kValue: return update(predicted, m.z_radps, m.var_rad2ps2);
-        case MeasurementKind::kLowerBound: return truncate_lower(predicted, m.z_radps);
-        case MeasurementKind::kNone: break;
+        case MeasurementKind::kValue:
+            return update(predicted, m.z_radps, m.var_rad2ps2);
+        case MeasurementKind::kLowerBound:
+            return truncate_lower(predicted, m.z_radps);
+        case MeasurementKind::kNone:
+            break;
     }
     return predicted;
 }
 
-AxisGauss rts(const AxisGauss& filtered, const AxisGauss& predicted_next,
-              const AxisGauss& smoothed_next, double dt_s) {
+AxisGauss rts(const AxisGauss& filtered,
+              const AxisGauss& predicted_next,
+              const AxisGauss& smoothed_next,
+              double dt_s) {
     const Eigen::Matrix2d gain =
         filtered.cov * transition(dt_s).transpose() * predicted_next.cov.inverse();
     AxisGauss y;
@@ -116,8 +121,11 @@ AxisGauss rts(const AxisGauss& filtered, const AxisGauss& predicted_next,
     return y;
 }
 
-AxisGauss interpolate(const AxisGauss& filtered_k, const AxisGauss& smoothed_next,
-                      double tau_minus_tk_s, double tnext_minus_tau_s, double q_rad2ps5) {
+AxisGauss interpolate(const AxisGauss& filtered_k,
+                      const AxisGauss& smoothed_next,
+                      double tau_minus_tk_s,
+                      double tnext_minus_tau_s,
+                      double q_rad2ps5) {
     const AxisGauss at_tau = predict(filtered_k, tau_minus_tk_s, q_rad2ps5);
     if (tnext_minus_tau_s <= 0.0) return smoothed_next;
     const AxisGauss next_pred = predict(at_tau, tnext_minus_tau_s, q_rad2ps5);
@@ -225,8 +233,11 @@ bool FixedLagSmoother::interpolate(double t_s, RateEstimate& out) const {
     if (!have_next_ || t_s > next_t_s_) return false;
     State3 s;
     for (std::size_t i = 0; i < 3; ++i) {
-        s[i] = model::interpolate(last_out_.filtered[i], next_smoothed_[i], t_s - last_out_.t_s,
-                                  next_t_s_ - t_s, params_.jerk_psd_rad2ps5);
+        s[i] = model::interpolate(last_out_.filtered[i],
+                                  next_smoothed_[i],
+                                  t_s - last_out_.t_s,
+                                  next_t_s_ - t_s,
+                                  params_.jerk_psd_rad2ps5);
     }
     out = to_rate_estimate(t_s, s);
     return true;
@@ -251,8 +262,8 @@ void RtsSmoother::smooth() {
     for (std::size_t k = knots_.size() - 1; k-- > 0;) {
         const Knot& next = knots_[k + 1];
         for (std::size_t i = 0; i < 3; ++i) {
-            knots_[k].smoothed[i] = model::rts(knots_[k].filtered[i], next.predicted[i],
-                                               next.smoothed[i], next.dt_s);
+            knots_[k].smoothed[i] =
+                model::rts(knots_[k].filtered[i], next.predicted[i], next.smoothed[i], next.dt_s);
         }
     }
 }
@@ -270,8 +281,8 @@ bool RtsSmoother::interpolate(double t_s, RateEstimate& out) const {
         return true;
     }
     // The last knot with t_k ≤ t_s; its successor exists since t_s < the last time.
-    const auto it = std::upper_bound(knots_.begin(), knots_.end(), t_s,
-                                     [](double t, const Knot& k) { return t < k.t_s; });
+    const auto it = std::upper_bound(
+        knots_.begin(), knots_.end(), t_s, [](double t, const Knot& k) { return t < k.t_s; });
     const Knot& next = *it;
     const Knot& prev = *(it - 1);
     if (t_s == prev.t_s) {
@@ -279,8 +290,8 @@ bool RtsSmoother::interpolate(double t_s, RateEstimate& out) const {
         return true;
     }
     for (std::size_t i = 0; i < 3; ++i) {
-        s[i] = model::interpolate(prev.filtered[i], next.smoothed[i], t_s - prev.t_s,
-                                  next.t_s - t_s, q);
+        s[i] = model::interpolate(
+            prev.filtered[i], next.smoothed[i], t_s - prev.t_s, next.t_s - t_s, q);
     }
     out = to_rate_estimate(t_s, s);
     return true;

@@ -70,20 +70,25 @@ AxisGauss update(const AxisGauss& x, double z_radps, double var_rad2ps2);
 AxisGauss truncate_lower(const AxisGauss& x, double signed_bound_radps);
 AxisGauss apply(const AxisGauss& predicted, const AxisMeasurement& m);
 /// RTS backward step from the smoothed next knot over dt_s.
-AxisGauss rts(const AxisGauss& filtered, const AxisGauss& predicted_next,
-              const AxisGauss& smoothed_next, double dt_s);
+AxisGauss rts(const AxisGauss& filtered,
+              const AxisGauss& predicted_next,
+              const AxisGauss& smoothed_next,
+              double dt_s);
 /// Posterior at τ between knot k and k+1: the filtered knot k predicted to τ, then one RTS step
 /// from the smoothed knot k+1. Exact for this Markov model: a knot with no measurement at τ
 /// changes no other posterior, and this is its RTS value.
-AxisGauss interpolate(const AxisGauss& filtered_k, const AxisGauss& smoothed_next,
-                      double tau_minus_tk_s, double tnext_minus_tau_s, double q_rad2ps5);
+AxisGauss interpolate(const AxisGauss& filtered_k,
+                      const AxisGauss& smoothed_next,
+                      double tau_minus_tk_s,
+                      double tnext_minus_tau_s,
+                      double q_rad2ps5);
 }  // namespace model
 
 enum class StepStatus : std::uint8_t { kOk = 0, kTimeNotIncreasing = 1 };
 
 /// Causal Kalman filter over the three axes.
 class CausalFilter {
-public:
+  public:
     explicit CausalFilter(const SmootherParams& params) : params_(params) {}
 
     /// Predict to m.t_s (none for the first sample: the initial prior holds there) and apply
@@ -103,7 +108,7 @@ public:
     /// The filtered state predicted to t_s ≥ time_s() (an earlier time gives current()).
     RateEstimate predict_to(double t_s) const;
 
-private:
+  private:
     SmootherParams params_;
     State3 filtered_{};
     State3 predicted_{};
@@ -115,7 +120,7 @@ private:
 /// Fixed-lag smoother: each push returns the sample lag_samples back smoothed with every
 /// measurement up to the newest. Rings sized at construction; push does not allocate.
 class FixedLagSmoother {
-public:
+  public:
     FixedLagSmoother(const SmootherParams& params, std::size_t lag_samples);
 
     /// True (and out filled) when a sample leaves the window.
@@ -129,7 +134,7 @@ public:
     std::size_t lag() const { return lag_; }
     const CausalFilter& filter() const { return filter_; }
 
-private:
+  private:
     struct Slot {
         double t_s = 0.0;
         double dt_s = 0.0;  // from the previous sample
@@ -159,7 +164,7 @@ private:
 
 /// Full RTS smoother over a whole run (host side; vectors grow).
 class RtsSmoother {
-public:
+  public:
     explicit RtsSmoother(const SmootherParams& params) : params_(params), filter_(params) {}
 
     void reserve(std::size_t n) { knots_.reserve(n); }
@@ -180,7 +185,7 @@ public:
     /// the first knot or when empty.
     bool interpolate(double t_s, RateEstimate& out) const;
 
-private:
+  private:
     struct Knot {
         double t_s = 0.0;
         double dt_s = 0.0;

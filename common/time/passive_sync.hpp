@@ -37,13 +37,13 @@ struct PassiveSyncParams {
 // step of less than half the modulus is not a wrap: the value is returned as it is (the sync
 // filter then sees the device clock go back and re-initialises).
 class Unwrapper {
-public:
+  public:
     explicit Unwrapper(uint64_t modulus) : modulus_(modulus) {}
     int64_t unwrap(uint64_t raw);
     int64_t wraps() const { return wraps_; }
     void reset() { started_ = false; }
 
-private:
+  private:
     uint64_t modulus_;
     bool started_ = false;
     uint64_t last_raw_ = 0;
@@ -53,12 +53,12 @@ private:
 
 enum class SyncUpdate : uint8_t {
     kOk,
-    kInitialised,    // first sample, or first after a reset
-    kReset,          // the device clock jumped: state dropped, restarted from this sample
+    kInitialised,  // first sample, or first after a reset
+    kReset,        // the device clock jumped: state dropped, restarted from this sample
 };
 
 class PassiveSync {
-public:
+  public:
     static constexpr std::size_t kSegments = 16;
 
     explicit PassiveSync(const PassiveSyncParams& params = {}) : params_(params) {}
@@ -78,7 +78,7 @@ public:
     // Receive stamp minus the envelope for the last sample: the latency above the minimum.
     int64_t last_excess_ns() const { return last_excess_ns_; }
 
-private:
+  private:
     struct Point {
         double t = 0.0;  // device time relative to ref_device_ns_ [ns]
         double o = 0.0;  // recv - device, relative to ref_offset_ns_ [ns]

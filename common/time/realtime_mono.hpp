@@ -39,7 +39,7 @@ struct ConvertResult {
 };
 
 class RealtimeMonoMap {
-public:
+  public:
     explicit RealtimeMonoMap(const RealtimeMonoParams& params = {}) : params_(params) {}
 
     // Feeds one sample; returns false if it was rejected (bracket too wide, or mono went
@@ -52,7 +52,8 @@ public:
     // the last sample puts the converted stamp outside that window by the step; then the
     // offset before the step is tried, then the bound is used (counted). Before the first
     // sample the fallback is used.
-    ConvertResult to_mono(int64_t realtime_ns, int64_t not_before_mono_ns,
+    ConvertResult to_mono(int64_t realtime_ns,
+                          int64_t not_before_mono_ns,
                           int64_t not_after_mono_ns);
 
     bool valid() const { return valid_; }
@@ -63,7 +64,7 @@ public:
     int64_t fallbacks() const { return fallbacks_; }
     int64_t previous_offset_uses() const { return previous_offset_uses_; }
 
-private:
+  private:
     RealtimeMonoParams params_;
     bool valid_ = false;
     int64_t offset_ns_ = 0;

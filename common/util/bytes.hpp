@@ -17,8 +17,7 @@ inline uint32_t load_be24(const uint8_t* p) {
     return (uint32_t{p[0]} << 16) | (uint32_t{p[1]} << 8) | uint32_t{p[2]};
 }
 inline uint32_t load_be32(const uint8_t* p) {
-    return (uint32_t{p[0]} << 24) | (uint32_t{p[1]} << 16) | (uint32_t{p[2]} << 8) |
-           uint32_t{p[3]};
+    return (uint32_t{p[0]} << 24) | (uint32_t{p[1]} << 16) | (uint32_t{p[2]} << 8) | uint32_t{p[3]};
 }
 inline uint64_t load_be64(const uint8_t* p) {
     return (uint64_t{load_be32(p)} << 32) | uint64_t{load_be32(p + 4)};
@@ -27,8 +26,7 @@ inline uint16_t load_le16(const uint8_t* p) {
     return static_cast<uint16_t>(unsigned{p[0]} | (unsigned{p[1]} << 8));
 }
 inline uint32_t load_le32(const uint8_t* p) {
-    return uint32_t{p[0]} | (uint32_t{p[1]} << 8) | (uint32_t{p[2]} << 16) |
-           (uint32_t{p[3]} << 24);
+    return uint32_t{p[0]} | (uint32_t{p[1]} << 8) | (uint32_t{p[2]} << 16) | (uint32_t{p[3]} << 24);
 }
 inline uint64_t load_le64(const uint8_t* p) {
     return uint64_t{load_le32(p)} | (uint64_t{load_le32(p + 4)} << 32);

@@ -13,13 +13,32 @@
 namespace tumble {
 
 class JsonLine {
-public:
-    JsonLine() { s_.reserve(512); s_.push_back('{'); }
+  public:
+    JsonLine() {
+        s_.reserve(512);
+        s_.push_back('{');
+    }
 
-    JsonLine& num(std::string_view key, double v) { put_key(key); put_num(v); return *this; }
-    JsonLine& num(std::string_view key, float v) { put_key(key); put_num(v); return *this; }
-    JsonLine& num(std::string_view key, int64_t v) { put_key(key); put_int(v); return *this; }
-    JsonLine& num(std::string_view key, uint64_t v) { put_key(key); put_int(v); return *this; }
+    JsonLine& num(std::string_view key, double v) {
+        put_key(key);
+        put_num(v);
+        return *this;
+    }
+    JsonLine& num(std::string_view key, float v) {
+        put_key(key);
+        put_num(v);
+        return *this;
+    }
+    JsonLine& num(std::string_view key, int64_t v) {
+        put_key(key);
+        put_int(v);
+        return *this;
+    }
+    JsonLine& num(std::string_view key, uint64_t v) {
+        put_key(key);
+        put_int(v);
+        return *this;
+    }
     JsonLine& num(std::string_view key, int32_t v) { return num(key, int64_t{v}); }
     JsonLine& num(std::string_view key, uint32_t v) { return num(key, uint64_t{v}); }
     JsonLine& boolean(std::string_view key, bool v) {
@@ -38,9 +57,12 @@ public:
         s_.push_back('[');
         for (size_t i = 0; i < v.size(); ++i) {
             if (i) s_ += ", ";
-            if constexpr (std::is_floating_point_v<T>) put_num(v[i]);
-            else if constexpr (std::is_same_v<T, bool>) s_ += v[i] ? "true" : "false";
-            else put_int(v[i]);
+            if constexpr (std::is_floating_point_v<T>)
+                put_num(v[i]);
+            else if constexpr (std::is_same_v<T, bool>)
+                s_ += v[i] ? "true" : "false";
+            else
+                put_int(v[i]);
         }
         s_.push_back(']');
         return *this;
@@ -57,12 +79,19 @@ public:
     }
     // The finished object; the JsonLine can be reused after clear().
     const std::string& finish() {
-        if (!closed_) { s_.push_back('}'); closed_ = true; }
+        if (!closed_) {
+            s_.push_back('}');
+            closed_ = true;
+        }
         return s_;
     }
-    void clear() { s_.assign(1, '{'); first_ = true; closed_ = false; }
+    void clear() {
+        s_.assign(1, '{');
+        first_ = true;
+        closed_ = false;
+    }
 
-private:
+  private:
     void put_key(std::string_view key) {
         if (!first_) s_ += ", ";
         first_ = false;
@@ -73,20 +102,26 @@ private:
         s_.push_back('"');
         for (char c : v) {
             const auto u = static_cast<unsigned char>(c);
-            if (c == '"' || c == '\\') { s_.push_back('\\'); s_.push_back(c); }
-            else if (u < 0x20) {
+            if (c == '"' || c == '\\') {
+                s_.push_back('\\');
+                s_.push_back(c);
+            } else if (u < 0x20) {
                 static constexpr char hex[] = "0123456789abcdef";
                 s_ += "\\u00";
                 s_.push_back(hex[u >> 4]);
                 s_.push_back(hex[u & 15]);
-            } else s_.push_back(c);
+            } else
+                s_.push_back(c);
         }
         s_.push_back('"');
     }
     template <typename F>
     void put_num(F v) {
         // JSON has no NaN or infinity: print null so the line stays valid.
-        if (!std::isfinite(v)) { s_ += "null"; return; }
+        if (!std::isfinite(v)) {
+            s_ += "null";
+            return;
+        }
         char buf[64];
         auto r = std::to_chars(buf, buf + sizeof buf, v);
         s_.append(buf, r.ptr);

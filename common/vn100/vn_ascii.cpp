@@ -48,7 +48,7 @@ bool check_checksum(std::string_view body, std::string_view cs, Sentence& out) {
 
 // A tiny appender over a Command's fixed buffer; overflow leaves len = 0.
 class Writer {
-public:
+  public:
     explicit Writer(Command& c) : c_(c) { c_.len = 0; }
     Writer& str(std::string_view s) {
         if (!ok_ || c_.len + s.size() > c_.buf.size()) return fail();
@@ -70,7 +70,7 @@ public:
     }
     bool ok() const { return ok_; }
 
-private:
+  private:
     Writer& fail() {
         ok_ = false;
         return *this;
@@ -113,8 +113,10 @@ Command make_command(std::string_view body, ChecksumMode mode) {
     w.str("$").str(body).str("*");
     if (w.ok()) {
         const auto b = as_bytes(body);
-        if (mode == ChecksumMode::kXor8) w.hex(xor8(b), 2);
-        else w.hex(crc16(b), 4);
+        if (mode == ChecksumMode::kXor8)
+            w.hex(xor8(b), 2);
+        else
+            w.hex(crc16(b), 4);
         w.str("\r\n");
     }
     if (!w.ok()) c.len = 0;
@@ -220,8 +222,8 @@ bool parse_reply(std::string_view body, Reply& out) {
     r.talker = head.substr(0, 2);
     r.command = head.substr(2);
 
-    std::string_view rest = comma == std::string_view::npos ? std::string_view{}
-                                                            : body.substr(comma + 1);
+    std::string_view rest =
+        comma == std::string_view::npos ? std::string_view{} : body.substr(comma + 1);
     const bool has_fields = comma != std::string_view::npos;
     while (has_fields) {
         if (r.n_params == kMaxParams) return false;
@@ -274,20 +276,34 @@ bool parse_binary_output(const Reply& r, int& output, BinaryOutputConfig& out) {
 
 const char* error_name(int code) {
     switch (code) {
-        case 1: return "hard fault";
-        case 2: return "serial buffer overflow";
-        case 3: return "invalid checksum";
-        case 4: return "invalid command";
-        case 5: return "not enough parameters";
-        case 6: return "too many parameters";
-        case 7: return "invalid parameter";
-        case 8: return "invalid register";
-        case 9: return "unauthorized access";
-        case 10: return "watchdog reset";
-        case 11: return "output buffer overflow";
-        case 12: return "insufficient baud rate";
-        case 255: return "error buffer overflow";
-        default: return nullptr;
+        case 1:
+            return "hard fault";
+        case 2:
+            return "serial buffer overflow";
+        case 3:
+            return "invalid checksum";
+        case 4:
+            return "invalid command";
+        case 5:
+            return "not enough parameters";
+        case 6:
+            return "too many parameters";
+        case 7:
+            return "invalid parameter";
+        case 8:
+            return "invalid register";
+        case 9:
+            return "unauthorized access";
+        case 10:
+            return "watchdog reset";
+        case 11:
+            return "output buffer overflow";
+        case 12:
+            return "insufficient baud rate";
+        case 255:
+            return "error buffer overflow";
+        default:
+            return nullptr;
     }
 }
 

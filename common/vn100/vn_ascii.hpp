@@ -54,9 +54,9 @@ Command make_command(std::string_view body, ChecksumMode mode);
 Command read_register(int reg, ChecksumMode mode);
 // params: everything after the register number, comma separated, e.g. "9600".
 Command write_register(int reg, std::string_view params, ChecksumMode mode);
-Command write_settings(ChecksumMode mode);    // WNV: to flash, ~500 ms
-Command restore_factory(ChecksumMode mode);   // RFS
-Command reset(ChecksumMode mode);             // RST
+Command write_settings(ChecksumMode mode);         // WNV: to flash, ~500 ms
+Command restore_factory(ChecksumMode mode);        // RFS
+Command reset(ChecksumMode mode);                  // RST
 Command async_output(bool on, ChecksumMode mode);  // ASY,1 resume / ASY,0 pause
 
 // Register numbers used by the logger (imu.md §2.2).
@@ -86,12 +86,12 @@ Command write_binary_output(int output, const BinaryOutputConfig& cfg, ChecksumM
 inline constexpr size_t kMaxParams = 32;
 
 struct Reply {
-    std::string_view talker;   // "VN", "GP", ...
-    std::string_view command;  // "RRG", "WRG", "ERR", "YMR", "RMC", ...
-    int reg = -1;              // RRG / WRG: the register number
+    std::string_view talker;                            // "VN", "GP", ...
+    std::string_view command;                           // "RRG", "WRG", "ERR", "YMR", "RMC", ...
+    int reg = -1;                                       // RRG / WRG: the register number
     std::array<std::string_view, kMaxParams> params{};  // after the register (RRG/WRG) or
     size_t n_params = 0;                                // after the command (others)
-    int error_code = -1;  // ERR
+    int error_code = -1;                                // ERR
     bool is_error() const { return error_code >= 0; }
 };
 

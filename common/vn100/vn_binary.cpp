@@ -14,13 +14,13 @@ namespace {
 // group 5 bits 9-12 differ between VectorNav library versions, so they stay unknown; group 7
 // (GNSS2) mirrors group 4.
 constexpr uint8_t kSizes[kNumGroups][16] = {
-    {8, 8, 8, 12, 16, 12, 24, 12, 12, 24, 20, 28, 2, 4, 8, 0},  // 1 Common
-    {8, 8, 8, 2, 8, 8, 8, 4, 0, 0, 0, 0, 0, 0, 0, 0},           // 2 Time
-    {2, 12, 12, 12, 4, 4, 16, 12, 12, 12, 12, 2, 40, 0, 0, 0},  // 3 IMU
-    {8, 8, 2, 1, 1, 24, 24, 12, 12, 12, 4, 4, 0, 0, 0, 0},      // 4 GPS
-    {2, 12, 16, 36, 12, 12, 12, 12, 12, 0, 0, 0, 0, 0, 0, 0},   // 5 Attitude
-    {2, 24, 24, 12, 12, 12, 12, 12, 12, 4, 4, 68, 64, 0, 0, 0}, // 6 INS
-    {8, 8, 2, 1, 1, 24, 24, 12, 12, 12, 4, 4, 0, 0, 0, 0},      // 7 GPS2
+    {8, 8, 8, 12, 16, 12, 24, 12, 12, 24, 20, 28, 2, 4, 8, 0},   // 1 Common
+    {8, 8, 8, 2, 8, 8, 8, 4, 0, 0, 0, 0, 0, 0, 0, 0},            // 2 Time
+    {2, 12, 12, 12, 4, 4, 16, 12, 12, 12, 12, 2, 40, 0, 0, 0},   // 3 IMU
+    {8, 8, 2, 1, 1, 24, 24, 12, 12, 12, 4, 4, 0, 0, 0, 0},       // 4 GPS
+    {2, 12, 16, 36, 12, 12, 12, 12, 12, 0, 0, 0, 0, 0, 0, 0},    // 5 Attitude
+    {2, 24, 24, 12, 12, 12, 12, 12, 12, 4, 4, 68, 64, 0, 0, 0},  // 6 INS
+    {8, 8, 2, 1, 1, 24, 24, 12, 12, 12, 4, 4, 0, 0, 0, 0},       // 7 GPS2
 };
 
 constexpr uint8_t kExtensionGroupBit = 0x80;
@@ -31,91 +31,231 @@ using P = Packet;
 // The parts table: one row per wire item. Lambdas give the address of each value.
 constexpr FieldPart kParts[] = {
     // Group 1, Common
-    {kCommon, common::kTimeStartup, "time_startup", PartKind::kU64, 1,
+    {kCommon,
+     common::kTimeStartup,
+     "time_startup",
+     PartKind::kU64,
+     1,
      [](P& p) -> void* { return &p.common.time_startup_ns; }},
-    {kCommon, common::kTimeSyncIn, "time_sync_in", PartKind::kU64, 1,
+    {kCommon,
+     common::kTimeSyncIn,
+     "time_sync_in",
+     PartKind::kU64,
+     1,
      [](P& p) -> void* { return &p.common.time_sync_in_ns; }},
-    {kCommon, common::kYawPitchRoll, "yaw_pitch_roll", PartKind::kF32, 3,
+    {kCommon,
+     common::kYawPitchRoll,
+     "yaw_pitch_roll",
+     PartKind::kF32,
+     3,
      [](P& p) -> void* { return p.common.yaw_pitch_roll_deg; }},
-    {kCommon, common::kQuaternion, "quaternion", PartKind::kF32, 4,
+    {kCommon,
+     common::kQuaternion,
+     "quaternion",
+     PartKind::kF32,
+     4,
      [](P& p) -> void* { return p.common.quaternion; }},
-    {kCommon, common::kAngularRate, "angular_rate", PartKind::kF32, 3,
+    {kCommon,
+     common::kAngularRate,
+     "angular_rate",
+     PartKind::kF32,
+     3,
      [](P& p) -> void* { return p.common.angular_rate_radps; }},
-    {kCommon, common::kAccel, "accel", PartKind::kF32, 3,
+    {kCommon,
+     common::kAccel,
+     "accel",
+     PartKind::kF32,
+     3,
      [](P& p) -> void* { return p.common.accel_mps2; }},
-    {kCommon, common::kImu, "uncomp_angular_rate", PartKind::kF32, 3,
+    {kCommon,
+     common::kImu,
+     "uncomp_angular_rate",
+     PartKind::kF32,
+     3,
      [](P& p) -> void* { return p.common.uncomp_angular_rate_radps; }},
-    {kCommon, common::kImu, "uncomp_accel", PartKind::kF32, 3,
+    {kCommon,
+     common::kImu,
+     "uncomp_accel",
+     PartKind::kF32,
+     3,
      [](P& p) -> void* { return p.common.uncomp_accel_mps2; }},
-    {kCommon, common::kMagPres, "mag", PartKind::kF32, 3,
+    {kCommon,
+     common::kMagPres,
+     "mag",
+     PartKind::kF32,
+     3,
      [](P& p) -> void* { return p.common.mag_gauss; }},
-    {kCommon, common::kMagPres, "temp", PartKind::kF32, 1,
+    {kCommon,
+     common::kMagPres,
+     "temp",
+     PartKind::kF32,
+     1,
      [](P& p) -> void* { return &p.common.temp_degc; }},
-    {kCommon, common::kMagPres, "pres", PartKind::kF32, 1,
+    {kCommon,
+     common::kMagPres,
+     "pres",
+     PartKind::kF32,
+     1,
      [](P& p) -> void* { return &p.common.pres_kpa; }},
-    {kCommon, common::kDeltaTheta, "delta_time", PartKind::kF32, 1,
+    {kCommon,
+     common::kDeltaTheta,
+     "delta_time",
+     PartKind::kF32,
+     1,
      [](P& p) -> void* { return &p.common.delta_time_s; }},
-    {kCommon, common::kDeltaTheta, "delta_theta", PartKind::kF32, 3,
+    {kCommon,
+     common::kDeltaTheta,
+     "delta_theta",
+     PartKind::kF32,
+     3,
      [](P& p) -> void* { return p.common.delta_theta_deg; }},
-    {kCommon, common::kDeltaTheta, "delta_vel", PartKind::kF32, 3,
+    {kCommon,
+     common::kDeltaTheta,
+     "delta_vel",
+     PartKind::kF32,
+     3,
      [](P& p) -> void* { return p.common.delta_vel_mps; }},
-    {kCommon, common::kVpeStatus, "vpe_status", PartKind::kU16, 1,
+    {kCommon,
+     common::kVpeStatus,
+     "vpe_status",
+     PartKind::kU16,
+     1,
      [](P& p) -> void* { return &p.common.vpe_status; }},
-    {kCommon, common::kSyncInCnt, "sync_in_cnt", PartKind::kU32, 1,
+    {kCommon,
+     common::kSyncInCnt,
+     "sync_in_cnt",
+     PartKind::kU32,
+     1,
      [](P& p) -> void* { return &p.common.sync_in_cnt; }},
     // Group 3, IMU
-    {kImu, imu::kImuStatus, "imu_status", PartKind::kU16, 1,
+    {kImu,
+     imu::kImuStatus,
+     "imu_status",
+     PartKind::kU16,
+     1,
      [](P& p) -> void* { return &p.imu.imu_status; }},
-    {kImu, imu::kUncompMag, "uncomp_mag", PartKind::kF32, 3,
+    {kImu,
+     imu::kUncompMag,
+     "uncomp_mag",
+     PartKind::kF32,
+     3,
      [](P& p) -> void* { return p.imu.uncomp_mag_gauss; }},
-    {kImu, imu::kUncompAccel, "uncomp_accel", PartKind::kF32, 3,
+    {kImu,
+     imu::kUncompAccel,
+     "uncomp_accel",
+     PartKind::kF32,
+     3,
      [](P& p) -> void* { return p.imu.uncomp_accel_mps2; }},
-    {kImu, imu::kUncompGyro, "uncomp_gyro", PartKind::kF32, 3,
+    {kImu,
+     imu::kUncompGyro,
+     "uncomp_gyro",
+     PartKind::kF32,
+     3,
      [](P& p) -> void* { return p.imu.uncomp_gyro_radps; }},
     {kImu, imu::kTemp, "temp", PartKind::kF32, 1, [](P& p) -> void* { return &p.imu.temp_degc; }},
     {kImu, imu::kPres, "pres", PartKind::kF32, 1, [](P& p) -> void* { return &p.imu.pres_kpa; }},
-    {kImu, imu::kDeltaTheta, "delta_time", PartKind::kF32, 1,
+    {kImu,
+     imu::kDeltaTheta,
+     "delta_time",
+     PartKind::kF32,
+     1,
      [](P& p) -> void* { return &p.imu.delta_time_s; }},
-    {kImu, imu::kDeltaTheta, "delta_theta", PartKind::kF32, 3,
+    {kImu,
+     imu::kDeltaTheta,
+     "delta_theta",
+     PartKind::kF32,
+     3,
      [](P& p) -> void* { return p.imu.delta_theta_deg; }},
-    {kImu, imu::kDeltaVel, "delta_vel", PartKind::kF32, 3,
+    {kImu,
+     imu::kDeltaVel,
+     "delta_vel",
+     PartKind::kF32,
+     3,
      [](P& p) -> void* { return p.imu.delta_vel_mps; }},
     {kImu, imu::kMag, "mag", PartKind::kF32, 3, [](P& p) -> void* { return p.imu.mag_gauss; }},
-    {kImu, imu::kAccel, "accel", PartKind::kF32, 3,
-     [](P& p) -> void* { return p.imu.accel_mps2; }},
-    {kImu, imu::kAngularRate, "angular_rate", PartKind::kF32, 3,
+    {kImu, imu::kAccel, "accel", PartKind::kF32, 3, [](P& p) -> void* { return p.imu.accel_mps2; }},
+    {kImu,
+     imu::kAngularRate,
+     "angular_rate",
+     PartKind::kF32,
+     3,
      [](P& p) -> void* { return p.imu.angular_rate_radps; }},
-    {kImu, imu::kSensSat, "sens_sat", PartKind::kU16, 1,
+    {kImu,
+     imu::kSensSat,
+     "sens_sat",
+     PartKind::kU16,
+     1,
      [](P& p) -> void* { return &p.imu.sens_sat; }},
     {kImu, imu::kRaw, "raw", PartKind::kU8, 40, [](P& p) -> void* { return p.imu.raw; }},
     // Group 5, Attitude
-    {kAttitude, attitude::kVpeStatus, "vpe_status", PartKind::kU16, 1,
+    {kAttitude,
+     attitude::kVpeStatus,
+     "vpe_status",
+     PartKind::kU16,
+     1,
      [](P& p) -> void* { return &p.attitude.vpe_status; }},
-    {kAttitude, attitude::kYawPitchRoll, "yaw_pitch_roll", PartKind::kF32, 3,
+    {kAttitude,
+     attitude::kYawPitchRoll,
+     "yaw_pitch_roll",
+     PartKind::kF32,
+     3,
      [](P& p) -> void* { return p.attitude.yaw_pitch_roll_deg; }},
-    {kAttitude, attitude::kQuaternion, "quaternion", PartKind::kF32, 4,
+    {kAttitude,
+     attitude::kQuaternion,
+     "quaternion",
+     PartKind::kF32,
+     4,
      [](P& p) -> void* { return p.attitude.quaternion; }},
-    {kAttitude, attitude::kDcm, "dcm", PartKind::kF32, 9,
+    {kAttitude,
+     attitude::kDcm,
+     "dcm",
+     PartKind::kF32,
+     9,
      [](P& p) -> void* { return p.attitude.dcm; }},
-    {kAttitude, attitude::kMagNed, "mag_ned", PartKind::kF32, 3,
+    {kAttitude,
+     attitude::kMagNed,
+     "mag_ned",
+     PartKind::kF32,
+     3,
      [](P& p) -> void* { return p.attitude.mag_ned_gauss; }},
-    {kAttitude, attitude::kAccelNed, "accel_ned", PartKind::kF32, 3,
+    {kAttitude,
+     attitude::kAccelNed,
+     "accel_ned",
+     PartKind::kF32,
+     3,
      [](P& p) -> void* { return p.attitude.accel_ned_mps2; }},
-    {kAttitude, attitude::kLinearAccelBody, "linear_accel_body", PartKind::kF32, 3,
+    {kAttitude,
+     attitude::kLinearAccelBody,
+     "linear_accel_body",
+     PartKind::kF32,
+     3,
      [](P& p) -> void* { return p.attitude.linear_accel_body_mps2; }},
-    {kAttitude, attitude::kLinearAccelNed, "linear_accel_ned", PartKind::kF32, 3,
+    {kAttitude,
+     attitude::kLinearAccelNed,
+     "linear_accel_ned",
+     PartKind::kF32,
+     3,
      [](P& p) -> void* { return p.attitude.linear_accel_ned_mps2; }},
-    {kAttitude, attitude::kYprU, "ypr_u", PartKind::kF32, 3,
+    {kAttitude,
+     attitude::kYprU,
+     "ypr_u",
+     PartKind::kF32,
+     3,
      [](P& p) -> void* { return p.attitude.ypr_u_deg; }},
 };
 
 constexpr size_t kind_bytes(PartKind k) {
     switch (k) {
-        case PartKind::kU8: return 1;
-        case PartKind::kU16: return 2;
-        case PartKind::kU32: return 4;
-        case PartKind::kU64: return 8;
-        case PartKind::kF32: return 4;
+        case PartKind::kU8:
+            return 1;
+        case PartKind::kU16:
+            return 2;
+        case PartKind::kU32:
+            return 4;
+        case PartKind::kU64:
+            return 8;
+        case PartKind::kF32:
+            return 4;
     }
     return 0;
 }
@@ -150,11 +290,21 @@ void load_part(const FieldPart& part, const uint8_t* src, Packet& p) {
     void* dst = part.at(p);
     for (size_t i = 0; i < part.count; ++i) {
         switch (part.kind) {
-            case PartKind::kU8: static_cast<uint8_t*>(dst)[i] = src[i]; break;
-            case PartKind::kU16: static_cast<uint16_t*>(dst)[i] = load_le16(src + 2 * i); break;
-            case PartKind::kU32: static_cast<uint32_t*>(dst)[i] = load_le32(src + 4 * i); break;
-            case PartKind::kU64: static_cast<uint64_t*>(dst)[i] = load_le64(src + 8 * i); break;
-            case PartKind::kF32: static_cast<float*>(dst)[i] = load_le_f32(src + 4 * i); break;
+            case PartKind::kU8:
+                static_cast<uint8_t*>(dst)[i] = src[i];
+                break;
+            case PartKind::kU16:
+                static_cast<uint16_t*>(dst)[i] = load_le16(src + 2 * i);
+                break;
+            case PartKind::kU32:
+                static_cast<uint32_t*>(dst)[i] = load_le32(src + 4 * i);
+                break;
+            case PartKind::kU64:
+                static_cast<uint64_t*>(dst)[i] = load_le64(src + 8 * i);
+                break;
+            case PartKind::kF32:
+                static_cast<float*>(dst)[i] = load_le_f32(src + 4 * i);
+                break;
         }
     }
 }
@@ -164,7 +314,9 @@ void store_part(const FieldPart& part, const Packet& p, uint8_t* out) {
     const void* src = part.at(const_cast<Packet&>(p));
     for (size_t i = 0; i < part.count; ++i) {
         switch (part.kind) {
-            case PartKind::kU8: out[i] = static_cast<const uint8_t*>(src)[i]; break;
+            case PartKind::kU8:
+                out[i] = static_cast<const uint8_t*>(src)[i];
+                break;
             case PartKind::kU16:
                 store_le16(out + 2 * i, static_cast<const uint16_t*>(src)[i]);
                 break;
@@ -255,10 +407,14 @@ size_t part_bytes(const FieldPart& p) { return kind_bytes(p.kind) * p.count; }
 DecodeStatus decode_packet(std::span<const uint8_t> packet, Packet& out) {
     Header h;
     switch (parse_header(packet, SIZE_MAX, h)) {
-        case HeaderStatus::kOk: break;
-        case HeaderStatus::kNeedMore: return DecodeStatus::kTruncated;
-        case HeaderStatus::kBadSync: return DecodeStatus::kBadSync;
-        default: return DecodeStatus::kBadHeader;
+        case HeaderStatus::kOk:
+            break;
+        case HeaderStatus::kNeedMore:
+            return DecodeStatus::kTruncated;
+        case HeaderStatus::kBadSync:
+            return DecodeStatus::kBadSync;
+        default:
+            return DecodeStatus::kBadHeader;
     }
     if (packet.size() < h.packet_bytes) return DecodeStatus::kTruncated;
     if (packet.size() > h.packet_bytes) return DecodeStatus::kBadHeader;

@@ -72,8 +72,8 @@ inline constexpr uint16_t kYprU = 1u << 8;
 }  // namespace attitude
 
 // Fields a VN-100 fw2 can output, per group (imu.md §2.3: groups 1, 3, 5 only).
-inline constexpr std::array<uint16_t, kNumGroups> kVn100Fields = {0x3F3D, 0, 0x1FFF, 0,
-                                                                  0x01FF, 0, 0};
+inline constexpr std::array<uint16_t, kNumGroups> kVn100Fields = {
+    0x3F3D, 0, 0x1FFF, 0, 0x01FF, 0, 0};
 
 // Size in bytes of field `bit` of group `g`, 0 where no size is known (an unknown field makes
 // the packet length underivable). Groups 1, 3, 5 from imu.md §2.3; the other groups (other
@@ -91,8 +91,8 @@ struct Selection {
     }
     void add(int g, uint16_t field_bits) {
         groups = static_cast<uint8_t>(groups | group_bit(g));
-        fields[static_cast<size_t>(g)] = static_cast<uint16_t>(fields[static_cast<size_t>(g)] |
-                                                               field_bits);
+        fields[static_cast<size_t>(g)] =
+            static_cast<uint16_t>(fields[static_cast<size_t>(g)] | field_bits);
     }
     bool operator==(const Selection&) const = default;
 };
@@ -112,9 +112,9 @@ enum class HeaderStatus {
 
 struct Header {
     Selection sel;
-    size_t header_bytes = 0;   // sync + group byte + field words
+    size_t header_bytes = 0;  // sync + group byte + field words
     size_t payload_bytes = 0;
-    size_t packet_bytes = 0;   // header + payload + CRC
+    size_t packet_bytes = 0;  // header + payload + CRC
 };
 
 // Parses the header at the start of `bytes` (which may hold only part of a packet) and
@@ -131,7 +131,7 @@ struct CommonData {  // group 1
     uint64_t time_startup_ns = 0;
     uint64_t time_sync_in_ns = 0;  // since the last SyncIn edge
     float yaw_pitch_roll_deg[3]{};
-    float quaternion[4]{};  // x, y, z, w (scalar last)
+    float quaternion[4]{};          // x, y, z, w (scalar last)
     float angular_rate_radps[3]{};  // bias-compensated
     float accel_mps2[3]{};
     float uncomp_angular_rate_radps[3]{};  // field Imu, first half
@@ -147,7 +147,7 @@ struct CommonData {  // group 1
     bool operator==(const CommonData&) const = default;
 };
 
-struct ImuData {  // group 3
+struct ImuData {              // group 3
     uint16_t imu_status = 0;  // reserved, 0
     float uncomp_mag_gauss[3]{};
     float uncomp_accel_mps2[3]{};
@@ -206,8 +206,8 @@ size_t part_bytes(const FieldPart& p);
 enum class DecodeStatus {
     kOk,
     kBadSync,
-    kBadHeader,    // no derivable length (see HeaderStatus)
-    kTruncated,    // fewer bytes than the header says
+    kBadHeader,  // no derivable length (see HeaderStatus)
+    kTruncated,  // fewer bytes than the header says
     kBadCrc,
     kUnsupported,  // valid packet but a group or field a VN-100 fw2 does not have
 };
@@ -230,7 +230,7 @@ struct SensSat {  // IMU group bit 11 (imu.md §2.3, SensSat table)
 };
 SensSat decode_sens_sat(uint16_t w);
 
-struct VpeStatus {  // imu.md §2.3, VpeStatus table
+struct VpeStatus {                 // imu.md §2.3, VpeStatus table
     uint8_t attitude_quality = 0;  // bits 0-1
     bool gyro_saturation = false;
     bool gyro_saturation_recovery = false;

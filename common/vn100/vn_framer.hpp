@@ -48,7 +48,7 @@ struct FramerStats {
 };
 
 class Framer {
-public:
+  public:
     static constexpr size_t kBufferBytes = 4096;
 
     explicit Framer(const FramerParams& params = {});
@@ -85,7 +85,7 @@ public:
     const FramerStats& stats() const { return stats_; }
     size_t buffered() const { return end_ - begin_; }
 
-private:
+  private:
     enum class Step { kFrame, kWait, kDropped };
     Step try_binary(std::span<const uint8_t> avail, Frame& out);
     Step try_ascii(std::span<const uint8_t> avail, Frame& out);

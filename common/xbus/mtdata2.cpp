@@ -61,8 +61,8 @@ constexpr bool table_in_field_order() {
 }
 static_assert(table_in_field_order(), "field_info() indexes kFields by Field");
 
-constexpr double kTwo20 = 1048576.0;      // 2^20
-constexpr double kTwo32 = 4294967296.0;   // 2^32
+constexpr double kTwo20 = 1048576.0;     // 2^20
+constexpr double kTwo32 = 4294967296.0;  // 2^32
 constexpr int64_t kFp1632Max = (int64_t{1} << 47) - 1;
 
 int64_t round_clamped(double x, int64_t lo, int64_t hi) {
@@ -178,29 +178,63 @@ void encode_pvt(uint8_t* p, const GnssPvt& g) {
 // Integer fields: size already checked against FieldInfo::fixed_bytes.
 void decode_fixed(Field f, const uint8_t* p, MtData2& m) {
     switch (f) {
-        case Field::kPacketCounter: m.packet_counter = load_be16(p); break;
-        case Field::kSampleTimeFine: m.sample_time_fine = load_be32(p); break;
-        case Field::kSampleTimeCoarse: m.sample_time_coarse = load_be32(p); break;
-        case Field::kUtcTime: decode_utc(p, m.utc); break;
-        case Field::kBaroPressure: m.baro_pressure_pa = load_be32(p); break;
-        case Field::kStatusByte: m.status_byte = p[0]; break;
-        case Field::kStatusWord: m.status_word = load_be32(p); break;
-        case Field::kGnssPvt: decode_pvt(p, m.gnss_pvt); break;
-        default: break;
+        case Field::kPacketCounter:
+            m.packet_counter = load_be16(p);
+            break;
+        case Field::kSampleTimeFine:
+            m.sample_time_fine = load_be32(p);
+            break;
+        case Field::kSampleTimeCoarse:
+            m.sample_time_coarse = load_be32(p);
+            break;
+        case Field::kUtcTime:
+            decode_utc(p, m.utc);
+            break;
+        case Field::kBaroPressure:
+            m.baro_pressure_pa = load_be32(p);
+            break;
+        case Field::kStatusByte:
+            m.status_byte = p[0];
+            break;
+        case Field::kStatusWord:
+            m.status_word = load_be32(p);
+            break;
+        case Field::kGnssPvt:
+            decode_pvt(p, m.gnss_pvt);
+            break;
+        default:
+            break;
     }
 }
 
 void encode_fixed(Field f, uint8_t* p, const MtData2& m) {
     switch (f) {
-        case Field::kPacketCounter: store_be16(p, m.packet_counter); break;
-        case Field::kSampleTimeFine: store_be32(p, m.sample_time_fine); break;
-        case Field::kSampleTimeCoarse: store_be32(p, m.sample_time_coarse); break;
-        case Field::kUtcTime: encode_utc(p, m.utc); break;
-        case Field::kBaroPressure: store_be32(p, m.baro_pressure_pa); break;
-        case Field::kStatusByte: p[0] = m.status_byte; break;
-        case Field::kStatusWord: store_be32(p, m.status_word); break;
-        case Field::kGnssPvt: encode_pvt(p, m.gnss_pvt); break;
-        default: break;
+        case Field::kPacketCounter:
+            store_be16(p, m.packet_counter);
+            break;
+        case Field::kSampleTimeFine:
+            store_be32(p, m.sample_time_fine);
+            break;
+        case Field::kSampleTimeCoarse:
+            store_be32(p, m.sample_time_coarse);
+            break;
+        case Field::kUtcTime:
+            encode_utc(p, m.utc);
+            break;
+        case Field::kBaroPressure:
+            store_be32(p, m.baro_pressure_pa);
+            break;
+        case Field::kStatusByte:
+            p[0] = m.status_byte;
+            break;
+        case Field::kStatusWord:
+            store_be32(p, m.status_word);
+            break;
+        case Field::kGnssPvt:
+            encode_pvt(p, m.gnss_pvt);
+            break;
+        default:
+            break;
     }
 }
 
@@ -211,27 +245,80 @@ size_t field_bytes(const FieldInfo& fi, Precision prec) {
 }  // namespace
 
 std::span<const std::string_view, kGnssPvtFieldCount> gnss_pvt_names() {
-    static constexpr std::string_view kNames[kGnssPvtFieldCount] = {
-        "itow_ms",        "year",       "month",          "day",           "hour",
-        "min",            "sec",        "valid",          "t_acc_ns",      "nano_ns",
-        "fix_type",       "flags",      "num_sv",         "reserved1",     "lon_1e7deg",
-        "lat_1e7deg",     "height_mm",  "hmsl_mm",        "h_acc_mm",      "v_acc_mm",
-        "vel_n_mmps",     "vel_e_mmps", "vel_d_mmps",     "g_speed_mmps",  "head_mot_1e5deg",
-        "s_acc_mmps",     "head_acc_1e5deg", "head_veh_1e5deg", "gdop_1e2", "pdop_1e2",
-        "tdop_1e2",       "vdop_1e2",   "hdop_1e2",       "ndop_1e2",      "edop_1e2"};
+    static constexpr std::string_view kNames[kGnssPvtFieldCount] = {"itow_ms",
+                                                                    "year",
+                                                                    "month",
+                                                                    "day",
+                                                                    "hour",
+                                                                    "min",
+                                                                    "sec",
+                                                                    "valid",
+                                                                    "t_acc_ns",
+                                                                    "nano_ns",
+                                                                    "fix_type",
+                                                                    "flags",
+                                                                    "num_sv",
+                                                                    "reserved1",
+                                                                    "lon_1e7deg",
+                                                                    "lat_1e7deg",
+                                                                    "height_mm",
+                                                                    "hmsl_mm",
+                                                                    "h_acc_mm",
+                                                                    "v_acc_mm",
+                                                                    "vel_n_mmps",
+                                                                    "vel_e_mmps",
+                                                                    "vel_d_mmps",
+                                                                    "g_speed_mmps",
+                                                                    "head_mot_1e5deg",
+                                                                    "s_acc_mmps",
+                                                                    "head_acc_1e5deg",
+                                                                    "head_veh_1e5deg",
+                                                                    "gdop_1e2",
+                                                                    "pdop_1e2",
+                                                                    "tdop_1e2",
+                                                                    "vdop_1e2",
+                                                                    "hdop_1e2",
+                                                                    "ndop_1e2",
+                                                                    "edop_1e2"};
     return std::span<const std::string_view, kGnssPvtFieldCount>(kNames);
 }
 
 std::array<int64_t, kGnssPvtFieldCount> gnss_pvt_values(const GnssPvt& g) {
-    return {g.itow_ms,      g.year,         g.month,           g.day,
-            g.hour,         g.minute,       g.second,          g.valid,
-            g.t_acc_ns,     g.nano_ns,      g.fix_type,        g.flags,
-            g.num_sv,       g.reserved1,    g.lon_1e7deg,      g.lat_1e7deg,
-            g.height_mm,    g.hmsl_mm,      g.h_acc_mm,        g.v_acc_mm,
-            g.vel_n_mmps,   g.vel_e_mmps,   g.vel_d_mmps,      g.g_speed_mmps,
-            g.head_mot_1e5deg, g.s_acc_mmps, g.head_acc_1e5deg, g.head_veh_1e5deg,
-            g.gdop,         g.pdop,         g.tdop,            g.vdop,
-            g.hdop,         g.ndop,         g.edop};
+    return {g.itow_ms,
+            g.year,
+            g.month,
+            g.day,
+            g.hour,
+            g.minute,
+            g.second,
+            g.valid,
+            g.t_acc_ns,
+            g.nano_ns,
+            g.fix_type,
+            g.flags,
+            g.num_sv,
+            g.reserved1,
+            g.lon_1e7deg,
+            g.lat_1e7deg,
+            g.height_mm,
+            g.hmsl_mm,
+            g.h_acc_mm,
+            g.v_acc_mm,
+            g.vel_n_mmps,
+            g.vel_e_mmps,
+            g.vel_d_mmps,
+            g.g_speed_mmps,
+            g.head_mot_1e5deg,
+            g.s_acc_mmps,
+            g.head_acc_1e5deg,
+            g.head_veh_1e5deg,
+            g.gdop,
+            g.pdop,
+            g.tdop,
+            g.vdop,
+            g.hdop,
+            g.ndop,
+            g.edop};
 }
 
 std::span<const FieldInfo> field_table() { return kFields; }
@@ -251,25 +338,32 @@ const FieldInfo* find_field(uint16_t data_id) {
 
 size_t precision_bytes(Precision p) {
     switch (p) {
-        case Precision::kFloat32: return 4;
-        case Precision::kFp1220: return 4;
-        case Precision::kFp1632: return 6;
-        case Precision::kFloat64: return 8;
+        case Precision::kFloat32:
+            return 4;
+        case Precision::kFp1220:
+            return 4;
+        case Precision::kFp1632:
+            return 6;
+        case Precision::kFloat64:
+            return 8;
     }
     return 4;
 }
 
 double load_real(const uint8_t* p, Precision prec) {
     switch (prec) {
-        case Precision::kFloat32: return static_cast<double>(load_be_f32(p));
-        case Precision::kFp1220: return static_cast<double>(load_bei32(p)) / kTwo20;
+        case Precision::kFloat32:
+            return static_cast<double>(load_be_f32(p));
+        case Precision::kFp1220:
+            return static_cast<double>(load_bei32(p)) / kTwo20;
         case Precision::kFp1632: {
             // imu.md §1.4: 32-bit fraction (BE) first, then the signed 16-bit integer part.
             const auto ipart = static_cast<int16_t>(load_be16(p + 4));
             const int64_t raw = int64_t{ipart} * (int64_t{1} << 32) + int64_t{load_be32(p)};
             return static_cast<double>(raw) / kTwo32;
         }
-        case Precision::kFloat64: return load_be_f64(p);
+        case Precision::kFloat64:
+            return load_be_f64(p);
     }
     return 0.0;
 }
@@ -286,7 +380,8 @@ void store_real(uint8_t* p, double v, Precision prec) {
             break;
         }
         case Precision::kFp1220: {
-            const int64_t raw = round_clamped(v * kTwo20, std::numeric_limits<int32_t>::min(),
+            const int64_t raw = round_clamped(v * kTwo20,
+                                              std::numeric_limits<int32_t>::min(),
                                               std::numeric_limits<int32_t>::max());
             store_be32(p, static_cast<uint32_t>(raw));
             break;
@@ -298,21 +393,25 @@ void store_real(uint8_t* p, double v, Precision prec) {
             store_be16(p + 4, static_cast<uint16_t>(u >> 32));
             break;
         }
-        case Precision::kFloat64: store_be_f64(p, v); break;
+        case Precision::kFloat64:
+            store_be_f64(p, v);
+            break;
     }
 }
 
 std::string_view to_string(Mtdata2Status s) {
     switch (s) {
-        case Mtdata2Status::kOk: return "ok";
-        case Mtdata2Status::kTruncated: return "truncated";
-        case Mtdata2Status::kBadSize: return "bad_size";
+        case Mtdata2Status::kOk:
+            return "ok";
+        case Mtdata2Status::kTruncated:
+            return "truncated";
+        case Mtdata2Status::kBadSize:
+            return "bad_size";
     }
     return "?";
 }
 
-Mtdata2Status decode_mtdata2(std::span<const uint8_t> payload, MtData2& out,
-                             size_t* error_offset) {
+Mtdata2Status decode_mtdata2(std::span<const uint8_t> payload, MtData2& out, size_t* error_offset) {
     out = MtData2{};
     size_t i = 0;
     const size_t n = payload.size();
@@ -382,9 +481,8 @@ size_t encode_mtdata2(const MtData2& m, std::span<uint8_t> out) {
             w = 3 + size_t{fi.fixed_bytes};
         } else {
             const RealField& rf = m.r(fi.field);
-            const auto data_id = static_cast<uint16_t>(fi.base_id |
-                                                       static_cast<uint16_t>(rf.frame) |
-                                                       static_cast<uint16_t>(rf.precision));
+            const auto data_id = static_cast<uint16_t>(
+                fi.base_id | static_cast<uint16_t>(rf.frame) | static_cast<uint16_t>(rf.precision));
             w = put_reals(out.subspan(i), data_id, std::span(rf.v.data(), fi.reals));
             if (w == 0) return 0;
         }

@@ -82,11 +82,11 @@ inline constexpr size_t kFieldCount = static_cast<size_t>(Field::kCount);
 // The static description of one field: its id, name and wire shape.
 struct FieldInfo {
     Field field;
-    uint16_t base_id;          // format nibble clear
-    std::string_view name;     // Xsens name, e.g. "RateOfTurn"
-    std::string_view key;      // snake_case key for JSON, e.g. "rate_of_turn"
-    uint8_t reals;             // number of real values (0: fixed-layout integer field)
-    uint8_t fixed_bytes;       // size of an integer field (reals == 0)
+    uint16_t base_id;       // format nibble clear
+    std::string_view name;  // Xsens name, e.g. "RateOfTurn"
+    std::string_view key;   // snake_case key for JSON, e.g. "rate_of_turn"
+    uint8_t reals;          // number of real values (0: fixed-layout integer field)
+    uint8_t fixed_bytes;    // size of an integer field (reals == 0)
 };
 std::span<const FieldInfo> field_table();
 const FieldInfo& field_info(Field f);
@@ -178,7 +178,8 @@ std::string_view to_string(Mtdata2Status s);
 
 // Decodes a whole MTData2 payload. On an error the fields decoded before it are kept and
 // `error_offset` (if given) says where in the payload it happened.
-Mtdata2Status decode_mtdata2(std::span<const uint8_t> payload, MtData2& out,
+Mtdata2Status decode_mtdata2(std::span<const uint8_t> payload,
+                             MtData2& out,
                              size_t* error_offset = nullptr);
 
 // Writes one packet (id, size, data). Returns bytes written, 0 if it does not fit.

@@ -22,7 +22,8 @@ bool checksum_ok(std::span<const uint8_t> frame) {
 
 }  // namespace
 
-Candidate classify_candidate(std::span<const uint8_t> s, const FramerParams& p,
+Candidate classify_candidate(std::span<const uint8_t> s,
+                             const FramerParams& p,
                              size_t& frame_bytes) {
     if (s.size() < 2) return Candidate::kNeedMore;
     if (!bid_accepted(s[1], p)) return Candidate::kBadBid;
@@ -178,7 +179,9 @@ bool Framer::next(FrameView& out) {
     }
 }
 
-size_t encode_frame(uint8_t mid, std::span<const uint8_t> payload, std::span<uint8_t> out,
+size_t encode_frame(uint8_t mid,
+                    std::span<const uint8_t> payload,
+                    std::span<uint8_t> out,
                     uint8_t bid) {
     if (payload.size() > 0xFFFF) return 0;
     const size_t total = frame_bytes_for(payload.size());

@@ -15,8 +15,8 @@ inline constexpr uint8_t kPreamble = 0xFA;
 inline constexpr uint8_t kBidMaster = 0xFF;  // imu.md §1.2: device-generated messages
 inline constexpr uint8_t kBidFirst = 0x01;   // a stand-alone MT also answers BID 1
 inline constexpr uint8_t kLenExtended = 0xFF;
-inline constexpr size_t kHeaderBytes = 4;     // FA BID MID LEN
-inline constexpr size_t kExtHeaderBytes = 6;  // FA BID MID FF LENH LENL
+inline constexpr size_t kHeaderBytes = 4;        // FA BID MID LEN
+inline constexpr size_t kExtHeaderBytes = 6;     // FA BID MID FF LENH LENL
 inline constexpr size_t kMinExtDataBytes = 255;  // [LL] extended length is 255..2048
 
 struct FramerParams {
@@ -37,11 +37,12 @@ struct FrameView {
 enum class Candidate : uint8_t { kFrame, kNeedMore, kBadBid, kBadLength, kBadChecksum };
 
 // Examines the candidate starting at s[0] (== kPreamble); `frame_bytes` is set for kFrame.
-Candidate classify_candidate(std::span<const uint8_t> s, const FramerParams& p,
+Candidate classify_candidate(std::span<const uint8_t> s,
+                             const FramerParams& p,
                              size_t& frame_bytes);
 
 class Framer {
-public:
+  public:
     explicit Framer(FramerParams p = {});
 
     // Hands the lexer the next piece of the stream. The caller keeps `bytes` alive and
@@ -62,7 +63,7 @@ public:
     size_t pending_bytes() const;
     const FramerParams& params() const { return params_; }
 
-private:
+  private:
     struct Region {
         const uint8_t* data;
         size_t size;
@@ -88,7 +89,9 @@ private:
 
 // Builds a frame: FA BID MID LEN [EXT] DATA CS. Returns bytes written, 0 when `out` is too
 // small or the payload is longer than an extended length can say (65535).
-size_t encode_frame(uint8_t mid, std::span<const uint8_t> payload, std::span<uint8_t> out,
+size_t encode_frame(uint8_t mid,
+                    std::span<const uint8_t> payload,
+                    std::span<uint8_t> out,
                     uint8_t bid = kBidMaster);
 // Bytes encode_frame needs for a payload of `data_bytes`.
 constexpr size_t frame_bytes_for(size_t data_bytes) {

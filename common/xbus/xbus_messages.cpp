@@ -12,9 +12,21 @@ struct BaudEntry {
 };
 // imu.md §1.1; the first entry for a rate is the one the encoder uses.
 constexpr BaudEntry kBauds[] = {
-    {4000000, 0x0D}, {3686400, 0x0E}, {2000000, 0x0C}, {921600, 0x80}, {921600, 0x0A},
-    {460800, 0x00},  {230400, 0x01},  {115200, 0x02},  {76800, 0x03},  {57600, 0x04},
-    {38400, 0x05},   {28800, 0x06},   {19200, 0x07},   {14400, 0x08},  {9600, 0x09},
+    {4000000, 0x0D},
+    {3686400, 0x0E},
+    {2000000, 0x0C},
+    {921600, 0x80},
+    {921600, 0x0A},
+    {460800, 0x00},
+    {230400, 0x01},
+    {115200, 0x02},
+    {76800, 0x03},
+    {57600, 0x04},
+    {38400, 0x05},
+    {28800, 0x06},
+    {19200, 0x07},
+    {14400, 0x08},
+    {9600, 0x09},
     {4800, 0x0B},
 };
 
@@ -34,40 +46,72 @@ size_t encode_output_config(uint8_t m, const OutputConfiguration& cfg, std::span
 
 std::string_view message_name(uint8_t m, size_t payload_bytes) {
     switch (m) {
-        case mid::kReqDid: return "ReqDID";
-        case mid::kDeviceId: return "DeviceID";
-        case mid::kReqConfiguration: return "ReqConfiguration";
-        case mid::kConfiguration: return "Configuration";
-        case mid::kRestoreFactoryDef: return "RestoreFactoryDef";
-        case mid::kRestoreFactoryDefAck: return "RestoreFactoryDefAck";
-        case mid::kGoToMeasurement: return "GoToMeasurement";
-        case mid::kGoToMeasurementAck: return "GoToMeasurementAck";
-        case mid::kReqFwRev: return "ReqFWRev";
-        case mid::kFirmwareRev: return "FirmwareRev";
-        case mid::kSetBaudrate: return payload_bytes ? "SetBaudrate" : "ReqBaudrate";
-        case mid::kSetBaudrateAck: return payload_bytes ? "ReqBaudrateAck" : "SetBaudrateAck";
-        case mid::kReqProductCode: return "ReqProductCode";
-        case mid::kProductCode: return "ProductCode";
-        case mid::kSetNoRotation: return "SetNoRotation";
-        case mid::kSetNoRotationAck: return "SetNoRotationAck";
-        case mid::kRunSelfTest: return "RunSelfTest";
-        case mid::kSelfTestAck: return "SelfTestAck";
-        case mid::kGoToConfig: return "GoToConfig";
-        case mid::kGoToConfigAck: return "GoToConfigAck";
-        case mid::kReqData: return "ReqData";
-        case mid::kMtData2: return "MTData2";
-        case mid::kWakeUp: return "WakeUp";
-        case mid::kWakeUpAck: return "WakeUpAck";
-        case mid::kReset: return "Reset";
-        case mid::kResetAck: return "ResetAck";
-        case mid::kError: return "Error";
-        case mid::kWarning: return "Warning";
-        case mid::kSetOptionFlags: return payload_bytes ? "SetOptionFlags" : "ReqOptionFlags";
-        case mid::kSetOptionFlagsAck: return "SetOptionFlagsAck";
+        case mid::kReqDid:
+            return "ReqDID";
+        case mid::kDeviceId:
+            return "DeviceID";
+        case mid::kReqConfiguration:
+            return "ReqConfiguration";
+        case mid::kConfiguration:
+            return "Configuration";
+        case mid::kRestoreFactoryDef:
+            return "RestoreFactoryDef";
+        case mid::kRestoreFactoryDefAck:
+            return "RestoreFactoryDefAck";
+        case mid::kGoToMeasurement:
+            return "GoToMeasurement";
+        case mid::kGoToMeasurementAck:
+            return "GoToMeasurementAck";
+        case mid::kReqFwRev:
+            return "ReqFWRev";
+        case mid::kFirmwareRev:
+            return "FirmwareRev";
+        case mid::kSetBaudrate:
+            return payload_bytes ? "SetBaudrate" : "ReqBaudrate";
+        case mid::kSetBaudrateAck:
+            return payload_bytes ? "ReqBaudrateAck" : "SetBaudrateAck";
+        case mid::kReqProductCode:
+            return "ReqProductCode";
+        case mid::kProductCode:
+            return "ProductCode";
+        case mid::kSetNoRotation:
+            return "SetNoRotation";
+        case mid::kSetNoRotationAck:
+            return "SetNoRotationAck";
+        case mid::kRunSelfTest:
+            return "RunSelfTest";
+        case mid::kSelfTestAck:
+            return "SelfTestAck";
+        case mid::kGoToConfig:
+            return "GoToConfig";
+        case mid::kGoToConfigAck:
+            return "GoToConfigAck";
+        case mid::kReqData:
+            return "ReqData";
+        case mid::kMtData2:
+            return "MTData2";
+        case mid::kWakeUp:
+            return "WakeUp";
+        case mid::kWakeUpAck:
+            return "WakeUpAck";
+        case mid::kReset:
+            return "Reset";
+        case mid::kResetAck:
+            return "ResetAck";
+        case mid::kError:
+            return "Error";
+        case mid::kWarning:
+            return "Warning";
+        case mid::kSetOptionFlags:
+            return payload_bytes ? "SetOptionFlags" : "ReqOptionFlags";
+        case mid::kSetOptionFlagsAck:
+            return "SetOptionFlagsAck";
         case mid::kSetOutputConfiguration:
             return payload_bytes ? "SetOutputConfiguration" : "ReqOutputConfiguration";
-        case mid::kSetOutputConfigurationAck: return "SetOutputConfigurationAck";
-        default: return "Unknown";
+        case mid::kSetOutputConfigurationAck:
+            return "SetOutputConfigurationAck";
+        default:
+            return "Unknown";
     }
 }
 
@@ -112,9 +156,7 @@ size_t encode_device_id(uint64_t device_id, size_t id_bytes, std::span<uint8_t> 
     return encode_frame(mid::kDeviceId, std::span<const uint8_t>(buf, id_bytes), out);
 }
 
-size_t encode_req_baudrate(std::span<uint8_t> out) {
-    return empty_frame(mid::kSetBaudrate, out);
-}
+size_t encode_req_baudrate(std::span<uint8_t> out) { return empty_frame(mid::kSetBaudrate, out); }
 
 size_t encode_set_baudrate(uint32_t bps, std::span<uint8_t> out) {
     const auto code = baud_code(bps);
@@ -139,8 +181,7 @@ size_t encode_error(uint8_t code, std::span<const uint8_t> extra, std::span<uint
     if (extra.size() + 1 > buf.size()) return 0;
     buf[0] = code;
     for (size_t i = 0; i < extra.size(); ++i) buf[1 + i] = extra[i];
-    return encode_frame(mid::kError, std::span<const uint8_t>(buf.data(), 1 + extra.size()),
-                        out);
+    return encode_frame(mid::kError, std::span<const uint8_t>(buf.data(), 1 + extra.size()), out);
 }
 
 bool OutputConfiguration::add(uint16_t data_id, uint16_t rate_hz) {
@@ -155,8 +196,7 @@ size_t encode_req_output_configuration(std::span<uint8_t> out) {
 size_t encode_set_output_configuration(const OutputConfiguration& cfg, std::span<uint8_t> out) {
     return encode_output_config(mid::kSetOutputConfiguration, cfg, out);
 }
-size_t encode_set_output_configuration_ack(const OutputConfiguration& cfg,
-                                           std::span<uint8_t> out) {
+size_t encode_set_output_configuration_ack(const OutputConfiguration& cfg, std::span<uint8_t> out) {
     return encode_output_config(mid::kSetOutputConfigurationAck, cfg, out);
 }
 
@@ -169,9 +209,12 @@ bool decode_output_configuration(std::span<const uint8_t> payload, OutputConfigu
 }
 
 bool decode_device_id(std::span<const uint8_t> payload, uint64_t& device_id) {
-    if (payload.size() == 4) device_id = load_be32(payload.data());
-    else if (payload.size() == 8) device_id = load_be64(payload.data());
-    else return false;
+    if (payload.size() == 4)
+        device_id = load_be32(payload.data());
+    else if (payload.size() == 8)
+        device_id = load_be64(payload.data());
+    else
+        return false;
     return true;
 }
 
@@ -192,13 +235,20 @@ bool decode_error(std::span<const uint8_t> payload, ErrorMessage& err) {
 
 std::string_view error_name(uint8_t code) {
     switch (code) {
-        case error_code::kPeriodOutOfRange: return "PeriodOutOfRange";
-        case error_code::kInvalidMessage: return "InvalidMessage";
-        case error_code::kTimerOverflow: return "TimerOverflow";
-        case error_code::kBaudrateOutOfRange: return "BaudrateOutOfRange";
-        case error_code::kInvalidParameter: return "InvalidParameter";
-        case error_code::kDeviceError: return "DeviceError";
-        default: return "Unknown";
+        case error_code::kPeriodOutOfRange:
+            return "PeriodOutOfRange";
+        case error_code::kInvalidMessage:
+            return "InvalidMessage";
+        case error_code::kTimerOverflow:
+            return "TimerOverflow";
+        case error_code::kBaudrateOutOfRange:
+            return "BaudrateOutOfRange";
+        case error_code::kInvalidParameter:
+            return "InvalidParameter";
+        case error_code::kDeviceError:
+            return "DeviceError";
+        default:
+            return "Unknown";
     }
 }
 

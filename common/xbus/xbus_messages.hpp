@@ -95,8 +95,7 @@ struct OutputConfiguration {
 size_t encode_req_output_configuration(std::span<uint8_t> out);
 size_t encode_set_output_configuration(const OutputConfiguration& cfg, std::span<uint8_t> out);
 // The ack lists the configuration the device applied.
-size_t encode_set_output_configuration_ack(const OutputConfiguration& cfg,
-                                           std::span<uint8_t> out);
+size_t encode_set_output_configuration_ack(const OutputConfiguration& cfg, std::span<uint8_t> out);
 
 // --- decoders of payloads (a FrameView's payload). They return false on a size that does
 // not fit the message.

@@ -48,9 +48,9 @@ void write_stats(const std::string& path, const tumble::rigd::RunStats& s) {
           << ", \"max\": " << static_cast<double>(h.max_ns()) / 1000 << "},\n";
     };
     f << "{\n";
-    f << "  \"msop\": " << s.msop << ", \"difop\": " << s.difop << ", \"mti30_frames\": "
-      << s.mti_frames << ", \"vn100_frames\": " << s.vn_frames << ", \"saave\": " << s.saave
-      << ", \"can_frames\": " << s.can_frames << ",\n";
+    f << "  \"msop\": " << s.msop << ", \"difop\": " << s.difop
+      << ", \"mti30_frames\": " << s.mti_frames << ", \"vn100_frames\": " << s.vn_frames
+      << ", \"saave\": " << s.saave << ", \"can_frames\": " << s.can_frames << ",\n";
     f << "  \"published\": " << s.published << ", \"lcm_errors\": " << s.lcm_errors
       << ", \"log_events\": " << s.log_events << ", \"log_dropped\": " << s.log_dropped
       << ", \"log_state\": \"" << s.log_state << "\", \"log_file\": \"" << s.log_file << "\",\n";

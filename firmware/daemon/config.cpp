@@ -15,8 +15,21 @@ namespace {
 
 using config::Reader;
 
-constexpr int kXsensBauds[] = {4000000, 3686400, 2000000, 921600, 460800, 230400, 115200,
-                               76800,   57600,   38400,   28800,  19200,  14400,  9600, 4800};
+constexpr int kXsensBauds[] = {4000000,
+                               3686400,
+                               2000000,
+                               921600,
+                               460800,
+                               230400,
+                               115200,
+                               76800,
+                               57600,
+                               38400,
+                               28800,
+                               19200,
+                               14400,
+                               9600,
+                               4800};
 constexpr int kVnBauds[] = {9600, 19200, 38400, 57600, 115200, 128000, 230400, 460800, 921600};
 
 void read_vec3(Reader& r, const std::string& key, Eigen::Vector3d& v) {
@@ -28,12 +41,14 @@ void read_pose(Reader& r, const std::string& table, rigspec::Rig& rig, const std
     for (auto& s : rig.sensors) {
         if (s.name != name) continue;
         read_vec3(r, table + ".p_rig_m", s.p_rig_sensor_m);
-        double q[4] = {s.q_rig_sensor.w(), s.q_rig_sensor.x(), s.q_rig_sensor.y(),
-                       s.q_rig_sensor.z()};
+        double q[4] = {
+            s.q_rig_sensor.w(), s.q_rig_sensor.x(), s.q_rig_sensor.y(), s.q_rig_sensor.z()};
         if (r.get_vec(table + ".q_rig_wxyz", q, 4)) {
             const double n = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
-            if (std::abs(n - 1.0) > 1e-6) r.error(table + ".q_rig_wxyz", "quaternion is not unit");
-            else s.q_rig_sensor = Eigen::Quaterniond(q[0], q[1], q[2], q[3]);
+            if (std::abs(n - 1.0) > 1e-6)
+                r.error(table + ".q_rig_wxyz", "quaternion is not unit");
+            else
+                s.q_rig_sensor = Eigen::Quaterniond(q[0], q[1], q[2], q[3]);
         }
     }
 }
@@ -70,18 +85,25 @@ void read_rs16(Reader& r, RigdConfig& c) {
     c.rig.lidar_range_resolution_m = d.range_resolution_m;
 }
 
-void read_imu(Reader& r, const std::string& name, ImuDeviceConfig& d, RigdConfig& c,
-              bool (*baud_ok)(int), double max_rate_hz) {
+void read_imu(Reader& r,
+              const std::string& name,
+              ImuDeviceConfig& d,
+              RigdConfig& c,
+              bool (*baud_ok)(int),
+              double max_rate_hz) {
     r.get(name + ".enabled", d.enabled);
     r.get(name + ".device", d.device);
     int baud = d.baud;
     if (r.get(name + ".baud", baud, 1, 4000000)) {
-        if (baud_ok(baud)) d.baud = baud;
-        else r.error(name + ".baud", "baud rate " + std::to_string(baud) + " is not one the device accepts");
+        if (baud_ok(baud))
+            d.baud = baud;
+        else
+            r.error(name + ".baud",
+                    "baud rate " + std::to_string(baud) + " is not one the device accepts");
     }
     if (r.get(name + ".initial_baud", d.initial_baud, 1, 4000000) && !baud_ok(d.initial_baud))
-        r.error(name + ".initial_baud", "baud rate " + std::to_string(d.initial_baud) +
-                                            " is not one the device accepts");
+        r.error(name + ".initial_baud",
+                "baud rate " + std::to_string(d.initial_baud) + " is not one the device accepts");
     r.get(name + ".rate_hz", d.rate_hz, 1.0, max_rate_hz);
     r.get(name + ".stale_after_s", d.stale_after_s, 0.005, 60.0);
     r.get(name + ".config_retries", d.config_retries, 1, 1000);
@@ -103,9 +125,10 @@ void read_imu(Reader& r, const std::string& name, ImuDeviceConfig& d, RigdConfig
     // Data a 115200-baud line cannot carry (DESIGN.md "Rates": a 54-byte MTi-30 frame at
     // 400 Hz is 216 kbit/s): 10 bits per byte on the wire, 60 bytes a frame with margin.
     if (d.enabled && d.rate_hz * 60.0 * 10.0 > d.baud * 0.9)
-        r.error(name + ".baud", "baud " + std::to_string(d.baud) + " cannot carry " +
-                                    std::to_string(static_cast<int>(d.rate_hz)) +
-                                    " Hz of output: raise the baud rate");
+        r.error(name + ".baud",
+                "baud " + std::to_string(d.baud) + " cannot carry " +
+                    std::to_string(static_cast<int>(d.rate_hz)) +
+                    " Hz of output: raise the baud rate");
 }
 
 void read_saave(Reader& r, RigdConfig& c) {
@@ -124,8 +147,8 @@ void read_saave(Reader& r, RigdConfig& c) {
 void derive_saave(RigdConfig& c) {
     const auto* imu = c.rig.imu("mti30");
     if (!imu) return;
-    c.saave.imu.gyro_saturation_radps = {imu->gyro_saturation_radps, imu->gyro_saturation_radps,
-                                         imu->gyro_saturation_radps};
+    c.saave.imu.gyro_saturation_radps = {
+        imu->gyro_saturation_radps, imu->gyro_saturation_radps, imu->gyro_saturation_radps};
     c.saave.imu.accel_range_mps2 = imu->accel_saturation_mps2;
     if (auto t = c.rig.lever_arm_imu_m("mti30"))
         c.saave.imu.lever_arm_imu_m = {t->x(), t->y(), t->z()};
@@ -154,7 +177,9 @@ bool vn100_baud_ok(int baud) {
     return std::find(std::begin(kVnBauds), std::end(kVnBauds), baud) != std::end(kVnBauds);
 }
 
-void parse_config(const std::string& text, const std::string& file, RigdConfig& out,
+void parse_config(const std::string& text,
+                  const std::string& file,
+                  RigdConfig& out,
                   std::vector<std::string>& errors) {
     config::Document doc;
     if (auto e = config::parse(text, doc)) {

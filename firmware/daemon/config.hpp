@@ -15,13 +15,13 @@ struct Rs16Config {
     bool enabled = true;
     std::string lidar_address = "192.168.1.200";  // source address accepted (rs16.md §4.3)
     std::string bind_address = "0.0.0.0";
-    int msop_port = 6699;                          // rs16.md §1
+    int msop_port = 6699;  // rs16.md §1
     int difop_port = 7788;
-    int ucwp_port = 7788;                          // not confirmed by the spec (§4.2, §6)
-    int rpm = 600;                                 // 300, 600 or 1200; 0: leave as it is
-    double range_resolution_m = 0.0;               // 0: from DIFOP (rs16.md §1.3)
-    int rcvbuf_bytes = 8 << 20;                    // SO_RCVBUF request
-    double stale_after_s = 0.5;                    // no MSOP for this long: stale
+    int ucwp_port = 7788;             // not confirmed by the spec (§4.2, §6)
+    int rpm = 600;                    // 300, 600 or 1200; 0: leave as it is
+    double range_resolution_m = 0.0;  // 0: from DIFOP (rs16.md §1.3)
+    int rcvbuf_bytes = 8 << 20;       // SO_RCVBUF request
+    double stale_after_s = 0.5;       // no MSOP for this long: stale
     // MSOP is read at most this often, in batches (recvmmsg): one loop wake-up per period
     // instead of one per datagram. Costs up to this much publish delay, not stamp accuracy
     // (the kernel stamps receipt). 0: read every datagram as it comes.
@@ -30,14 +30,14 @@ struct Rs16Config {
 
 struct ImuDeviceConfig {
     bool enabled = true;
-    std::string device;        // serial device path, e.g. /dev/serial/by-id/...
-    int baud = 115200;         // line rate used for streaming
-    int initial_baud = 115200; // rate the device answers at power-up (factory default)
-    double rate_hz = 100.0;    // output rate asked of the device
+    std::string device;         // serial device path, e.g. /dev/serial/by-id/...
+    int baud = 115200;          // line rate used for streaming
+    int initial_baud = 115200;  // rate the device answers at power-up (factory default)
+    double rate_hz = 100.0;     // output rate asked of the device
     double stale_after_s = 0.2;
-    int config_retries = 10;   // GoToConfig / register write attempts before backing off
-    double retry_period_s = 0.2;      // imu.md §4: about 200 ms per try
-    double backoff_max_s = 5.0;       // configuration back-off ceiling (no answer)
+    int config_retries = 10;      // GoToConfig / register write attempts before backing off
+    double retry_period_s = 0.2;  // imu.md §4: about 200 ms per try
+    double backoff_max_s = 5.0;   // configuration back-off ceiling (no answer)
     // Reopen attempts of a lost port: bounded so a replugged device streams again within
     // about this long of its return (an open() of a missing path costs nothing).
     double reopen_max_s = 0.5;
@@ -63,7 +63,7 @@ struct CanConfig {
 };
 
 struct WatchdogConfig {
-    bool enabled = true;   // sd_notify WATCHDOG=1 while every enabled sensor is fresh
+    bool enabled = true;  // sd_notify WATCHDOG=1 while every enabled sensor is fresh
 };
 
 struct RigdConfig {
@@ -85,7 +85,9 @@ bool vn100_baud_ok(int baud);
 
 // Parses and validates `text` (the contents of `file`, used in messages). Every problem is
 // one line "FILE:LINE: key 'a.b': what" in `errors`; the config is usable only when empty.
-void parse_config(const std::string& text, const std::string& file, RigdConfig& out,
+void parse_config(const std::string& text,
+                  const std::string& file,
+                  RigdConfig& out,
                   std::vector<std::string>& errors);
 // Reads the file, then parse_config. A file that cannot be read is one error line.
 void load_config(const std::string& file, RigdConfig& out, std::vector<std::string>& errors);

@@ -8,7 +8,7 @@
 namespace tumble::rigd {
 
 class LatencyHistogram {
-public:
+  public:
     static constexpr int64_t kBinNs = 10'000;
     static constexpr size_t kBins = 2000;
 
@@ -32,7 +32,7 @@ public:
     uint64_t count() const { return count_; }
     int64_t max_ns() const { return max_ns_; }
 
-private:
+  private:
     std::array<uint64_t, kBins> bins_{};
     uint64_t count_ = 0;
     int64_t max_ns_ = 0;

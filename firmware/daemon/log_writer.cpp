@@ -1,6 +1,5 @@
 #include "daemon/log_writer.hpp"
 
-#include <lcm/lcm-cpp.hpp>
 #include <pthread.h>
 #include <sched.h>
 #include <sys/stat.h>
@@ -11,6 +10,7 @@
 #include <cstdio>
 #include <cstring>
 #include <ctime>
+#include <lcm/lcm-cpp.hpp>
 
 #include "util/bytes.hpp"
 
@@ -31,10 +31,14 @@ constexpr size_t kRecordHeader = 10;
 
 const char* to_string(LogState s) {
     switch (s) {
-        case LogState::kDisabled: return "disabled";
-        case LogState::kOk: return "ok";
-        case LogState::kDiskFull: return "disk-full";
-        case LogState::kError: return "error";
+        case LogState::kDisabled:
+            return "disabled";
+        case LogState::kOk:
+            return "ok";
+        case LogState::kDiskFull:
+            return "disk-full";
+        case LogState::kError:
+            return "error";
     }
     return "?";
 }
@@ -57,8 +61,8 @@ bool LogWriter::open_next() {
     std::tm tm{};
     gmtime_r(&now, &tm);
     std::strftime(stamp, sizeof stamp, "%Y%m%dT%H%M%SZ", &tm);
-    const std::string name = p_.dir + "/" + p_.prefix + "-" + stamp + "-" +
-                             std::to_string(file_index_++) + ".lcm";
+    const std::string name =
+        p_.dir + "/" + p_.prefix + "-" + stamp + "-" + std::to_string(file_index_++) + ".lcm";
     auto next = std::make_unique<lcm::LogFile>(name, "w");
     if (!next->good()) {
         fail(errno == ENOSPC ? LogState::kDiskFull : LogState::kError,
@@ -74,7 +78,8 @@ bool LogWriter::open_next() {
     return true;
 }
 
-bool LogWriter::submit(std::string_view channel, int64_t timestamp_us,
+bool LogWriter::submit(std::string_view channel,
+                       int64_t timestamp_us,
                        std::span<const uint8_t> data) {
     if (state_.load(std::memory_order_acquire) != LogState::kOk) {
         dropped_off_.fetch_add(1, std::memory_order_relaxed);

@@ -43,7 +43,7 @@ struct LogCounters {
 };
 
 class LogWriter {
-public:
+  public:
     explicit LogWriter(LogWriterParams p);
     ~LogWriter();
     LogWriter(const LogWriter&) = delete;
@@ -62,7 +62,7 @@ public:
     std::string current_file() const;
     std::string error() const;
 
-private:
+  private:
     void run();
     bool open_next();
     void write_record(const std::vector<uint8_t>& rec);

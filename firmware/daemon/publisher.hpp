@@ -2,9 +2,8 @@
 // message once the buffer has grown to the largest message (the receive path calls it).
 #pragma once
 
-#include <lcm/lcm-cpp.hpp>
-
 #include <cstdint>
+#include <lcm/lcm-cpp.hpp>
 #include <string>
 #include <vector>
 
@@ -20,7 +19,7 @@ struct PublishCounters {
 };
 
 class Publisher {
-public:
+  public:
     // `log` may be null (logging disabled).
     Publisher(lcm::LCM& lcm, LogWriter* log) : lcm_(lcm), log_(log) { buf_.reserve(4096); }
 
@@ -34,13 +33,13 @@ public:
     }
     const PublishCounters& counters() const { return c_; }
 
-private:
+  private:
     void send(const char* channel, size_t n, int64_t timestamp_ns) {
         ++c_.messages;
         c_.bytes += n;
         if (lcm_.publish(channel, buf_.data(), static_cast<unsigned>(n)) != 0) ++c_.lcm_errors;
-        if (log_ && !log_->submit(channel, timestamp_ns / 1000,
-                                  std::span<const uint8_t>(buf_.data(), n)))
+        if (log_ &&
+            !log_->submit(channel, timestamp_ns / 1000, std::span<const uint8_t>(buf_.data(), n)))
             ++c_.log_dropped;
     }
 

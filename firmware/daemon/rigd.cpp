@@ -1,6 +1,5 @@
 #include "daemon/rigd.hpp"
 
-#include <lcm/lcm-cpp.hpp>
 #include <poll.h>
 #include <sys/resource.h>
 #include <time.h>
@@ -10,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <lcm/lcm-cpp.hpp>
 #include <optional>
 #include <vector>
 
@@ -85,7 +85,7 @@ struct Rs16Io final : devices::Rs16Io {
 };
 
 class Daemon {
-public:
+  public:
     Daemon(const RigdConfig& cfg, const RunOptions& opt)
         : cfg_(cfg),
           opt_(opt),
@@ -103,10 +103,13 @@ public:
     void on_mti_sample(const devices::Mti30Sample& s);
     void on_vn_sample(const devices::Vn100Sample& s);
 
-private:
+  private:
     void setup_devices();
-    void service_serial(drivers::SerialPort& port, bool& was_open, int64_t now,
-                        void (Daemon::*opened)(int64_t), void (Daemon::*lost)(int64_t));
+    void service_serial(drivers::SerialPort& port,
+                        bool& was_open,
+                        int64_t now,
+                        void (Daemon::*opened)(int64_t),
+                        void (Daemon::*lost)(int64_t));
     void mti_opened(int64_t now) { mti_dev_->on_open(now); }
     void mti_lost(int64_t now) { mti_dev_->on_lost(now); }
     void vn_opened(int64_t now) { vn_dev_->on_open(now); }
@@ -206,8 +209,10 @@ int Daemon::setup() {
     if (cfg_.rs16.enabled) {
         for (auto* rx : {msop_rx_.get(), difop_rx_.get()}) {
             if (rx->open() != IoStatus::kOk) {
-                std::fprintf(stderr, "rigd: cannot bind UDP %s: %s\n",
-                             cfg_.rs16.bind_address.c_str(), std::strerror(errno));
+                std::fprintf(stderr,
+                             "rigd: cannot bind UDP %s: %s\n",
+                             cfg_.rs16.bind_address.c_str(),
+                             std::strerror(errno));
                 return 1;
             }
         }
@@ -218,9 +223,11 @@ int Daemon::setup() {
         can_ = std::make_unique<drivers::CanSocket>(drivers::CanConfig{});
         can_->adopt(drivers::FdHandle(opt_.can_fd));
     } else if (cfg_.can.enabled) {
-        can_ = std::make_unique<drivers::CanSocket>(drivers::CanConfig{.interface = cfg_.can.interface});
+        can_ = std::make_unique<drivers::CanSocket>(
+            drivers::CanConfig{.interface = cfg_.can.interface});
         if (can_->open() != IoStatus::kOk) {
-            std::fprintf(stderr, "rigd: CAN interface %s not available: CAN output off\n",
+            std::fprintf(stderr,
+                         "rigd: CAN interface %s not available: CAN output off\n",
                          cfg_.can.interface.c_str());
             can_.reset();
         }
@@ -307,8 +314,11 @@ void Daemon::note_state(const char* device, const char* state) {
     if (opt_.verbose) std::fprintf(stderr, "rigd: %s: %s\n", device, state);
 }
 
-void Daemon::service_serial(drivers::SerialPort& port, bool& was_open, int64_t now,
-                            void (Daemon::*opened)(int64_t), void (Daemon::*lost)(int64_t)) {
+void Daemon::service_serial(drivers::SerialPort& port,
+                            bool& was_open,
+                            int64_t now,
+                            void (Daemon::*opened)(int64_t),
+                            void (Daemon::*lost)(int64_t)) {
     if (port.is_open()) return;
     if (was_open) {
         was_open = false;
@@ -327,14 +337,22 @@ void Daemon::read_serial(drivers::SerialPort& port, bool is_mti, int64_t now) {
         const int64_t recv_ns = drivers::mono_now_ns();
         if (r.status == IoStatus::kOk && r.bytes > 0) {
             const std::span<const uint8_t> chunk(serial_buf_.data(), r.bytes);
-            if (is_mti) mti_dev_->on_bytes(chunk, recv_ns, now);
-            else vn_dev_->on_bytes(chunk, recv_ns, now);
+            if (is_mti)
+                mti_dev_->on_bytes(chunk, recv_ns, now);
+            else
+                vn_dev_->on_bytes(chunk, recv_ns, now);
             if (r.bytes < serial_buf_.size()) return;
             continue;
         }
         if (r.status == IoStatus::kLost || r.status == IoStatus::kClosed) {
-            if (is_mti && mti_open_) { mti_open_ = false; mti_dev_->on_lost(now); }
-            if (!is_mti && vn_open_) { vn_open_ = false; vn_dev_->on_lost(now); }
+            if (is_mti && mti_open_) {
+                mti_open_ = false;
+                mti_dev_->on_lost(now);
+            }
+            if (!is_mti && vn_open_) {
+                vn_open_ = false;
+                vn_dev_->on_lost(now);
+            }
         }
         return;
     }
@@ -487,8 +505,8 @@ int64_t Daemon::next_msop_period_ns(size_t batch, int64_t since_last_ns) const {
     constexpr int64_t kMaxBurst = 8;
     if (msop_batch_ns_ <= 0 || batch == 0 || since_last_ns <= 0) return msop_batch_ns_;
     const int64_t per_datagram_ns = since_last_ns / static_cast<int64_t>(batch);
-    return std::clamp<int64_t>(per_datagram_ns * kMaxBurst,
-                               std::min<int64_t>(500'000, msop_batch_ns_), msop_batch_ns_);
+    return std::clamp<int64_t>(
+        per_datagram_ns * kMaxBurst, std::min<int64_t>(500'000, msop_batch_ns_), msop_batch_ns_);
 }
 
 void Daemon::handle_datagram(const drivers::UdpDatagram& dg, bool msop) {
@@ -529,8 +547,8 @@ bool Daemon::sensors_fresh(int64_t now) const {
     if (rs16_dev_ && rs16_dev_->state() != devices::Rs16State::kStreaming &&
         rs16_dev_->state() != devices::Rs16State::kRpmFailed)
         return false;
-    if (rs16_dev_ && now - rs16_dev_->last_msop_ns() >
-                         static_cast<int64_t>(cfg_.rs16.stale_after_s * 1e9))
+    if (rs16_dev_ &&
+        now - rs16_dev_->last_msop_ns() > static_cast<int64_t>(cfg_.rs16.stale_after_s * 1e9))
         return false;
     if (mti_dev_ && mti_dev_->state() != devices::Mti30State::kStreaming) return false;
     if (vn_dev_ && vn_dev_->state() != devices::Vn100State::kStreaming) return false;
@@ -574,7 +592,9 @@ namespace {
 // `missing` is what each counts as lost samples (MTi-30: packet-counter gaps, VN-100: the
 // samples missing across TimeStartup jumps).
 template <typename Device>
-rig::device_health_t imu_health(const char* name, const Device& dev, const time::PassiveSync& sync,
+rig::device_health_t imu_health(const char* name,
+                                const Device& dev,
+                                const time::PassiveSync& sync,
                                 uint64_t missing) {
     const auto& c = dev.counters();
     const auto& f = dev.framer_counters();
@@ -626,8 +646,10 @@ void Daemon::publish_health(int64_t now) {
         d.clock_drift_ppm = rs16_sync_.drift_ppm();
         h.devices.push_back(d);
     }
-    if (mti_dev_) h.devices.push_back(imu_health("mti30", *mti_dev_, mti_sync_, mti_dev_->counters().gaps));
-    if (vn_dev_) h.devices.push_back(imu_health("vn100", *vn_dev_, vn_sync_, vn_dev_->counters().missing));
+    if (mti_dev_)
+        h.devices.push_back(imu_health("mti30", *mti_dev_, mti_sync_, mti_dev_->counters().gaps));
+    if (vn_dev_)
+        h.devices.push_back(imu_health("vn100", *vn_dev_, vn_sync_, vn_dev_->counters().missing));
     h.num_devices = static_cast<int32_t>(h.devices.size());
     pub_->publish(channels::kHealth, h, now);
 }
@@ -747,7 +769,9 @@ void Daemon::shutdown(RunStats* stats) {
 
 }  // namespace
 
-int run_daemon(const RigdConfig& cfg, const RunOptions& opt, std::atomic<bool>& stop,
+int run_daemon(const RigdConfig& cfg,
+               const RunOptions& opt,
+               std::atomic<bool>& stop,
                RunStats* stats) {
     Daemon d(cfg, opt);
     if (const int rc = d.setup(); rc != 0) return rc;

@@ -32,14 +32,16 @@ struct RunStats {
     uint64_t wakeups = 0;  // returns from the loop's poll
     // Receipt to publish; can: MTi-30 frame receipt to its 3 SAAVE frames written (CAN on).
     LatencyHistogram msop_latency, mti_latency, vn_latency, saave_latency, can_latency;
-    double cpu_s = 0.0;    // user + system
+    double cpu_s = 0.0;  // user + system
     double wall_s = 0.0;
     long max_rss_kib = 0;
 };
 
 // Runs until `stop` becomes true (signal) or the duration passes. Returns the exit status:
 // 0 clean stop, 1 a resource could not be set up (message on stderr).
-int run_daemon(const RigdConfig& cfg, const RunOptions& opt, std::atomic<bool>& stop,
+int run_daemon(const RigdConfig& cfg,
+               const RunOptions& opt,
+               std::atomic<bool>& stop,
                RunStats* stats = nullptr);
 
 }  // namespace tumble::rigd

@@ -32,9 +32,12 @@ bool Notifier::send(std::string_view state) {
     addr.sun_family = AF_UNIX;
     std::memcpy(addr.sun_path, path_, path_len_);
     const auto alen = static_cast<socklen_t>(offsetof(sockaddr_un, sun_path) + path_len_);
-    return ::sendto(fd_, state.data(), state.size(), MSG_NOSIGNAL,
-                    reinterpret_cast<const sockaddr*>(&addr), alen) ==
-           static_cast<ssize_t>(state.size());
+    return ::sendto(fd_,
+                    state.data(),
+                    state.size(),
+                    MSG_NOSIGNAL,
+                    reinterpret_cast<const sockaddr*>(&addr),
+                    alen) == static_cast<ssize_t>(state.size());
 }
 
 }  // namespace tumble::rigd

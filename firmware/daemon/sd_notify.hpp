@@ -9,7 +9,7 @@
 namespace tumble::rigd {
 
 class Notifier {
-public:
+  public:
     Notifier();  // reads $NOTIFY_SOCKET and $WATCHDOG_USEC
     ~Notifier();
     bool enabled() const { return fd_ >= 0; }
@@ -17,7 +17,7 @@ public:
     // Half the watchdog period, or 0 when no watchdog is configured.
     int64_t ping_period_ns() const { return watchdog_ns_ / 2; }
 
-private:
+  private:
     int fd_ = -1;
     int64_t watchdog_ns_ = 0;
     char path_[108] = {};

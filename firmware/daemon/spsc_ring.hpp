@@ -13,7 +13,7 @@
 namespace tumble::rigd {
 
 class SpscRing {
-public:
+  public:
     // capacity_bytes is rounded up to a power of two.
     explicit SpscRing(size_t capacity_bytes) {
         size_t c = 1;
@@ -58,7 +58,7 @@ public:
     }
     size_t capacity() const { return size_; }
 
-private:
+  private:
     void copy_in(uint64_t at, const void* src, size_t n) {
         const auto* s = static_cast<const uint8_t*>(src);
         while (n > 0) {

@@ -18,7 +18,7 @@ struct RetryParams {
 };
 
 class StepTimer {
-public:
+  public:
     explicit StepTimer(const RetryParams& p)
         : p_(p), backoff_(p.backoff_initial_ns, p.backoff_max_ns) {}
 
@@ -44,7 +44,7 @@ public:
     int tries() const { return tries_; }
     int64_t deadline_ns() const { return deadline_ns_; }
 
-private:
+  private:
     RetryParams p_;
     drivers::Backoff backoff_;
     int tries_ = 0;

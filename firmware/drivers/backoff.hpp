@@ -8,7 +8,7 @@
 namespace tumble::drivers {
 
 class Backoff {
-public:
+  public:
     Backoff(int64_t initial_ns, int64_t max_ns)
         : initial_ns_(initial_ns > 0 ? initial_ns : 1),
           max_ns_(max_ns > initial_ns_ ? max_ns : initial_ns_),
@@ -29,7 +29,7 @@ public:
     int64_t initial_ns() const { return initial_ns_; }
     int64_t max_ns() const { return max_ns_; }
 
-private:
+  private:
     int64_t initial_ns_;
     int64_t max_ns_;
     int64_t next_ns_;

@@ -121,8 +121,10 @@ std::size_t CanSocket::send_all(std::span<const can_frame> frames) {
     }
     const int sent = ::sendmmsg(fd_.get(), msgs.data(), static_cast<unsigned>(n), MSG_DONTWAIT);
     if (sent < 0) {
-        if (errno == EAGAIN || errno == ENOBUFS) counters_.tx_full += n;
-        else ++counters_.errors;
+        if (errno == EAGAIN || errno == ENOBUFS)
+            counters_.tx_full += n;
+        else
+            ++counters_.errors;
         return 0;
     }
     const auto ok = static_cast<std::size_t>(sent);

@@ -34,11 +34,11 @@ can_frame to_can_frame(const can::Frame& f);
 bool from_can_frame(const can_frame& cf, can::Frame* out);  // false for RTR/error/extended
 
 class CanSocket final : public FdDevice {
-public:
+  public:
     explicit CanSocket(CanConfig config) : config_(std::move(config)) {}
 
-    IoStatus open() override;       // socket + SIOCGIFINDEX + bind; kNotFound: no interface
-    void adopt(FdHandle fd);        // use an existing record-oriented fd instead (tests)
+    IoStatus open() override;  // socket + SIOCGIFINDEX + bind; kNotFound: no interface
+    void adopt(FdHandle fd);   // use an existing record-oriented fd instead (tests)
     void close() override { fd_.reset(); }
     bool is_open() const override { return fd_.valid(); }
     int fd() const override { return fd_.get(); }
@@ -57,7 +57,7 @@ public:
 
     const CanCounters& counters() const { return counters_; }
 
-private:
+  private:
     CanConfig config_;
     FdHandle fd_;
     CanCounters counters_;

@@ -32,7 +32,7 @@ struct IoResult {
 
 // Owns one file descriptor; closes it on destruction. Movable, not copyable.
 class FdHandle {
-public:
+  public:
     FdHandle() = default;
     explicit FdHandle(int fd) : fd_(fd) {}
     ~FdHandle() { reset(); }
@@ -55,7 +55,7 @@ public:
     }
     void reset(int fd = -1);
 
-private:
+  private:
     int fd_ = -1;
 };
 
@@ -68,7 +68,7 @@ int ms_until(int64_t deadline_mono_ns);
 
 // What the event loop needs of every driver. read/write never block: the loop polls fd().
 class FdDevice {
-public:
+  public:
     virtual ~FdDevice() = default;
     virtual IoStatus open() = 0;
     virtual void close() = 0;

@@ -38,9 +38,12 @@ IoStatus status_from_open_errno(int e) {
     switch (e) {
         case ENOENT:
         case ENXIO:
-        case ENODEV: return IoStatus::kNotFound;
-        case EBUSY: return IoStatus::kBusy;
-        default: return IoStatus::kError;
+        case ENODEV:
+            return IoStatus::kNotFound;
+        case EBUSY:
+            return IoStatus::kBusy;
+        default:
+            return IoStatus::kError;
     }
 }
 

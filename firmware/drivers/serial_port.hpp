@@ -29,9 +29,9 @@ struct SerialConfig {
 struct SerialCounters {
     uint64_t bytes_in = 0;
     uint64_t bytes_out = 0;
-    uint64_t reads = 0;          // read calls that returned data
-    uint64_t writes = 0;         // write calls that moved data
-    uint64_t timeouts = 0;       // read/write calls that ran out of time
+    uint64_t reads = 0;     // read calls that returned data
+    uint64_t writes = 0;    // write calls that moved data
+    uint64_t timeouts = 0;  // read/write calls that ran out of time
     uint64_t read_errors = 0;
     uint64_t write_errors = 0;
     uint64_t losses = 0;         // the device went away while open
@@ -44,7 +44,7 @@ struct SerialCounters {
 bool baud_to_speed(uint32_t baud_bps, speed_t* speed);
 
 class SerialPort final : public FdDevice {
-public:
+  public:
     explicit SerialPort(SerialConfig config);
     ~SerialPort() override;
     SerialPort(const SerialPort&) = delete;
@@ -82,7 +82,7 @@ public:
     const SerialCounters& counters() const { return counters_; }
     const SerialConfig& config() const { return config_; }
 
-private:
+  private:
     IoStatus configure(int fd);
     void lose(int64_t now_mono_ns);
     IoResult read_ready(std::span<uint8_t> buf);

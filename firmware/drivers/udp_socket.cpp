@@ -141,8 +141,8 @@ IoStatus UdpReceiver::receive(std::span<UdpDatagram> out, int timeout_ms, std::s
     }
     // The offset sample just before the batch: every stamp in it is older than this.
     clock_map_.update(sample_clocks());
-    const int n = ::recvmmsg(fd_.get(), msgs_.data(), static_cast<unsigned>(vlen), MSG_DONTWAIT,
-                             nullptr);
+    const int n =
+        ::recvmmsg(fd_.get(), msgs_.data(), static_cast<unsigned>(vlen), MSG_DONTWAIT, nullptr);
     const int64_t user_mono_ns = mono_now_ns();
     if (n < 0) {
         if (errno == EAGAIN || errno == EINTR) {
@@ -215,8 +215,12 @@ IoResult UdpSender::send(std::span<const uint8_t> payload) {
     if (!fd_.valid()) {
         return {IoStatus::kClosed, 0, 0};
     }
-    const ssize_t n = ::sendto(fd_.get(), payload.data(), payload.size(), MSG_DONTWAIT,
-                               reinterpret_cast<const sockaddr*>(&dest_), sizeof dest_);
+    const ssize_t n = ::sendto(fd_.get(),
+                               payload.data(),
+                               payload.size(),
+                               MSG_DONTWAIT,
+                               reinterpret_cast<const sockaddr*>(&dest_),
+                               sizeof dest_);
     if (n < 0) {
         const int e = errno;
         ++errors_;

@@ -23,15 +23,15 @@ struct UdpReceiverConfig {
     std::string bind_address = "0.0.0.0";  // local address (the PC is 192.168.1.102 by default)
     uint16_t port = 6699;                  // MSOP; DIFOP is 7788 (rs16.md §4.3)
     std::string source_address = "192.168.1.200";  // lidar; empty accepts any source
-    std::size_t datagram_bytes = 1248;     // expected payload size; 0 accepts any size
-    int rcvbuf_bytes = 8 * 1024 * 1024;    // ~6000 packets of headroom at ~840 packets/s
-    time::RealtimeMonoParams clock;        // step detection of CLOCK_REALTIME
+    std::size_t datagram_bytes = 1248;             // expected payload size; 0 accepts any size
+    int rcvbuf_bytes = 8 * 1024 * 1024;            // ~6000 packets of headroom at ~840 packets/s
+    time::RealtimeMonoParams clock;                // step detection of CLOCK_REALTIME
 };
 
 struct UdpCounters {
-    uint64_t datagrams = 0;        // accepted
-    uint64_t bytes = 0;            // accepted payload bytes
-    uint64_t batches = 0;          // recvmmsg calls that returned datagrams
+    uint64_t datagrams = 0;  // accepted
+    uint64_t bytes = 0;      // accepted payload bytes
+    uint64_t batches = 0;    // recvmmsg calls that returned datagrams
     uint64_t wrong_size = 0;
     uint64_t foreign_source = 0;
     uint64_t truncated = 0;        // larger than the slot (MSG_TRUNC)
@@ -43,10 +43,10 @@ struct UdpCounters {
 struct UdpDatagram {
     const uint8_t* data = nullptr;  // into the receiver's buffers, valid until the next receive
     std::size_t size = 0;
-    int64_t recv_mono_ns = 0;       // kernel receive time on CLOCK_MONOTONIC
-    int64_t kernel_realtime_ns = 0; // the kernel's stamp as it came (0 if none)
-    int64_t user_mono_ns = 0;       // when recvmmsg returned
-    uint32_t source_ip = 0;         // host byte order
+    int64_t recv_mono_ns = 0;        // kernel receive time on CLOCK_MONOTONIC
+    int64_t kernel_realtime_ns = 0;  // the kernel's stamp as it came (0 if none)
+    int64_t user_mono_ns = 0;        // when recvmmsg returned
+    uint32_t source_ip = 0;          // host byte order
     uint16_t source_port = 0;
 };
 
@@ -58,7 +58,7 @@ enum class StampMode : uint8_t { kNanoseconds, kMicroseconds, kNone };
 bool parse_ipv4(const std::string& text, in_addr* out);
 
 class UdpReceiver final : public FdDevice {
-public:
+  public:
     static constexpr std::size_t kBatch = 64;
     // A slot larger than an MSOP packet, so a wrong size is seen as such and only datagrams
     // beyond even this are "truncated".
@@ -89,7 +89,7 @@ public:
     const UdpCounters& counters() const { return counters_; }
     const time::RealtimeMonoMap& clock_map() const { return clock_map_; }
 
-private:
+  private:
     UdpReceiverConfig config_;
     FdHandle fd_;
     in_addr source_{};
@@ -117,7 +117,7 @@ struct UdpSenderConfig {
 };
 
 class UdpSender {
-public:
+  public:
     explicit UdpSender(UdpSenderConfig config) : config_(std::move(config)) {}
     IoStatus open();
     void close() { fd_.reset(); }
@@ -126,7 +126,7 @@ public:
     uint64_t sent() const { return sent_; }
     uint64_t errors() const { return errors_; }
 
-private:
+  private:
     UdpSenderConfig config_;
     FdHandle fd_;
     sockaddr_in dest_{};

@@ -99,8 +99,8 @@ std::vector<Pose> load_tum(const std::string& path) {
 
 // Truth interpolated at t (linear position, slerped rotation), clamped at its ends.
 Eigen::Isometry3d truth_at(const std::vector<Pose>& tru, double t) {
-    const auto it = std::upper_bound(tru.begin(), tru.end(), t,
-                                     [](double x, const Pose& p) { return x < p.t; });
+    const auto it = std::upper_bound(
+        tru.begin(), tru.end(), t, [](double x, const Pose& p) { return x < p.t; });
     if (it == tru.begin()) return tru.front().T;
     if (it == tru.end()) return tru.back().T;
     const Pose& a = *(it - 1);
@@ -121,8 +121,10 @@ Eigen::Isometry3d iso(const pipeline::LidarState& s) {
     return T;
 }
 
-RunResult run_once(const std::vector<Event>& events, const pipeline::MapperConfig& cfg,
-                   const pipeline::RigOverrides& ov, const std::vector<Pose>& truth) {
+RunResult run_once(const std::vector<Event>& events,
+                   const pipeline::MapperConfig& cfg,
+                   const pipeline::RigOverrides& ov,
+                   const std::vector<Pose>& truth) {
     RunResult r;
     malloc_trim(0);  // the previous run's memory back to the system, so VmHWM is this run's
     r.rss_before_kb = proc_status_kb("VmRSS");
@@ -167,7 +169,8 @@ RunResult run_once(const std::vector<Event>& events, const pipeline::MapperConfi
     if (have_first && truth.size() >= 2) {
         // Start-to-end transform (docs/slam-evaluation.md): the map frame's choice cancels.
         const Eigen::Isometry3d e = iso(first).inverse() * iso(last);
-        const Eigen::Isometry3d g = truth_at(truth, first.t_s).inverse() * truth_at(truth, last.t_s);
+        const Eigen::Isometry3d g =
+            truth_at(truth, first.t_s).inverse() * truth_at(truth, last.t_s);
         const Eigen::Isometry3d E = g.inverse() * e;
         r.have_error = true;
         r.err_m = E.translation().norm();
@@ -187,7 +190,9 @@ double median(std::vector<double> v) {
 const RunResult& median_run(const std::vector<RunResult>& runs) {
     std::vector<std::size_t> idx(runs.size());
     for (std::size_t i = 0; i < idx.size(); ++i) idx[i] = i;
-    std::sort(idx.begin(), idx.end(), [&](std::size_t a, std::size_t b) { return runs[a].cpu_s < runs[b].cpu_s; });
+    std::sort(idx.begin(), idx.end(), [&](std::size_t a, std::size_t b) {
+        return runs[a].cpu_s < runs[b].cpu_s;
+    });
     return runs[idx[idx.size() / 2]];
 }
 
@@ -260,7 +265,8 @@ int main(int argc, char** argv) {
             return 2;
         }
         rigmap::LogEvent ev;
-        while (reader.next(ev)) events.push_back({ev.channel, ev.data, ev.event_num, ev.timestamp_us});
+        while (reader.next(ev))
+            events.push_back({ev.channel, ev.data, ev.event_num, ev.timestamp_us});
     }
     const std::vector<Pose> truth = truth_path.empty() ? std::vector<Pose>{} : load_tum(truth_path);
     if (!truth_path.empty() && truth.size() < 2) return fail("no poses in " + truth_path);
@@ -274,12 +280,26 @@ int main(int argc, char** argv) {
         }
 
     const RunResult& any = runs[0][0];
-    std::printf("rigmap_bench %s: %zu events, %.2f s of data, %llu scans, %d runs per config, "
-                "thread CPU time (one core), medians\n",
-                log_path.c_str(), events.size(), any.data_s,
-                static_cast<unsigned long long>(any.scans), repeat);
-    std::printf("%-8s %8s %7s %8s %8s %6s %5s %9s %9s %9s %s\n", "config", "scans/s", "x10Hz",
-                "ms/scan", "cpu_s", "wall_s", "fail", "icp_iter", "map_pts", "RSS_MB", "start-to-end");
+    std::printf(
+        "rigmap_bench %s: %zu events, %.2f s of data, %llu scans, %d runs per config, "
+        "thread CPU time (one core), medians\n",
+        log_path.c_str(),
+        events.size(),
+        any.data_s,
+        static_cast<unsigned long long>(any.scans),
+        repeat);
+    std::printf("%-8s %8s %7s %8s %8s %6s %5s %9s %9s %9s %s\n",
+                "config",
+                "scans/s",
+                "x10Hz",
+                "ms/scan",
+                "cpu_s",
+                "wall_s",
+                "fail",
+                "icp_iter",
+                "map_pts",
+                "RSS_MB",
+                "start-to-end");
     std::vector<double> cost_per_scan(cfgs.size());
     for (std::size_t c = 0; c < cfgs.size(); ++c) {
         std::vector<double> cpu, wall;
@@ -294,17 +314,36 @@ int main(int argc, char** argv) {
         const double sps = scans / cpu_med;
         char err[96] = "-";
         if (m.have_error)
-            std::snprintf(err, sizeof err, "%.3f m %.2f deg over %.2f m", m.err_m, m.err_deg, m.travelled_m);
+            std::snprintf(
+                err, sizeof err, "%.3f m %.2f deg over %.2f m", m.err_m, m.err_deg, m.travelled_m);
         std::printf("%-8s %8.1f %7.2f %8.2f %8.3f %6.2f %5llu %9llu %9zu %9.1f %s\n",
-                    pipeline::method_name(cfgs[c]), sps, sps / kSensorRateHz, 1e3 * cost_per_scan[c],
-                    cpu_med, median(wall), static_cast<unsigned long long>(m.failed),
-                    static_cast<unsigned long long>(m.iterations), m.map_points,
-                    static_cast<double>(m.peak_rss_kb) / 1024.0, err);
+                    pipeline::method_name(cfgs[c]),
+                    sps,
+                    sps / kSensorRateHz,
+                    1e3 * cost_per_scan[c],
+                    cpu_med,
+                    median(wall),
+                    static_cast<unsigned long long>(m.failed),
+                    static_cast<unsigned long long>(m.iterations),
+                    m.map_points,
+                    static_cast<double>(m.peak_rss_kb) / 1024.0,
+                    err);
     }
-    std::printf("ms per scan by stage (median run; map = new points, normals, far-cell removal; "
-                "other = decode, assembly, SAAVE, prior):\n");
-    std::printf("%-8s %7s %7s %7s %7s %8s %7s %7s %7s %7s %9s\n", "config", "filters", "imu",
-                "deskew", "match", "minimise", "stretch", "place", "map", "states", "other");
+    std::printf(
+        "ms per scan by stage (median run; map = new points, normals, far-cell removal; "
+        "other = decode, assembly, SAAVE, prior):\n");
+    std::printf("%-8s %7s %7s %7s %7s %8s %7s %7s %7s %7s %9s\n",
+                "config",
+                "filters",
+                "imu",
+                "deskew",
+                "match",
+                "minimise",
+                "stretch",
+                "place",
+                "map",
+                "states",
+                "other");
     for (std::size_t c = 0; c < cfgs.size(); ++c) {
         const RunResult& m = median_run(runs[c]);
         const Stages& s = m.st;
@@ -312,9 +351,17 @@ int main(int argc, char** argv) {
         const double staged = s.filters + s.imu + s.deskew + s.match + s.minimise + s.stretch +
                               s.place + s.map_insert + s.states;
         std::printf("%-8s %7.2f %7.2f %7.2f %7.2f %8.2f %7.2f %7.2f %7.2f %7.2f %9.2f\n",
-                    pipeline::method_name(cfgs[c]), k * s.filters, k * s.imu, k * s.deskew,
-                    k * s.match, k * s.minimise, k * s.stretch, k * s.place, k * s.map_insert,
-                    k * s.states, k * (m.cpu_s - staged));
+                    pipeline::method_name(cfgs[c]),
+                    k * s.filters,
+                    k * s.imu,
+                    k * s.deskew,
+                    k * s.match,
+                    k * s.minimise,
+                    k * s.stretch,
+                    k * s.place,
+                    k * s.map_insert,
+                    k * s.states,
+                    k * (m.cpu_s - staged));
     }
     for (std::size_t c = 0; c < cfgs.size(); ++c)
         if (cfgs[c] == pipeline::Method::kStretch)
@@ -322,8 +369,9 @@ int main(int argc, char** argv) {
                 if (cfgs[i] == pipeline::Method::kIcp)
                     std::printf("stretch/icp cost ratio (CPU per scan): %.2f\n",
                                 cost_per_scan[c] / cost_per_scan[i]);
-    std::printf("peak RSS is per run (VmHWM reset before it); the process held %.1f MB before "
-                "the first run (the log in memory)\n",
-                static_cast<double>(runs[0][0].rss_before_kb) / 1024.0);
+    std::printf(
+        "peak RSS is per run (VmHWM reset before it); the process held %.1f MB before "
+        "the first run (the log in memory)\n",
+        static_cast<double>(runs[0][0].rss_before_kb) / 1024.0);
     return 0;
 }

@@ -9,8 +9,8 @@ namespace tumble::rigmap {
 namespace {
 constexpr uint32_t kSync = 0xEDA1DA01U;
 constexpr std::size_t kHeaderBytes = 4 + 8 + 8 + 4 + 4;
-constexpr int32_t kMaxChannel = 256;             // LCM channel names are < 64 bytes
-constexpr int32_t kMaxData = 64 * 1024 * 1024;   // far above any rig message
+constexpr int32_t kMaxChannel = 256;            // LCM channel names are < 64 bytes
+constexpr int32_t kMaxData = 64 * 1024 * 1024;  // far above any rig message
 }  // namespace
 
 LogReader::~LogReader() {
@@ -56,8 +56,8 @@ bool LogReader::next(LogEvent& ev) {
             if (at < size_) {
                 truncated_ = true;
                 warnings_.push_back("log truncated: " + std::to_string(size_ - at) +
-                                    " bytes at offset " + std::to_string(at) +
-                                    " after event " + std::to_string(last_event_) +
+                                    " bytes at offset " + std::to_string(at) + " after event " +
+                                    std::to_string(last_event_) +
                                     " are not a whole event header: ignored");
             }
             return false;
@@ -67,7 +67,8 @@ bool LogReader::next(LogEvent& ev) {
         const auto ts = static_cast<int64_t>(load_be64(h.data() + 12));
         const auto clen = static_cast<int32_t>(load_be32(h.data() + 20));
         const auto dlen = static_cast<int32_t>(load_be32(h.data() + 24));
-        const bool sane = sync == kSync && clen > 0 && clen <= kMaxChannel && dlen >= 0 && dlen <= kMaxData;
+        const bool sane =
+            sync == kSync && clen > 0 && clen <= kMaxChannel && dlen >= 0 && dlen <= kMaxData;
         if (!sane) {
             // Corrupt: drop one byte and look for the next sync word (a byte lexer).
             if (!hunting) {
@@ -92,11 +93,10 @@ bool LogReader::next(LogEvent& ev) {
         }
         if (hunting) {
             skipped_ += at - hunt_from;
-            warnings_.push_back("log corrupt: " + std::to_string(at - hunt_from) +
-                                " bytes skipped at offset " + std::to_string(hunt_from) +
-                                " after event " + std::to_string(last_event_) +
-                                " (no valid event header); resynchronised at event " +
-                                std::to_string(num));
+            warnings_.push_back(
+                "log corrupt: " + std::to_string(at - hunt_from) + " bytes skipped at offset " +
+                std::to_string(hunt_from) + " after event " + std::to_string(last_event_) +
+                " (no valid event header); resynchronised at event " + std::to_string(num));
         }
         ev.channel.resize(static_cast<std::size_t>(clen));
         ev.data.resize(static_cast<std::size_t>(dlen));

@@ -21,7 +21,7 @@ struct LogEvent {
 };
 
 class LogReader {
-public:
+  public:
     LogReader() = default;
     ~LogReader();
     LogReader(const LogReader&) = delete;
@@ -41,7 +41,7 @@ public:
     uint64_t skipped_bytes() const { return skipped_; }
     bool truncated() const { return truncated_; }
 
-private:
+  private:
     bool read(void* dst, std::size_t n);
     bool seek(uint64_t pos);
 

@@ -7,7 +7,8 @@ namespace tumble::rigmap {
 std::string regex_escape(const std::string& name) {
     std::string r;
     for (char c : name) {
-        if (std::string_view("\\^$.|?*+()[]{}").find(c) != std::string_view::npos) r.push_back('\\');
+        if (std::string_view("\\^$.|?*+()[]{}").find(c) != std::string_view::npos)
+            r.push_back('\\');
         r.push_back(c);
     }
     return r;

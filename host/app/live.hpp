@@ -4,12 +4,11 @@
 // is sized by the URL's recv_buf_size). The main thread pops events in arrival order.
 #pragma once
 
-#include <lcm/lcm-cpp.hpp>
-
 #include <atomic>
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
+#include <lcm/lcm-cpp.hpp>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -24,7 +23,7 @@ struct LiveEvent {
 };
 
 class LiveSource {
-public:
+  public:
     LiveSource() = default;
     ~LiveSource();
     /// Subscribes to exactly `channels` on `url`; false with error() when LCM cannot start.
@@ -36,7 +35,7 @@ public:
     const std::string& error() const { return error_; }
     std::size_t max_queue() const { return max_queue_; }
 
-private:
+  private:
     void handler(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
     void run();
 

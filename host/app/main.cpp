@@ -195,11 +195,15 @@ int run(const Args& a) {
         }
         if (first_scan_s < 0.0) first_scan_s = r.t_start_s;
         if (!a.quiet && r.scan % 10 == 9) {
-            const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+            const double wall =
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
             const double data = r.t_end_s - first_scan_s;
-            std::fprintf(stderr, "rigmap: %llu scans, %.1f s of data, %.2fx real time, map %zu points\n",
-                         static_cast<unsigned long long>(r.scan + 1), data,
-                         wall > 0.0 ? data / wall : 0.0, r.map_points);
+            std::fprintf(stderr,
+                         "rigmap: %llu scans, %.1f s of data, %.2fx real time, map %zu points\n",
+                         static_cast<unsigned long long>(r.scan + 1),
+                         data,
+                         wall > 0.0 ? data / wall : 0.0,
+                         r.map_points);
         }
     });
 
@@ -225,8 +229,10 @@ int run(const Args& a) {
         }
     } else {
         info.input = "live " + (a.lcm_url.empty() ? std::string("(LCM default URL)") : a.lcm_url);
-        const std::vector<std::string> chans = {a.prefix + channels::kRs16Msop, a.prefix + channels::kRs16Difop,
-                                                a.prefix + channels::kImuMti30, a.prefix + channels::kImuVn100,
+        const std::vector<std::string> chans = {a.prefix + channels::kRs16Msop,
+                                                a.prefix + channels::kRs16Difop,
+                                                a.prefix + channels::kImuMti30,
+                                                a.prefix + channels::kImuVn100,
                                                 a.prefix + channels::kCalibration};
         if (!live.start(a.lcm_url, chans)) {
             std::fprintf(stderr, "rigmap: %s\n", live.error().c_str());
@@ -234,7 +240,8 @@ int run(const Args& a) {
         }
         std::signal(SIGINT, on_signal);
         std::signal(SIGTERM, on_signal);
-        if (!a.quiet) std::fprintf(stderr, "rigmap: live, waiting for %s* (Ctrl-C ends)\n", a.prefix.c_str());
+        if (!a.quiet)
+            std::fprintf(stderr, "rigmap: live, waiting for %s* (Ctrl-C ends)\n", a.prefix.c_str());
         rigmap::LiveEvent ev;
         int64_t n = 0;
         auto last = std::chrono::steady_clock::now();
@@ -243,14 +250,18 @@ int run(const Args& a) {
                 mapper.on_event(ev.channel, ev.data, n++, ev.recv_utime);
                 last = std::chrono::steady_clock::now();
             } else if (a.idle_exit_s > 0.0 && n > 0 &&
-                       std::chrono::duration<double>(std::chrono::steady_clock::now() - last).count() > a.idle_exit_s) {
+                       std::chrono::duration<double>(std::chrono::steady_clock::now() - last)
+                               .count() > a.idle_exit_s) {
                 break;
             }
         }
         // Whatever is still queued belongs to the run.
         while (live.pop(ev, 0)) mapper.on_event(ev.channel, ev.data, n++, ev.recv_utime);
-        if (!a.quiet) std::fprintf(stderr, "rigmap: %lld events, largest queue %zu\n",
-                                   static_cast<long long>(n), live.max_queue());
+        if (!a.quiet)
+            std::fprintf(stderr,
+                         "rigmap: %lld events, largest queue %zu\n",
+                         static_cast<long long>(n),
+                         live.max_queue());
     }
     info.ok = mapper.finish();
     live.stop();
@@ -259,16 +270,22 @@ int run(const Args& a) {
     info.peak_rss_kb = peak_rss_kb();
     const auto& t = mapper.totals();
     const double data_s = t.last_data_s - t.first_data_s;
-    std::fprintf(stderr,
-                 "rigmap: %s%s: %llu scans (%llu failed, %llu dropped), %.2f s of data in %.2f s "
-                 "(%.2fx real time, %.1f scans/s), map %zu points, peak RSS %ld kB, %llu warnings\n",
-                 info.registration.c_str(), cfg.saave ? "+saave" : "",
-                 static_cast<unsigned long long>(t.scans_processed),
-                 static_cast<unsigned long long>(t.scans_failed),
-                 static_cast<unsigned long long>(t.scans_dropped), data_s, info.wall_s,
-                 info.wall_s > 0 ? data_s / info.wall_s : 0.0,
-                 info.wall_s > 0 ? static_cast<double>(t.scans_processed) / info.wall_s : 0.0,
-                 mapper.map().size(), info.peak_rss_kb, static_cast<unsigned long long>(diag.total()));
+    std::fprintf(
+        stderr,
+        "rigmap: %s%s: %llu scans (%llu failed, %llu dropped), %.2f s of data in %.2f s "
+        "(%.2fx real time, %.1f scans/s), map %zu points, peak RSS %ld kB, %llu warnings\n",
+        info.registration.c_str(),
+        cfg.saave ? "+saave" : "",
+        static_cast<unsigned long long>(t.scans_processed),
+        static_cast<unsigned long long>(t.scans_failed),
+        static_cast<unsigned long long>(t.scans_dropped),
+        data_s,
+        info.wall_s,
+        info.wall_s > 0 ? data_s / info.wall_s : 0.0,
+        info.wall_s > 0 ? static_cast<double>(t.scans_processed) / info.wall_s : 0.0,
+        mapper.map().size(),
+        info.peak_rss_kb,
+        static_cast<unsigned long long>(diag.total()));
     if (write && !out.finish(mapper, diag, info)) {
         std::fprintf(stderr, "rigmap: %s\n", out.error().c_str());
         return 3;

@@ -11,8 +11,17 @@ std::string tum_line(double t_s, const Eigen::Vector3d& p, const Eigen::Quaterni
     Eigen::Quaterniond q = q_in;
     if (q.w() < 0.0) q.coeffs() = -q.coeffs();  // one sign for the same rotation
     char b[256];
-    std::snprintf(b, sizeof b, "%.9f %.9f %.9f %.9f %.12f %.12f %.12f %.12f\n", t_s, p.x(), p.y(),
-                  p.z(), q.x(), q.y(), q.z(), q.w());
+    std::snprintf(b,
+                  sizeof b,
+                  "%.9f %.9f %.9f %.9f %.12f %.12f %.12f %.12f\n",
+                  t_s,
+                  p.x(),
+                  p.y(),
+                  p.z(),
+                  q.x(),
+                  q.y(),
+                  q.z(),
+                  q.w());
     return b;
 }
 
@@ -36,9 +45,10 @@ bool Outputs::open(const std::string& dir) {
         error_ = "cannot write in " + dir;
         return false;
     }
-    std::fputs("t_s,scan,v_map_x_mps,v_map_y_mps,v_map_z_mps,omega_lidar_x_radps,omega_lidar_y_radps,"
-               "omega_lidar_z_radps",
-               twist_);
+    std::fputs(
+        "t_s,scan,v_map_x_mps,v_map_y_mps,v_map_z_mps,omega_lidar_x_radps,omega_lidar_y_radps,"
+        "omega_lidar_z_radps",
+        twist_);
     for (const char* a : {"xx", "xy", "xz", "yx", "yy", "yz", "zx", "zy", "zz"})
         std::fprintf(twist_, ",cov_v_%s_m2ps2", a);
     for (const char* a : {"xx", "xy", "xz", "yx", "yy", "yz", "zx", "zy", "zz"})
@@ -50,12 +60,19 @@ bool Outputs::open(const std::string& dir) {
 void Outputs::scan(const pipeline::ScanReport& r) {
     for (const pipeline::LidarState& s : r.states) {
         std::fputs(tum_line(s.t_s, s.p_map_lidar_m, s.q_map_lidar).c_str(), traj_);
-        std::fprintf(twist_, "%.9f,%llu,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g", s.t_s,
-                     static_cast<unsigned long long>(r.scan), s.v_map_mps.x(), s.v_map_mps.y(),
-                     s.v_map_mps.z(), s.omega_lidar_radps.x(), s.omega_lidar_radps.y(),
+        std::fprintf(twist_,
+                     "%.9f,%llu,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g",
+                     s.t_s,
+                     static_cast<unsigned long long>(r.scan),
+                     s.v_map_mps.x(),
+                     s.v_map_mps.y(),
+                     s.v_map_mps.z(),
+                     s.omega_lidar_radps.x(),
+                     s.omega_lidar_radps.y(),
                      s.omega_lidar_radps.z());
         for (int i = 0; i < 9; ++i) std::fprintf(twist_, ",%.9g", s.cov_v_m2ps2(i / 3, i % 3));
-        for (int i = 0; i < 9; ++i) std::fprintf(twist_, ",%.9g", s.cov_omega_rad2ps2(i / 3, i % 3));
+        for (int i = 0; i < 9; ++i)
+            std::fprintf(twist_, ",%.9g", s.cov_omega_rad2ps2(i / 3, i % 3));
         std::fputc('\n', twist_);
     }
     if (!r.states.empty()) {
@@ -103,7 +120,9 @@ void Outputs::scan(const pipeline::ScanReport& r) {
     std::fflush(traj_);
 }
 
-bool Outputs::finish(const pipeline::Mapper& m, const pipeline::Diagnostics& d, const RunInfo& info) {
+bool Outputs::finish(const pipeline::Mapper& m,
+                     const pipeline::Diagnostics& d,
+                     const RunInfo& info) {
     for (std::FILE** f : {&traj_, &scans_, &twist_}) {
         if (*f && std::fclose(*f) != 0) error_ = "write error in " + dir_;
         *f = nullptr;
@@ -142,7 +161,8 @@ bool Outputs::finish(const pipeline::Mapper& m, const pipeline::Diagnostics& d, 
         .num("wall_s", info.wall_s)
         .num("cpu_s", info.cpu_s)
         .num("real_time_factor", info.wall_s > 0.0 ? data_s / info.wall_s : 0.0)
-        .num("scans_per_s", info.wall_s > 0.0 ? static_cast<double>(t.scans_processed) / info.wall_s : 0.0)
+        .num("scans_per_s",
+             info.wall_s > 0.0 ? static_cast<double>(t.scans_processed) / info.wall_s : 0.0)
         .num("time_preprocess_s", t.time_preprocess_s)
         .num("time_imu_s", t.time_imu_s)
         .num("time_register_s", t.time_register_s)
@@ -156,7 +176,8 @@ bool Outputs::finish(const pipeline::Mapper& m, const pipeline::Diagnostics& d, 
         .num("peak_rss_kb", int64_t{info.peak_rss_kb});
     if (t.static_init) {
         const auto& s = *t.static_init;
-        const double bias[3] = {s.gyro_bias_radps.x(), s.gyro_bias_radps.y(), s.gyro_bias_radps.z()};
+        const double bias[3] = {
+            s.gyro_bias_radps.x(), s.gyro_bias_radps.y(), s.gyro_bias_radps.z()};
         tot.num("static_begin_s", s.t_begin_s)
             .num("static_end_s", s.t_end_s)
             .boolean("static_found", s.found_static)

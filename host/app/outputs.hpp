@@ -22,7 +22,7 @@ struct RunInfo {
 };
 
 class Outputs {
-public:
+  public:
     ~Outputs();
     /// Creates the folder and opens the streamed files; false with error() on failure.
     bool open(const std::string& dir);
@@ -31,7 +31,7 @@ public:
     bool finish(const pipeline::Mapper& m, const pipeline::Diagnostics& d, const RunInfo& info);
     const std::string& error() const { return error_; }
 
-private:
+  private:
     std::string dir_, error_;
     std::FILE* traj_ = nullptr;
     std::FILE* scans_ = nullptr;

@@ -9,9 +9,8 @@
 namespace tumble::filters {
 
 std::size_t remove_non_finite(Scan& scan) {
-    return std::erase_if(scan, [](const LidarPoint& pt) {
-        return !pt.p_m.allFinite() || !std::isfinite(pt.t_s);
-    });
+    return std::erase_if(
+        scan, [](const LidarPoint& pt) { return !pt.p_m.allFinite() || !std::isfinite(pt.t_s); });
 }
 
 std::size_t range_filter(Scan& scan, double min_range_m, double max_range_m) {

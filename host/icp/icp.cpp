@@ -10,27 +10,32 @@ namespace tumble::icp {
 
 const char* to_string(StopReason r) {
     switch (r) {
-        case StopReason::kConverged: return "converged";
-        case StopReason::kMaxIterations: return "max_iterations";
-        case StopReason::kBoundExceeded: return "bound_exceeded";
-        case StopReason::kTooFewMatches: return "too_few_matches";
-        case StopReason::kEmptyReading: return "empty_reading";
-        case StopReason::kEmptyMap: return "empty_map";
-        case StopReason::kUpdateFailed: return "update_failed";
+        case StopReason::kConverged:
+            return "converged";
+        case StopReason::kMaxIterations:
+            return "max_iterations";
+        case StopReason::kBoundExceeded:
+            return "bound_exceeded";
+        case StopReason::kTooFewMatches:
+            return "too_few_matches";
+        case StopReason::kEmptyReading:
+            return "empty_reading";
+        case StopReason::kEmptyMap:
+            return "empty_map";
+        case StopReason::kUpdateFailed:
+            return "update_failed";
     }
     return "unknown";
 }
 
 namespace {
 
-double angle_of(const Eigen::Isometry3d& T) {
-    return Eigen::AngleAxisd(T.linear()).angle();
-}
+double angle_of(const Eigen::Isometry3d& T) { return Eigen::AngleAxisd(T.linear()).angle(); }
 
 // libpointmatcher's Differential checker: stop when the mean rotation and translation of the
 // last smooth_length corrections are both below their thresholds.
 class DifferentialChecker {
-public:
+  public:
     explicit DifferentialChecker(const CheckerParams& p) : p_(p) {}
     bool converged(const Eigen::Isometry3d& dT) {
         rot_.push_back(angle_of(dT));
@@ -47,7 +52,7 @@ public:
         return r / nd < p_.min_diff_rot_rad && t / nd < p_.min_diff_trans_m;
     }
 
-private:
+  private:
     const CheckerParams& p_;
     std::vector<double> rot_;
     std::vector<double> trans_;
@@ -117,7 +122,8 @@ IcpResult Icp::register_scan(const Reading& reading,
         if (update) {
             ok = update(state, points_map_);
         } else {
-            for (std::size_t j = 0; j < n; ++j) points_map_[j] = state.T_map_reading * reading.points[j].p_m;
+            for (std::size_t j = 0; j < n; ++j)
+                points_map_[j] = state.T_map_reading * reading.points[j].p_m;
         }
         res.time_place_s += thread_cpu_s() - t0;
         return ok;

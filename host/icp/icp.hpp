@@ -55,9 +55,9 @@ struct CheckerParams {
     double min_diff_rot_rad = 0.001;  ///< Differential: mean |angle(dT)| over smooth_length
     double min_diff_trans_m = 0.01;   ///< Differential: mean |t(dT)| over smooth_length
     std::size_t smooth_length = 2;
-    std::size_t max_iterations = 40;    ///< Counter
-    double max_rotation_rad = 1.1;      ///< Bound on |angle(Lambda)|
-    double max_translation_m = 15.0;    ///< Bound on |t(Lambda)|
+    std::size_t max_iterations = 40;  ///< Counter
+    double max_rotation_rad = 1.1;    ///< Bound on |angle(Lambda)|
+    double max_translation_m = 15.0;  ///< Bound on |t(Lambda)|
 };
 
 struct IcpParams {
@@ -70,13 +70,13 @@ struct IcpParams {
 };
 
 enum class StopReason : std::uint8_t {
-    kConverged,       ///< Differential checker satisfied
-    kMaxIterations,   ///< Counter reached; estimate returned but not converged
-    kBoundExceeded,   ///< Bound checker: the correction grew implausibly large
-    kTooFewMatches,   ///< fewer than min_matches inliers (or no finite match at all)
+    kConverged,      ///< Differential checker satisfied
+    kMaxIterations,  ///< Counter reached; estimate returned but not converged
+    kBoundExceeded,  ///< Bound checker: the correction grew implausibly large
+    kTooFewMatches,  ///< fewer than min_matches inliers (or no finite match at all)
     kEmptyReading,
     kEmptyMap,
-    kUpdateFailed,    ///< the ReadingUpdate callback returned false
+    kUpdateFailed,  ///< the ReadingUpdate callback returned false
 };
 
 const char* to_string(StopReason r);
@@ -99,14 +99,14 @@ struct Reading {
 struct IcpResult {
     Eigen::Isometry3d T_map_reading = Eigen::Isometry3d::Identity();
     Eigen::Isometry3d correction = Eigen::Isometry3d::Identity();  ///< Lambda = T T_init^-1
-    std::size_t iterations = 0;  ///< minimiser steps taken
+    std::size_t iterations = 0;                                    ///< minimiser steps taken
     bool converged = false;
     StopReason reason = StopReason::kEmptyReading;
-    double trim_ratio = 0.0;      ///< VarTrimmedDist's kept fraction, last iteration
-    double inlier_ratio = 0.0;    ///< inlier matches / (reading points * knn), last iteration
+    double trim_ratio = 0.0;    ///< VarTrimmedDist's kept fraction, last iteration
+    double inlier_ratio = 0.0;  ///< inlier matches / (reading points * knn), last iteration
     std::size_t inliers = 0;
-    double rms_residual_m = 0.0;  ///< weighted RMS point-to-plane residual, last iteration
-    int min_rank = 6;             ///< lowest rank of the normal equations over the iterations
+    double rms_residual_m = 0.0;   ///< weighted RMS point-to-plane residual, last iteration
+    int min_rank = 6;              ///< lowest rank of the normal equations over the iterations
     double min_eigen_ratio = 1.0;  ///< lowest smallest/largest eigenvalue ratio (scaled system)
     // Thread CPU time per stage over the whole registration [s] (the cost figures of
     // docs/rigmap.md): nearest-neighbour matching; outlier trimming, the normal equations and
@@ -119,7 +119,7 @@ struct IcpResult {
 };
 
 class Icp {
-public:
+  public:
     explicit Icp(const IcpParams& params = {});
 
     /// Registers `reading` to `map` from T_init (T_map_reading guess). `update` is the
@@ -134,7 +134,7 @@ public:
 
     const IcpParams& params() const { return params_; }
 
-private:
+  private:
     struct Match {
         const map::MapPoint* q = nullptr;
         std::uint32_t reading_index = 0;

@@ -26,7 +26,7 @@ struct PlaneSystem {
     Eigen::Vector3d pivot_m = Eigen::Vector3d::Zero();  ///< c: the rotation's centre
     Matrix6d A = Matrix6d::Zero();
     Vector6d b = Vector6d::Zero();
-    double weighted_r2_m2 = 0.0;     ///< sum w r^2 [m^2]
+    double weighted_r2_m2 = 0.0;      ///< sum w r^2 [m^2]
     double weighted_lever2_m2 = 0.0;  ///< sum w |p - c|^2 [m^2]
     double weight_sum = 0.0;
     std::size_t rows = 0;
@@ -35,7 +35,9 @@ struct PlaneSystem {
         *this = PlaneSystem{};
         pivot_m = pivot;
     }
-    void add(const Eigen::Vector3d& p_m, const Eigen::Vector3d& q_m, const Eigen::Vector3d& n,
+    void add(const Eigen::Vector3d& p_m,
+             const Eigen::Vector3d& q_m,
+             const Eigen::Vector3d& n,
              double w) {
         const Eigen::Vector3d lever = p_m - pivot_m;
         Vector6d J;
@@ -53,7 +55,7 @@ struct PlaneSystem {
 
 struct PlaneStep {
     Eigen::Isometry3d dT = Eigen::Isometry3d::Identity();  ///< applied on the left: p <- dT p
-    Vector6d x = Vector6d::Zero();                          ///< [w (rad); t (m)]
+    Vector6d x = Vector6d::Zero();                         ///< [w (rad); t (m)]
     int rank = 0;
     double min_eigen_ratio = 0.0;  ///< smallest / largest eigenvalue of the scaled system
     bool ok = false;               ///< false: no information at all (rank 0)

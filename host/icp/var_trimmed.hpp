@@ -16,13 +16,13 @@ namespace tumble::icp {
 struct VarTrimmedParams {
     double min_ratio = 0.5;  ///< paper §5.2 / prototype: removes 30-50 % of the pairs
     double max_ratio = 0.7;
-    double lambda = 2.35;    ///< libpointmatcher's default
+    double lambda = 2.35;  ///< libpointmatcher's default
 };
 
 struct TrimResult {
-    double ratio = 0.0;                 ///< k / n chosen
-    double threshold_dist2_m2 = 0.0;    ///< s_k: matches with dist2 <= this are kept
-    std::size_t candidates = 0;         ///< n: finite, nonzero distances
+    double ratio = 0.0;               ///< k / n chosen
+    double threshold_dist2_m2 = 0.0;  ///< s_k: matches with dist2 <= this are kept
+    std::size_t candidates = 0;       ///< n: finite, nonzero distances
 };
 
 /// False when there is no finite distance at all (libpointmatcher throws ConvergenceError).

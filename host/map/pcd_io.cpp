@@ -20,7 +20,7 @@ bool save_map_pcd(const std::string& path, const VoxelMap& map) {
     });
     cloud.width = static_cast<std::uint32_t>(cloud.size());
     cloud.height = 1;
-    cloud.is_dense = false;  // normals may be NaN
+    cloud.is_dense = false;           // normals may be NaN
     if (cloud.empty()) return false;  // PCL refuses to write a cloud without data
     return pcl::io::savePCDFileBinary(path, cloud) == 0;
 }
@@ -41,7 +41,8 @@ bool load_pcd(const std::string& path,
     const Eigen::Vector3d nan = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
     for (const auto& q : cloud) {
         points_m.push_back(q.getVector3fMap().cast<double>());
-        normals.push_back(has_normals ? Eigen::Vector3d(q.getNormalVector3fMap().cast<double>()) : nan);
+        normals.push_back(has_normals ? Eigen::Vector3d(q.getNormalVector3fMap().cast<double>())
+                                      : nan);
     }
     return true;
 }

@@ -14,7 +14,9 @@ VoxelMap::VoxelMap(const VoxelMapParams& params)
         for (int dy = -kMaxShell; dy <= kMaxShell; ++dy)
             for (int dx = -kMaxShell; dx <= kMaxShell; ++dx) {
                 // A cell d steps away is at least (|d| - 1) cells from any query in cell 0.
-                const auto gap = [](int d) { return static_cast<double>(std::max(std::abs(d) - 1, 0)); };
+                const auto gap = [](int d) {
+                    return static_cast<double>(std::max(std::abs(d) - 1, 0));
+                };
                 const double g2 = gap(dx) * gap(dx) + gap(dy) * gap(dy) + gap(dz) * gap(dz);
                 offsets_.push_back(Offset{dx, dy, dz, g2});
             }
@@ -32,7 +34,7 @@ VoxelMap::VoxelMap(const VoxelMapParams& params)
 std::uint32_t VoxelMap::Index::find(std::uint64_t key) const {
     if (keys_.empty()) return kNone;
     const std::size_t mask = keys_.size() - 1;
-    for (std::size_t i = filters::VoxelKeyHash{}(key) & mask;; i = (i + 1) & mask) {
+    for (std::size_t i = filters::VoxelKeyHash{}(key)&mask;; i = (i + 1) & mask) {
         if (keys_[i] == key) return slots_[i];
         if (keys_[i] == kEmpty) return kNone;
     }
@@ -41,7 +43,7 @@ std::uint32_t VoxelMap::Index::find(std::uint64_t key) const {
 void VoxelMap::Index::insert(std::uint64_t key, std::uint32_t slot) {
     if (2 * (used_ + 1) > keys_.size()) grow();
     const std::size_t mask = keys_.size() - 1;
-    std::size_t i = filters::VoxelKeyHash{}(key) & mask;
+    std::size_t i = filters::VoxelKeyHash{}(key)&mask;
     while (keys_[i] != kEmpty && keys_[i] != key) i = (i + 1) & mask;
     if (keys_[i] == kEmpty) ++used_;
     keys_[i] = key;
@@ -85,8 +87,8 @@ void VoxelMap::visit_cells(const Eigen::Vector3d& q_m,
     for (const Offset& o : offsets_) {
         if (o.min_dist2_vox2 * v2 >= bound2_m2) break;  // sorted: no later cell can be closer
         if (std::abs(o.dx) > shell || std::abs(o.dy) > shell || std::abs(o.dz) > shell) continue;
-        const double box2 = gap2[0][o.dx + kMaxShell] + gap2[1][o.dy + kMaxShell] +
-                            gap2[2][o.dz + kMaxShell];
+        const double box2 =
+            gap2[0][o.dx + kMaxShell] + gap2[1][o.dy + kMaxShell] + gap2[2][o.dz + kMaxShell];
         if (box2 >= bound2_m2) continue;
         const VoxelCoord c(k.x() + o.dx, k.y() + o.dy, k.z() + o.dz);
         const std::uint32_t slot = index_.find(filters::pack_voxel(c));
@@ -188,10 +190,10 @@ InsertStats VoxelMap::insert(std::span<const Eigen::Vector3d> points_m,
             ++st.dropped_full;
             continue;
         }
-        const bool too_close = std::any_of(vox.points.begin(), vox.points.end(),
-                                           [&](const MapPoint& q) {
-                                               return (q.p_m - p).squaredNorm() < spacing2;
-                                           });
+        const bool too_close =
+            std::any_of(vox.points.begin(), vox.points.end(), [&](const MapPoint& q) {
+                return (q.p_m - p).squaredNorm() < spacing2;
+            });
         if (too_close) {
             ++st.dropped_spacing;
             continue;
@@ -240,8 +242,7 @@ std::size_t VoxelMap::remove_far(const Eigen::Vector3d& centre_m, double max_dis
 void VoxelMap::recompute_all_normals(const Eigen::Vector3d& viewpoint_m) {
     for (Voxel& vox : voxels_)
         for (MapPoint& pt : vox.points)
-            if (!compute_normal(pt, viewpoint_m))
-                pt.normal = MapPoint{}.normal;
+            if (!compute_normal(pt, viewpoint_m)) pt.normal = MapPoint{}.normal;
 }
 
 }  // namespace tumble::map

@@ -20,12 +20,12 @@
 namespace tumble::map {
 
 struct VoxelMapParams {
-    double voxel_size_m = 0.5;         ///< hash cell edge [m]
+    double voxel_size_m = 0.5;              ///< hash cell edge [m]
     std::size_t max_points_per_voxel = 20;  ///< cap; further points in a full cell are dropped
-    double min_point_spacing_m = 0.05;  ///< a new point this close to a cell's point is dropped
-    std::size_t normal_knn = 20;        ///< neighbours of a normal (paper §5.2, SurfaceNormal knn 20)
+    double min_point_spacing_m = 0.05;      ///< a new point this close to a cell's point is dropped
+    std::size_t normal_knn = 20;  ///< neighbours of a normal (paper §5.2, SurfaceNormal knn 20)
     std::size_t normal_min_neighbours = 6;  ///< fewer found within the radius: no normal (NaN)
-    double normal_max_radius_m = 1.0;   ///< neighbours of a normal: far enough to span two rings [m]
+    double normal_max_radius_m = 1.0;  ///< neighbours of a normal: far enough to span two rings [m]
 };
 
 /// A map point and its unit normal (NaN when it has too few neighbours).
@@ -51,13 +51,14 @@ struct InsertStats {
 };
 
 class VoxelMap {
-public:
+  public:
     explicit VoxelMap(const VoxelMapParams& params = {});
 
     /// Adds a registered scan (map frame). New points get normals from their normal_knn
     /// nearest map neighbours (old and new points alike), oriented towards `viewpoint_m`
     /// (the sensor position, as PCL does). Existing points keep their normals.
-    InsertStats insert(std::span<const Eigen::Vector3d> points_m, const Eigen::Vector3d& viewpoint_m);
+    InsertStats insert(std::span<const Eigen::Vector3d> points_m,
+                       const Eigen::Vector3d& viewpoint_m);
 
     /// Queries are exact (the answer of a kd-tree over all map points) for radii up to
     /// kMaxShell cells; a larger max_dist_m is clamped to that.
@@ -89,7 +90,7 @@ public:
             for (const MapPoint& pt : voxel.points) f(pt);
     }
 
-private:
+  private:
     struct Voxel {
         filters::VoxelCoord coord;
         std::vector<MapPoint> points;  // reserved to the cap: pointers stay valid until removal
@@ -97,14 +98,18 @@ private:
     // Open-addressing index key -> position in voxels_ (linear probing, load <= 1/2). A
     // node-based std::unordered_map costs a cache miss per probe, which dominated the queries.
     class Index {
-    public:
+      public:
         static constexpr std::uint64_t kEmpty = ~std::uint64_t{0};
         std::uint32_t find(std::uint64_t key) const;  // kNone if absent
         void insert(std::uint64_t key, std::uint32_t slot);
-        void clear() { keys_.clear(); slots_.clear(); used_ = 0; }
+        void clear() {
+            keys_.clear();
+            slots_.clear();
+            used_ = 0;
+        }
         static constexpr std::uint32_t kNone = ~std::uint32_t{0};
 
-    private:
+      private:
         void grow();
         std::vector<std::uint64_t> keys_;
         std::vector<std::uint32_t> slots_;
@@ -118,7 +123,10 @@ private:
     };
 
     template <class Visit>
-    void visit_cells(const Eigen::Vector3d& q_m, double max_dist_m, double& bound2_m2, Visit&& visit) const;
+    void visit_cells(const Eigen::Vector3d& q_m,
+                     double max_dist_m,
+                     double& bound2_m2,
+                     Visit&& visit) const;
     bool compute_normal(MapPoint& pt, const Eigen::Vector3d& viewpoint_m);
 
     VoxelMapParams params_;

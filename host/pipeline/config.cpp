@@ -54,23 +54,28 @@ namespace {
 
 void read_rig(config::Reader& r, RigOverrides& rig) {
     double v3[3];
-    if (r.get_vec("rig.cage_min_lidar_m", v3, 3)) rig.cage_min_lidar_m = Eigen::Vector3d(v3[0], v3[1], v3[2]);
-    if (r.get_vec("rig.cage_max_lidar_m", v3, 3)) rig.cage_max_lidar_m = Eigen::Vector3d(v3[0], v3[1], v3[2]);
+    if (r.get_vec("rig.cage_min_lidar_m", v3, 3))
+        rig.cage_min_lidar_m = Eigen::Vector3d(v3[0], v3[1], v3[2]);
+    if (r.get_vec("rig.cage_max_lidar_m", v3, 3))
+        rig.cage_max_lidar_m = Eigen::Vector3d(v3[0], v3[1], v3[2]);
     double d = 0.0;
     if (r.get("rig.lidar_rpm", d, 300.0, 1200.0)) rig.lidar_rpm = d;
     if (r.get("rig.lidar_range_resolution_m", d, 0.0, 0.01)) rig.lidar_range_resolution_m = d;
     for (const char* name : {"rs16", "mti30", "vn100"}) {
         const std::string base = std::string("rig.") + name;
         RigOverrides::Pose pose;
-        if (r.get_vec(base + ".p_rig_sensor_m", v3, 3)) pose.p_rig_sensor_m = Eigen::Vector3d(v3[0], v3[1], v3[2]);
+        if (r.get_vec(base + ".p_rig_sensor_m", v3, 3))
+            pose.p_rig_sensor_m = Eigen::Vector3d(v3[0], v3[1], v3[2]);
         double q[4];
         if (r.get_vec(base + ".q_rig_sensor_wxyz", q, 4)) {
             const Eigen::Quaterniond qq(q[0], q[1], q[2], q[3]);
-            if (std::fabs(qq.norm() - 1.0) > 1e-6) r.error(base + ".q_rig_sensor_wxyz", "not a unit quaternion");
+            if (std::fabs(qq.norm() - 1.0) > 1e-6)
+                r.error(base + ".q_rig_sensor_wxyz", "not a unit quaternion");
             pose.q_rig_sensor = qq.normalized();
         }
         if (pose.p_rig_sensor_m || pose.q_rig_sensor) rig.sensors[name] = pose;
-        if (r.get(base + ".gyro_saturation_radps", d, 0.1, 100.0)) rig.gyro_saturation_radps[name] = d;
+        if (r.get(base + ".gyro_saturation_radps", d, 0.1, 100.0))
+            rig.gyro_saturation_radps[name] = d;
         double nd[2];
         if (r.get_vec(base + ".noise_density", nd, 2)) rig.noise_density[name] = {nd[0], nd[1]};
     }
@@ -92,14 +97,18 @@ void read_mapper(config::Reader& r, MapperConfig& c) {
     r.get("map.normal_max_radius_m", c.map.normal_max_radius_m, 0.05, 10.0);
     r.get("map.keep_radius_m", c.map_keep_radius_m, 1.0, 10000.0);
     int64_t n = 0;
-    if (r.get("mapper.min_scan_points", n, 0, 1000000)) c.min_scan_points = static_cast<std::size_t>(n);
+    if (r.get("mapper.min_scan_points", n, 0, 1000000))
+        c.min_scan_points = static_cast<std::size_t>(n);
     if (r.get("map.normal_knn", n, 3, 100)) c.map.normal_knn = static_cast<std::size_t>(n);
-    if (r.get("map.max_points_per_voxel", n, 1, 1000)) c.map.max_points_per_voxel = static_cast<std::size_t>(n);
-    if (r.get("icp.max_iterations", n, 1, 1000)) c.reg.icp.checks.max_iterations = static_cast<std::size_t>(n);
+    if (r.get("map.max_points_per_voxel", n, 1, 1000))
+        c.map.max_points_per_voxel = static_cast<std::size_t>(n);
+    if (r.get("icp.max_iterations", n, 1, 1000))
+        c.reg.icp.checks.max_iterations = static_cast<std::size_t>(n);
     r.get("icp.max_dist_m", c.reg.icp.matcher.max_dist_m, 0.01, 10.0);
     r.get("icp.trim_min_ratio", c.reg.icp.trim.min_ratio, 0.05, 1.0);
     r.get("icp.trim_max_ratio", c.reg.icp.trim.max_ratio, 0.05, 1.0);
-    r.get("stretch.velocity_prior_sigma_mps", c.reg.stretcher.velocity_prior_sigma_mps, 1e-6, 100.0);
+    r.get(
+        "stretch.velocity_prior_sigma_mps", c.reg.stretcher.velocity_prior_sigma_mps, 1e-6, 100.0);
     // Used by both registrations; the [stretch] key is its first name, still read.
     r.get("stretch.velocity_feedback_gain", c.reg.velocity_feedback_gain, 0.0, 4.0);
     r.get("mapper.velocity_feedback_gain", c.reg.velocity_feedback_gain, 0.0, 4.0);
@@ -112,13 +121,18 @@ void read_mapper(config::Reader& r, MapperConfig& c) {
     r.get("saave.lead_s", c.imu_buffer.saave_lead_s, 0.0, 10.0);
     r.get("saave.lag_s", c.imu_buffer.saave_lag_s, 0.0, 10.0);
     r.get("saave.jerk_psd_rad2ps5", c.imu_buffer.saave_params.smoother.jerk_psd_rad2ps5, 1.0, 1e12);
-    r.get("saave.estimate_var_rad2ps2", c.imu_buffer.saave_params.smoother.estimate_var_rad2ps2, 1e-6, 1e6);
+    r.get("saave.estimate_var_rad2ps2",
+          c.imu_buffer.saave_params.smoother.estimate_var_rad2ps2,
+          1e-6,
+          1e6);
 }
 
 }  // namespace
 
-std::vector<std::string> parse_config(std::string_view text, const std::string& file,
-                                      MapperConfig& cfg, RigOverrides& rig) {
+std::vector<std::string> parse_config(std::string_view text,
+                                      const std::string& file,
+                                      MapperConfig& cfg,
+                                      RigOverrides& rig) {
     config::Document doc;
     if (const auto err = config::parse(text, doc)) {
         return {file + ":" + std::to_string(err->line) + ": " + err->message};

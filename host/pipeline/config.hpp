@@ -25,19 +25,19 @@ enum class Method : uint8_t { kIcp, kStretch };
 
 struct MapperConfig {
     Method method = Method::kStretch;
-    bool saave = true;                ///< SAAVE-smoothed MTi-30 rates (else bias-corrected gyro)
-    std::string imu = "mti30";        ///< the IMU the trajectory rides on: "mti30" or "vn100"
-    int32_t imu_baud_bps = 115200;    ///< for the latency floor when t_ns is 0
-    std::string channel_prefix;       ///< prepended to every channel name (tests, several rigs)
+    bool saave = true;                  ///< SAAVE-smoothed MTi-30 rates (else bias-corrected gyro)
+    std::string imu = "mti30";          ///< the IMU the trajectory rides on: "mti30" or "vn100"
+    int32_t imu_baud_bps = 115200;      ///< for the latency floor when t_ns is 0
+    std::string channel_prefix;         ///< prepended to every channel name (tests, several rigs)
     filters::PreprocessParams filters;  ///< voxel 0.15 m; cage box replaced by the rig's
     map::VoxelMapParams map;
-    double map_keep_radius_m = 150.0;   ///< map cells farther than this from the lidar go
+    double map_keep_radius_m = 150.0;  ///< map cells farther than this from the lidar go
     RegistrationParams reg;
     ImuBufferParams imu_buffer;
     ScanAssemblerParams scans;
-    std::size_t min_scan_points = 50;  ///< fewer after the filters: an empty scan (warned)
-    double rig_wait_s = 2.0;     ///< no calibration within this much data: the default rig
-    double difop_wait_s = 1.5;   ///< MSOP held this long for a DIFOP, then nominal angles
+    std::size_t min_scan_points = 50;     ///< fewer after the filters: an empty scan (warned)
+    double rig_wait_s = 2.0;              ///< no calibration within this much data: the default rig
+    double difop_wait_s = 1.5;            ///< MSOP held this long for a DIFOP, then nominal angles
     std::size_t max_pending_scans = 100;  ///< scans waiting for IMU data; beyond: dropped
     MapperConfig();
 };
@@ -59,8 +59,10 @@ struct RigOverrides {
 
 /// Parses `text` (the TOML config named `file`) into cfg and rig. Returns the problems, one line
 /// each naming file, line and key (unknown keys included); empty on success.
-std::vector<std::string> parse_config(std::string_view text, const std::string& file,
-                                      MapperConfig& cfg, RigOverrides& rig);
+std::vector<std::string> parse_config(std::string_view text,
+                                      const std::string& file,
+                                      MapperConfig& cfg,
+                                      RigOverrides& rig);
 
 const char* method_name(Method m);
 

@@ -8,7 +8,8 @@ void Diagnostics::warn(const std::string& kind, const std::string& message) {
     if (n <= print_per_kind_) {
         sink_("rigmap: warning [" + kind + "]: " + message);
     } else if (n == print_per_kind_ + 1) {
-        sink_("rigmap: warning [" + kind + "]: further warnings of this kind are counted only (summary.json)");
+        sink_("rigmap: warning [" + kind +
+              "]: further warnings of this kind are counted only (summary.json)");
     }
 }
 

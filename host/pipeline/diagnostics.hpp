@@ -12,7 +12,7 @@
 namespace tumble::pipeline {
 
 class Diagnostics {
-public:
+  public:
     using Sink = std::function<void(std::string_view line)>;
     explicit Diagnostics(Sink sink = {}, uint64_t print_per_kind = 5)
         : sink_(std::move(sink)), print_per_kind_(print_per_kind) {}
@@ -30,7 +30,7 @@ public:
     const std::vector<std::string>& errors() const { return errors_; }
     void set_sink(Sink sink) { sink_ = std::move(sink); }
 
-private:
+  private:
     Sink sink_;
     uint64_t print_per_kind_;
     std::map<std::string, uint64_t> counts_;

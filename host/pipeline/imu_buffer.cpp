@@ -119,8 +119,8 @@ bool ImuBuffer::covers(double t_end_s) const {
 }
 
 std::size_t ImuBuffer::index_at_or_before(double t_s) const {
-    const auto it = std::upper_bound(raw_.begin(), raw_.end(), t_s,
-                                     [](double t, const RawImu& s) { return t < s.t_s; });
+    const auto it = std::upper_bound(
+        raw_.begin(), raw_.end(), t_s, [](double t, const RawImu& s) { return t < s.t_s; });
     if (it == raw_.begin()) return 0;
     return static_cast<std::size_t>(it - raw_.begin()) - 1;
 }

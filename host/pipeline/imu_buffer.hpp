@@ -52,7 +52,9 @@ struct StaticInit {
     /// World-from-IMU rotation with the measured specific force along +z (yaw free).
     Eigen::Quaterniond q_w_imu() const;
     /// Gravity in the gravity-aligned world frame, magnitude as measured [m/s^2].
-    Eigen::Vector3d g_w_mps2() const { return Eigen::Vector3d(0.0, 0.0, -mean_accel_imu_mps2.norm()); }
+    Eigen::Vector3d g_w_mps2() const {
+        return Eigen::Vector3d(0.0, 0.0, -mean_accel_imu_mps2.norm());
+    }
 };
 
 enum class ImuStatus : uint8_t { kOk, kNonFinite, kTimeBackwards, kGap };
@@ -69,7 +71,7 @@ struct ImuBufferParams {
 };
 
 class ImuBuffer {
-public:
+  public:
     explicit ImuBuffer(const ImuBufferParams& params = {});
     void set_params(const ImuBufferParams& params) { params_ = params; }
     const ImuBufferParams& params() const { return params_; }
@@ -100,7 +102,7 @@ public:
     uint64_t saave_estimates() const { return saave_estimates_; }
     uint64_t saave_saturated() const { return saave_saturated_; }
 
-private:
+  private:
     bool settle(std::size_t begin, std::size_t end, bool found);
     void run_estimator();  // SAAVE detector + estimator over the new samples (causal, in order)
     std::size_t index_at_or_before(double t_s) const;

@@ -39,7 +39,8 @@ Mapper::Mapper(const MapperConfig& cfg, const RigOverrides& rig_overrides, Diagn
       diag_(diag),
       ch_msop_(cfg.channel_prefix + channels::kRs16Msop),
       ch_difop_(cfg.channel_prefix + channels::kRs16Difop),
-      ch_imu_(cfg.channel_prefix + (cfg.imu == "vn100" ? channels::kImuVn100 : channels::kImuMti30)),
+      ch_imu_(cfg.channel_prefix +
+              (cfg.imu == "vn100" ? channels::kImuVn100 : channels::kImuMti30)),
       ch_calib_(cfg.channel_prefix + channels::kCalibration),
       assembler_(cfg.scans),
       imu_(cfg.imu_buffer),
@@ -62,7 +63,9 @@ void Mapper::see_time(double t_s) {
     totals_.last_data_s = std::max(totals_.last_data_s, t_s);
 }
 
-void Mapper::on_event(std::string_view channel, std::span<const uint8_t> data, int64_t event_num,
+void Mapper::on_event(std::string_view channel,
+                      std::span<const uint8_t> data,
+                      int64_t event_num,
                       int64_t log_time_us) {
     ++totals_.events;
     const std::string at = where(channel, event_num, static_cast<double>(log_time_us) * 1e-6);
@@ -87,8 +90,9 @@ void Mapper::on_calibration(std::span<const uint8_t> data, const std::string& at
     if (rig_ready_) return;  // the first one describes the run; rigd repeats it every second
     rig::calibration_t m{};
     if (!decode(data, m)) {
-        diag_.warn("decode", at + ": cannot decode rig.calibration_t (" +
-                                 std::to_string(data.size()) + " bytes): ignored");
+        diag_.warn("decode",
+                   at + ": cannot decode rig.calibration_t (" + std::to_string(data.size()) +
+                       " bytes): ignored");
         return;
     }
     rigspec::Rig r;
@@ -104,10 +108,11 @@ void Mapper::settle_rig(bool final_call) {
     if (rig_ready_) return;
     const bool waited = have_time_ && totals_.last_data_s - totals_.first_data_s > cfg_.rig_wait_s;
     if (!waited && !final_call) return;
-    diag_.warn("missing-channel", "no " + ch_calib_ + " message in the first " +
-                                      fmt_s(cfg_.rig_wait_s) + " of data: the default rig" +
-                                      (overrides_.any() ? " with the config file's values" : "") +
-                                      " is used (docs/rig.md)");
+    diag_.warn("missing-channel",
+               "no " + ch_calib_ + " message in the first " + fmt_s(cfg_.rig_wait_s) +
+                   " of data: the default rig" +
+                   (overrides_.any() ? " with the config file's values" : "") +
+                   " is used (docs/rig.md)");
     rig_ = rigspec::default_rig();
     totals_.rig_source = "default";
     configure_from_rig();
@@ -121,34 +126,40 @@ void Mapper::configure_from_rig() {
     for (const auto& p : rig_.validate()) diag_.warn("calibration", "rig: " + p);
     const auto T_l_i = rig_.T_lidar_sensor(cfg_.imu);
     if (!T_l_i) {
-        diag_.warn("calibration", "rig has no pose for 'rs16' or '" + cfg_.imu +
-                                      "': the IMU is taken at the lidar (identity extrinsic)");
+        diag_.warn("calibration",
+                   "rig has no pose for 'rs16' or '" + cfg_.imu +
+                       "': the IMU is taken at the lidar (identity extrinsic)");
     }
     T_imu_lidar_ = T_l_i ? T_l_i->inverse() : Eigen::Isometry3d::Identity();
     // Filters: the cage box of the calibration (lidar frame).
     cfg_.filters.cage = filters::Box{rig_.cage_min_lidar_m, rig_.cage_max_lidar_m};
-    if (rig_.lidar_range_resolution_m > 0.0) assembler_.set_range_resolution(rig_.lidar_range_resolution_m);
+    if (rig_.lidar_range_resolution_m > 0.0)
+        assembler_.set_range_resolution(rig_.lidar_range_resolution_m);
     // IMU noise and SAAVE from the rig's IMU calibration.
     ImuBufferParams ip = cfg_.imu_buffer;
     ip.saave = cfg_.saave && cfg_.imu == "mti30";
-    if (cfg_.saave && cfg_.imu != "mti30") diag_.warn("config", "SAAVE runs on the MTi-30 only: off");
+    if (cfg_.saave && cfg_.imu != "mti30")
+        diag_.warn("config", "SAAVE runs on the MTi-30 only: off");
     const rigspec::ImuCalib* ic = rig_.imu(cfg_.imu);
     const rigspec::ImuCalib calib = ic ? *ic : rigspec::ImuCalib{};
     ip.rate_hz = calib.rate_hz > 0.0 ? calib.rate_hz : 100.0;
     ip.gyro_psd_rad2ps = calib.gyro_noise_density * calib.gyro_noise_density;
     saave::PipelineParams& sp = ip.saave_params;
-    sp.imu.gyro_saturation_radps = {calib.gyro_saturation_radps, calib.gyro_saturation_radps,
-                                    calib.gyro_saturation_radps};
+    sp.imu.gyro_saturation_radps = {
+        calib.gyro_saturation_radps, calib.gyro_saturation_radps, calib.gyro_saturation_radps};
     sp.imu.accel_range_mps2 = calib.accel_saturation_mps2;
     if (const auto lever = rig_.lever_arm_imu_m(cfg_.imu)) {
-        for (int k = 0; k < 3; ++k) sp.imu.lever_arm_imu_m[static_cast<std::size_t>(k)] = (*lever)[k];
+        for (int k = 0; k < 3; ++k)
+            sp.imu.lever_arm_imu_m[static_cast<std::size_t>(k)] = (*lever)[k];
     }
-    sp.smoother.gyro_var_rad2ps2 = saave::discrete_variance_from_density(calib.gyro_noise_density, ip.rate_hz);
+    sp.smoother.gyro_var_rad2ps2 =
+        saave::discrete_variance_from_density(calib.gyro_noise_density, ip.rate_hz);
     imu_.set_params(ip);
     RegistrationParams rp = cfg_.reg;
     rp.T_imu_lidar = T_imu_lidar_;
     rp.stretcher.prior.noise.gyro_psd_rad2ps = ip.gyro_psd_rad2ps;
-    rp.stretcher.prior.noise.accel_psd_m2ps3 = calib.accel_noise_density * calib.accel_noise_density;
+    rp.stretcher.prior.noise.accel_psd_m2ps3 =
+        calib.accel_noise_density * calib.accel_noise_density;
     reg_ = cfg_.method == Method::kIcp ? make_icp_registration(rp) : make_stretch_registration(rp);
     rig_ready_ = true;
 }
@@ -157,7 +168,9 @@ void Mapper::on_difop(std::span<const uint8_t> data, const std::string& at) {
     ++totals_.difop;
     rig::lidar_packet_t m{};
     rs16::Difop d;
-    if (!decode(data, m) || rs16::decode_difop(std::span<const uint8_t>(m.data.data(), m.data.size()), d) != rs16::DecodeStatus::kOk) {
+    if (!decode(data, m) ||
+        rs16::decode_difop(std::span<const uint8_t>(m.data.data(), m.data.size()), d) !=
+            rs16::DecodeStatus::kOk) {
         diag_.warn("bad-packet", at + ": not a valid DIFOP: ignored");
         return;
     }
@@ -180,8 +193,9 @@ void Mapper::on_msop(std::span<const uint8_t> data, int64_t event, const std::st
     ++totals_.msop;
     rig::lidar_packet_t m{};
     if (!decode(data, m)) {
-        diag_.warn("decode", at + ": cannot decode rig.lidar_packet_t (" +
-                                 std::to_string(data.size()) + " bytes): packet dropped");
+        diag_.warn("decode",
+                   at + ": cannot decode rig.lidar_packet_t (" + std::to_string(data.size()) +
+                       " bytes): packet dropped");
         return;
     }
     if (!msop_flushed_) {
@@ -189,9 +203,9 @@ void Mapper::on_msop(std::span<const uint8_t> data, int64_t event, const std::st
         if (msop_wait_.empty()) first_msop_s_ = t;
         msop_wait_.push_back({std::move(m.data), m.t_ns, m.recv_ns, event});
         if (t - first_msop_s_ > cfg_.difop_wait_s) {
-            diag_.warn("missing-channel", at + ": no " + ch_difop_ + " in the first " +
-                                              fmt_s(cfg_.difop_wait_s) +
-                                              " of lidar data: nominal vertical angles");
+            diag_.warn("missing-channel",
+                       at + ": no " + ch_difop_ + " in the first " + fmt_s(cfg_.difop_wait_s) +
+                           " of lidar data: nominal vertical angles");
             flush_msop();
         }
         return;
@@ -199,33 +213,40 @@ void Mapper::on_msop(std::span<const uint8_t> data, int64_t event, const std::st
     feed_msop(m.data, m.t_ns, m.recv_ns, event);
 }
 
-void Mapper::feed_msop(std::span<const uint8_t> data, int64_t t_ns, int64_t recv_ns, int64_t event) {
+void Mapper::feed_msop(std::span<const uint8_t> data,
+                       int64_t t_ns,
+                       int64_t recv_ns,
+                       int64_t event) {
     bool completed = false;
     rs16::DecodeStatus ds = rs16::DecodeStatus::kOk;
     const PacketStatus st = assembler_.add(data, t_ns, recv_ns, done_, completed, &ds);
     const double t_s = static_cast<double>(t_ns != 0 ? t_ns : recv_ns) * 1e-9;
     if (st == PacketStatus::kDecodeError) {
-        diag_.warn("bad-packet", where(ch_msop_, event, t_s) + ": MSOP refused (" +
-                                     rs16::decode_status_name(ds) + "): dropped");
+        diag_.warn("bad-packet",
+                   where(ch_msop_, event, t_s) + ": MSOP refused (" + rs16::decode_status_name(ds) +
+                       "): dropped");
         return;
     }
     if (st == PacketStatus::kTimeBackwards) {
-        diag_.warn("time-backwards", where(ch_msop_, event, t_s) +
-                                         ": packet time earlier than the previous packet's: dropped");
+        diag_.warn("time-backwards",
+                   where(ch_msop_, event, t_s) +
+                       ": packet time earlier than the previous packet's: dropped");
         return;
     }
     see_time(t_s);
     if (!completed) return;
     ++totals_.scans_assembled;
     if (done_.missing_packets > 0) {
-        diag_.warn("lidar-gap", where(ch_msop_, event, t_s) + ": scan " + std::to_string(done_.index) +
-                                    " misses " + std::to_string(done_.missing_packets) + " packets");
+        diag_.warn("lidar-gap",
+                   where(ch_msop_, event, t_s) + ": scan " + std::to_string(done_.index) +
+                       " misses " + std::to_string(done_.missing_packets) + " packets");
     }
     if (pending_.size() >= cfg_.max_pending_scans) {
         const RawScan& old = pending_.front();
-        diag_.warn("imu-coverage", "scan " + std::to_string(old.index) + " at t=" +
-                                       fmt_s(static_cast<double>(old.t_first_ns) * 1e-9) +
-                                       " dropped: no IMU data covers it");
+        diag_.warn("imu-coverage",
+                   "scan " + std::to_string(old.index) +
+                       " at t=" + fmt_s(static_cast<double>(old.t_first_ns) * 1e-9) +
+                       " dropped: no IMU data covers it");
         ++totals_.scans_dropped;
         pending_.pop_front();
     }
@@ -237,12 +258,15 @@ void Mapper::on_imu(std::span<const uint8_t> data, int64_t event, const std::str
     ++totals_.imu;
     rig::imu_sample_t m{};
     if (!decode(data, m)) {
-        diag_.warn("decode", at + ": cannot decode rig.imu_sample_t (" + std::to_string(data.size()) +
-                                 " bytes): sample dropped");
+        diag_.warn("decode",
+                   at + ": cannot decode rig.imu_sample_t (" + std::to_string(data.size()) +
+                       " bytes): sample dropped");
         return;
     }
     RawImu s;
-    s.t_s = static_cast<double>(imu_sample_time_ns(m.t_ns, m.recv_ns, m.raw_len, cfg_.imu_baud_bps)) * 1e-9;
+    s.t_s =
+        static_cast<double>(imu_sample_time_ns(m.t_ns, m.recv_ns, m.raw_len, cfg_.imu_baud_bps)) *
+        1e-9;
     for (int k = 0; k < 3; ++k) {
         s.gyro_radps[k] = m.gyro_radps[k];
         s.accel_mps2[k] = m.accel_mps2[k];
@@ -256,12 +280,14 @@ void Mapper::on_imu(std::span<const uint8_t> data, int64_t event, const std::str
             diag_.warn("non-finite", here + ": NaN or infinite IMU value: sample dropped");
             return;
         case ImuStatus::kTimeBackwards:
-            diag_.warn("time-backwards", here + ": IMU time not after the previous sample's (" +
-                                             fmt_s(imu_.last_time_s()) + "): sample dropped");
+            diag_.warn("time-backwards",
+                       here + ": IMU time not after the previous sample's (" +
+                           fmt_s(imu_.last_time_s()) + "): sample dropped");
             return;
         case ImuStatus::kGap:
-            diag_.warn("imu-gap", here + ": " + fmt_s(gap_s) +
-                                      " without IMU samples before this one: the last sample is held over it");
+            diag_.warn("imu-gap",
+                       here + ": " + fmt_s(gap_s) +
+                           " without IMU samples before this one: the last sample is held over it");
             break;
         case ImuStatus::kOk:
             break;
@@ -277,15 +303,21 @@ void Mapper::pump(bool final_call) {
         const StaticInit& si = *imu_.init();
         totals_.static_init = si;
         char b[256];
-        std::snprintf(b, sizeof b,
+        std::snprintf(b,
+                      sizeof b,
                       "static start %.3f..%.3f s (%zu samples): gyro bias [%.5f %.5f %.5f] rad/s, "
                       "|g| %.4f m/s^2",
-                      si.t_begin_s, si.t_end_s, si.samples, si.gyro_bias_radps.x(),
-                      si.gyro_bias_radps.y(), si.gyro_bias_radps.z(), si.mean_accel_imu_mps2.norm());
+                      si.t_begin_s,
+                      si.t_end_s,
+                      si.samples,
+                      si.gyro_bias_radps.x(),
+                      si.gyro_bias_radps.y(),
+                      si.gyro_bias_radps.z(),
+                      si.mean_accel_imu_mps2.norm());
         if (!si.found_static) {
-            diag_.warn("no-static-start", std::string("the run does not start static (") +
-                                              fmt_s(si.t_begin_s) +
-                                              "): gravity and gyro bias are rough guesses");
+            diag_.warn("no-static-start",
+                       std::string("the run does not start static (") + fmt_s(si.t_begin_s) +
+                           "): gravity and gyro bias are rough guesses");
         }
         diag_.note(b);
     }
@@ -295,8 +327,9 @@ void Mapper::pump(bool final_call) {
         if (!imu_.covers(t_end)) {
             if (!final_call) return;
             if (imu_.empty() || imu_.last_time_s() < t_end - 2.0 / imu_.params().rate_hz) {
-                diag_.warn("imu-coverage", "scan " + std::to_string(s.index) + " (" + fmt_s(t_end) +
-                                               ") after the last IMU sample: dropped");
+                diag_.warn("imu-coverage",
+                           "scan " + std::to_string(s.index) + " (" + fmt_s(t_end) +
+                               ") after the last IMU sample: dropped");
                 ++totals_.scans_dropped;
                 pending_.pop_front();
                 continue;
@@ -311,8 +344,9 @@ bool Mapper::initial_state(const RawScan& scan, imu::NavState& x) {
     const StaticInit& si = *imu_.init();
     const double t0 = static_cast<double>(scan.t_first_ns) * 1e-9;
     if (t0 < imu_.first_time_s()) {
-        diag_.warn("imu-coverage", "scan " + std::to_string(scan.index) + " (" + fmt_s(t0) +
-                                       ") before the first IMU sample: dropped");
+        diag_.warn("imu-coverage",
+                   "scan " + std::to_string(scan.index) + " (" + fmt_s(t0) +
+                       ") before the first IMU sample: dropped");
         return false;
     }
     imu::NavState s0;
@@ -321,9 +355,10 @@ bool Mapper::initial_state(const RawScan& scan, imu::NavState& x) {
     // From the static interval to the scan (a scan before the interval: the rig was at rest
     // there too, or the guess is as good as any).
     if (t0 > s0.t_s) imu_.samples_for(si.t_begin_s, t0, samples_);
-    x = t0 > s0.t_s ? imu::propagate(s0, samples_, t0, si.g_w_mps2(), imu::Biases{},
-                                     cfg_.reg.stretcher.prior.noise)
-                    : s0;
+    x = t0 > s0.t_s
+            ? imu::propagate(
+                  s0, samples_, t0, si.g_w_mps2(), imu::Biases{}, cfg_.reg.stretcher.prior.noise)
+            : s0;
     x.t_s = t0;
     // Map frame (docs/lcm.md): gravity-aligned, the lidar's yaw and position at the first scan.
     const Eigen::Matrix3d R_w_l = (x.q_w_b * T_imu_lidar_.linear()).matrix();
@@ -335,7 +370,8 @@ bool Mapper::initial_state(const RawScan& scan, imu::NavState& x) {
     return true;
 }
 
-void Mapper::to_lidar_states(const RegistrationOutput& out, std::span<const imu::ImuSample> samples,
+void Mapper::to_lidar_states(const RegistrationOutput& out,
+                             std::span<const imu::ImuSample> samples,
                              std::vector<LidarState>& states) const {
     const Eigen::Quaterniond q_b_l(T_imu_lidar_.linear());
     const Eigen::Vector3d p_b_l = T_imu_lidar_.translation();
@@ -376,9 +412,9 @@ void Mapper::process(RawScan& scan) {
     }
     const double t_end = static_cast<double>(scan.t_last_ns) * 1e-9;
     if (t_end <= start.t_s) {
-        diag_.warn("time-backwards", "scan " + std::to_string(scan.index) + " ends at " + fmt_s(t_end) +
-                                         ", not after the previous scan's end " + fmt_s(start.t_s) +
-                                         ": dropped");
+        diag_.warn("time-backwards",
+                   "scan " + std::to_string(scan.index) + " ends at " + fmt_s(t_end) +
+                       ", not after the previous scan's end " + fmt_s(start.t_s) + ": dropped");
         ++totals_.scans_dropped;
         return;
     }
@@ -394,14 +430,16 @@ void Mapper::process(RawScan& scan) {
     }
     rep.filter = filters::preprocess(work_, cfg_.filters, filtered_, voxel_scratch_);
     if (rep.filter.non_finite > 0) {
-        diag_.warn("non-finite", "scan " + std::to_string(scan.index) + " at " + fmt_s(start.t_s) + ": " +
-                                     std::to_string(rep.filter.non_finite) + " non-finite points removed");
+        diag_.warn("non-finite",
+                   "scan " + std::to_string(scan.index) + " at " + fmt_s(start.t_s) + ": " +
+                       std::to_string(rep.filter.non_finite) + " non-finite points removed");
     }
     const bool empty = filtered_.size() < cfg_.min_scan_points;
     if (empty) {
-        diag_.warn("empty-scan", "scan " + std::to_string(scan.index) + " at " + fmt_s(start.t_s) +
-                                     ": " + std::to_string(filtered_.size()) +
-                                     " points after the filters: the IMU prior carries the trajectory");
+        diag_.warn("empty-scan",
+                   "scan " + std::to_string(scan.index) + " at " + fmt_s(start.t_s) + ": " +
+                       std::to_string(filtered_.size()) +
+                       " points after the filters: the IMU prior carries the trajectory");
         filtered_.clear();
     }
     const double t_imu = thread_cpu_s();
@@ -427,8 +465,9 @@ void Mapper::process(RawScan& scan) {
             reg_->register_scan(in, map_, reg_out_);
         }
     } catch (const std::exception& e) {
-        diag_.warn("registration", "scan " + std::to_string(scan.index) + " at " + fmt_s(start.t_s) +
-                                       ": " + e.what() + ": dropped");
+        diag_.warn("registration",
+                   "scan " + std::to_string(scan.index) + " at " + fmt_s(start.t_s) + ": " +
+                       e.what() + ": dropped");
         ++totals_.scans_dropped;
         return;
     }
@@ -446,9 +485,10 @@ void Mapper::process(RawScan& scan) {
     rep.stretch_fallback = reg_out_.stretch_fallback;
     if (!rep.accepted && !empty) {
         ++totals_.scans_failed;
-        diag_.warn("registration", "scan " + std::to_string(scan.index) + " at " + fmt_s(start.t_s) +
-                                       ": ICP failed (" + rep.failure +
-                                       "): the IMU prior is kept, the scan is not merged");
+        diag_.warn("registration",
+                   "scan " + std::to_string(scan.index) + " at " + fmt_s(start.t_s) +
+                       ": ICP failed (" + rep.failure +
+                       "): the IMU prior is kept, the scan is not merged");
     }
     if (rep.accepted && !empty) {
         const stretch::NodeState& e = reg_out_.states.back();

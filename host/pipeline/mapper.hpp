@@ -40,10 +40,10 @@ struct LidarState {
 };
 
 struct ScanReport {
-    uint64_t scan = 0;         ///< index among processed scans, from 0
-    uint64_t lidar_scan = 0;   ///< index from the scan assembler (counts dropped scans too)
-    double t_start_s = 0.0;    ///< the previous scan's end (the first: its first point)
-    double t_end_s = 0.0;      ///< last point
+    uint64_t scan = 0;               ///< index among processed scans, from 0
+    uint64_t lidar_scan = 0;         ///< index from the scan assembler (counts dropped scans too)
+    double t_start_s = 0.0;          ///< the previous scan's end (the first: its first point)
+    double t_end_s = 0.0;            ///< last point
     std::vector<LidarState> states;  ///< every intra-scan state, first = previous last
     std::size_t points_raw = 0;
     filters::PreprocessCounts filter;
@@ -70,7 +70,7 @@ struct MapperTotals {
     uint64_t events = 0, msop = 0, difop = 0, imu = 0, calibration = 0, other = 0;
     uint64_t scans_assembled = 0, scans_processed = 0, scans_failed = 0, scans_dropped = 0;
     uint64_t icp_iterations = 0;
-    uint64_t stretch_fallbacks = 0;  ///< scans with ScanReport::stretch_fallback
+    uint64_t stretch_fallbacks = 0;                ///< scans with ScanReport::stretch_fallback
     double first_data_s = 0.0, last_data_s = 0.0;  ///< data span (lidar and IMU times)
     double time_register_s = 0.0, time_preprocess_s = 0.0, time_map_s = 0.0, time_imu_s = 0.0;
     double time_deskew_s = 0.0, time_match_s = 0.0, time_minimise_s = 0.0, time_place_s = 0.0;
@@ -84,13 +84,15 @@ struct MapperTotals {
 };
 
 class Mapper {
-public:
+  public:
     using ScanCallback = std::function<void(const ScanReport&)>;
     Mapper(const MapperConfig& cfg, const RigOverrides& rig_overrides, Diagnostics& diag);
     ~Mapper();
 
     /// One LCM event (log or live). `event_num` and `log_time_us` only name it in warnings.
-    void on_event(std::string_view channel, std::span<const uint8_t> data, int64_t event_num,
+    void on_event(std::string_view channel,
+                  std::span<const uint8_t> data,
+                  int64_t event_num,
                   int64_t log_time_us);
     /// End of input: the waiting scans are processed with the data there is. Returns false
     /// (with errors in Diagnostics) when nothing could be mapped (no lidar, no IMU).
@@ -102,7 +104,7 @@ public:
     const rigspec::Rig& rig() const { return rig_; }
     const MapperConfig& config() const { return cfg_; }
 
-private:
+  private:
     struct PendingMsop {
         std::vector<uint8_t> data;
         int64_t t_ns, recv_ns, event;
@@ -120,7 +122,8 @@ private:
     void pump(bool final_call);
     bool initial_state(const RawScan& scan, imu::NavState& x);
     void process(RawScan& scan);
-    void to_lidar_states(const RegistrationOutput& out, std::span<const imu::ImuSample> samples,
+    void to_lidar_states(const RegistrationOutput& out,
+                         std::span<const imu::ImuSample> samples,
                          std::vector<LidarState>& states) const;
 
     MapperConfig cfg_;

@@ -22,9 +22,11 @@ std::vector<Eigen::Matrix3d> prior_velocity_covariance(const stretch::PriorTraje
     return cov;
 }
 
-void deskew_to_map(std::span<const filters::LidarPoint> points, double t0_s,
+void deskew_to_map(std::span<const filters::LidarPoint> points,
+                   double t0_s,
                    std::span<const stretch::NodeState> states,
-                   const Eigen::Isometry3d& T_imu_lidar, std::span<Eigen::Vector3d> out) {
+                   const Eigen::Isometry3d& T_imu_lidar,
+                   std::span<Eigen::Vector3d> out) {
     for (std::size_t i = 0; i < points.size(); ++i) {
         const stretch::BodyPose T_w_b = stretch::pose_at(states, t0_s + points[i].t_s);
         out[i] = T_w_b.q_w_b * (T_imu_lidar * points[i].p_m) + T_w_b.p_w_m;
@@ -49,9 +51,12 @@ Eigen::Isometry3d lidar_pose(const stretch::BodyPose& T_w_b, const Eigen::Isomet
 // (the rigid fit of a scan spread over the interval corrects half of the end offset) while
 // adding g x the end-pose noise / T. g = 2, the full correction, diverged on rigsim
 // (docs/stretch.md "Velocity feedback"). Both registrations use it.
-Eigen::Vector3d carried_velocity(const stretch::BodyPose& Lambda, const Eigen::Vector3d& v_prior_end,
-                                 const stretch::BodyPose& prior_end, const stretch::BodyPose& target,
-                                 double scan_s, double gain) {
+Eigen::Vector3d carried_velocity(const stretch::BodyPose& Lambda,
+                                 const Eigen::Vector3d& v_prior_end,
+                                 const stretch::BodyPose& prior_end,
+                                 const stretch::BodyPose& target,
+                                 double scan_s,
+                                 double gain) {
     return Lambda.q_w_b * v_prior_end + gain * (target.p_w_m - prior_end.p_w_m) / scan_s;
 }
 
@@ -70,12 +75,13 @@ icp::IcpParams with_time_weights(icp::IcpParams p, bool on) {
 }
 
 class IcpRegistration final : public Registration {
-public:
+  public:
     explicit IcpRegistration(const RegistrationParams& p)
         : p_(p), icp_(with_time_weights(p.icp, false)) {}
     const char* name() const override { return "icp"; }
 
-    void register_scan(const RegistrationInput& in, const map::VoxelMap& map,
+    void register_scan(const RegistrationInput& in,
+                       const map::VoxelMap& map,
                        RegistrationOutput& out) override {
         const imu::NavState start = prior_start(in.prev_end, carry_);
         const stretch::PriorTrajectory prior =
@@ -114,15 +120,20 @@ public:
         out.states = stretch::moved_rigidly(prior.states, Lambda);
         const stretch::BodyPose prior_end = prior.states.back().pose();
         const stretch::BodyPose target = Lambda * prior_end;
-        carry_ = imu::NavState{in.t_end_s, target.q_w_b, target.p_w_m,
-                               carried_velocity(Lambda, prior.states.back().v_w_mps, prior_end,
-                                                target, in.t_end_s - in.prev_end.t_s,
+        carry_ = imu::NavState{in.t_end_s,
+                               target.q_w_b,
+                               target.p_w_m,
+                               carried_velocity(Lambda,
+                                                prior.states.back().v_w_mps,
+                                                prior_end,
+                                                target,
+                                                in.t_end_s - in.prev_end.t_s,
                                                 p_.velocity_feedback_gain)};
         const auto pm = icp_.points_map();
         out.points_map_m.assign(pm.begin(), pm.end());
     }
 
-private:
+  private:
     RegistrationParams p_;
     icp::Icp icp_;
     std::vector<filters::LidarPoint> deskewed_;
@@ -135,10 +146,11 @@ private:
 // on the stretched trajectory. The next scan's prior starts from the stretched end pose with
 // carried_velocity() (IMU-carried plus the lidar's feedback), not the stretched end velocity:
 // that is the registration's end noise divided by the scan time (0.3-2 m/s through impacts on
-// rigsim), and a prior that starts that wrong makes the next registration worse. kPerIteration is the paper's loop (S2 at every ICP iteration,
-// time weights): measured to drift on rigsim (docs/stretch.md), kept for comparison.
+// rigsim), and a prior that starts that wrong makes the next registration worse. kPerIteration is
+// the paper's loop (S2 at every ICP iteration, time weights): measured to drift on rigsim
+// (docs/stretch.md), kept for comparison.
 class StretchRegistration final : public Registration {
-public:
+  public:
     explicit StretchRegistration(const RegistrationParams& p)
         : p_(p),
           icp_(with_time_weights(p.icp, true)),
@@ -146,10 +158,12 @@ public:
           ds_(p.stretcher) {}
     const char* name() const override { return "stretch"; }
 
-    void register_scan(const RegistrationInput& in, const map::VoxelMap& map,
+    void register_scan(const RegistrationInput& in,
+                       const map::VoxelMap& map,
                        RegistrationOutput& out) override {
         ds_.begin_scan(prior_start(in.prev_end, carry_), in.samples, in.t_end_s, in.g_w_mps2);
-        out.cov_v_m2ps2 = prior_velocity_covariance(ds_.prior(), p_.stretcher.velocity_prior_sigma_mps);
+        out.cov_v_m2ps2 =
+            prior_velocity_covariance(ds_.prior(), p_.stretcher.velocity_prior_sigma_mps);
         out.stretch_solves = 0;
         out.stretch_iterations = 0;
         out.stretch_time_s = 0.0;
@@ -162,16 +176,18 @@ public:
             place(in, ds_.states(), out);
             return;
         }
-        if (p_.stretch_scheme == StretchScheme::kPerIteration && per_iteration(in, map, out)) return;
+        if (p_.stretch_scheme == StretchScheme::kPerIteration && per_iteration(in, map, out))
+            return;
         rigid_then_stretch(in, map, out);
     }
 
-private:
+  private:
     void record(const stretch::StretchReport& rep, RegistrationOutput& out) const {
         ++out.stretch_solves;
         out.stretch_iterations += rep.iterations;
         out.stretch_time_s += rep.solve_time_s;
-        out.max_stretch_end_error_m = std::max(out.max_stretch_end_error_m, rep.end_translation_error_m);
+        out.max_stretch_end_error_m =
+            std::max(out.max_stretch_end_error_m, rep.end_translation_error_m);
     }
 
     // A stretch is kept when Ceres' solution is usable and meets the target to within
@@ -181,14 +197,16 @@ private:
                rep.end_rotation_error_rad <= p_.max_stretch_end_error_m;
     }
 
-    void place(const RegistrationInput& in, std::span<const stretch::NodeState> states,
+    void place(const RegistrationInput& in,
+               std::span<const stretch::NodeState> states,
                RegistrationOutput& out) const {
         out.states.assign(states.begin(), states.end());
         out.points_map_m.resize(in.points.size());
         deskew_to_map(in.points, in.prev_end.t_s, out.states, p_.T_imu_lidar, out.points_map_m);
     }
 
-    void rigid_then_stretch(const RegistrationInput& in, const map::VoxelMap& map,
+    void rigid_then_stretch(const RegistrationInput& in,
+                            const map::VoxelMap& map,
                             RegistrationOutput& out) {
         const double t0 = in.prev_end.t_s;
         const stretch::PriorTrajectory& prior = ds_.prior();
@@ -216,9 +234,15 @@ private:
         const stretch::BodyPose target = Lambda * prior_end;
         const stretch::StretchReport rep = ds_.stretch(target);
         record(rep, out);
-        carry_ = imu::NavState{in.t_end_s, target.q_w_b, target.p_w_m,
-                               carried_velocity(Lambda, prior.states.back().v_w_mps, prior_end,
-                                                target, in.t_end_s - t0, p_.velocity_feedback_gain)};
+        carry_ = imu::NavState{in.t_end_s,
+                               target.q_w_b,
+                               target.p_w_m,
+                               carried_velocity(Lambda,
+                                                prior.states.back().v_w_mps,
+                                                prior_end,
+                                                target,
+                                                in.t_end_s - t0,
+                                                p_.velocity_feedback_gain)};
         if (!sound(rep)) {
             // The rigid result for this scan (with its boundary jump) rather than a bad stretch.
             out.stretch_fallback = true;
@@ -229,7 +253,8 @@ private:
     }
 
     // The paper's loop. False when it failed: the caller then runs rigid_then_stretch.
-    bool per_iteration(const RegistrationInput& in, const map::VoxelMap& map,
+    bool per_iteration(const RegistrationInput& in,
+                       const map::VoxelMap& map,
                        RegistrationOutput& out) {
         const double t0 = in.prev_end.t_s;
         const stretch::BodyPose prior_end = ds_.prior_end_pose();

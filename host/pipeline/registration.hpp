@@ -37,9 +37,9 @@ struct RegistrationOutput {
     std::vector<stretch::NodeState> states;     ///< body states, first = prev_end bit for bit
     std::vector<Eigen::Vector3d> points_map_m;  ///< the reading placed in the map
     icp::IcpResult icp;
-    bool ran_icp = false;     ///< false for the first scan (empty map): the prior is taken
-    bool accepted = true;     ///< false: ICP failed, the prior trajectory is kept
-    std::string failure;      ///< why, when not accepted
+    bool ran_icp = false;  ///< false for the first scan (empty map): the prior is taken
+    bool accepted = true;  ///< false: ICP failed, the prior trajectory is kept
+    std::string failure;   ///< why, when not accepted
     int stretch_solves = 0;
     int stretch_iterations = 0;
     double stretch_time_s = 0.0;
@@ -76,11 +76,12 @@ struct RegistrationParams {
 };
 
 class Registration {
-public:
+  public:
     virtual ~Registration() = default;
     virtual const char* name() const = 0;
     /// Registers one scan to `map` (an empty map: the prior is returned, points deskewed).
-    virtual void register_scan(const RegistrationInput& in, const map::VoxelMap& map,
+    virtual void register_scan(const RegistrationInput& in,
+                               const map::VoxelMap& map,
                                RegistrationOutput& out) = 0;
 };
 
@@ -93,8 +94,10 @@ std::vector<Eigen::Matrix3d> prior_velocity_covariance(const stretch::PriorTraje
                                                        double sigma_v0_mps);
 
 /// Places every point at its own time on `states` (body), through T_imu_lidar, in the map.
-void deskew_to_map(std::span<const filters::LidarPoint> points, double t0_s,
+void deskew_to_map(std::span<const filters::LidarPoint> points,
+                   double t0_s,
                    std::span<const stretch::NodeState> states,
-                   const Eigen::Isometry3d& T_imu_lidar, std::span<Eigen::Vector3d> out);
+                   const Eigen::Isometry3d& T_imu_lidar,
+                   std::span<Eigen::Vector3d> out);
 
 }  // namespace tumble::pipeline

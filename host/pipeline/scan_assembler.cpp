@@ -25,12 +25,15 @@ void ScanAssembler::set_range_resolution(double resolution_m) {
     model_.range_resolution_m = resolution_m;
 }
 
-void ScanAssembler::append(const rs16::MsopPoints& pts, int64_t base_ns, size_t first_block,
+void ScanAssembler::append(const rs16::MsopPoints& pts,
+                           int64_t base_ns,
+                           size_t first_block,
                            size_t end_block) {
     // The firing times the blocks cover, valid returns or not: an empty scan still has a span.
     if (first_block < end_block) {
         const int64_t a = base_ns + pts.points[first_block * rs16::kRecordsPerBlock].time_offset_ns;
-        const int64_t b = base_ns + pts.points[end_block * rs16::kRecordsPerBlock - 1].time_offset_ns;
+        const int64_t b =
+            base_ns + pts.points[end_block * rs16::kRecordsPerBlock - 1].time_offset_ns;
         if (span_empty_) {
             span_first_ns_ = a;
             span_last_ns_ = b;
@@ -76,8 +79,11 @@ void ScanAssembler::close(RawScan& done, bool& completed) {
     current_.missing_packets = 0;
 }
 
-PacketStatus ScanAssembler::add(std::span<const uint8_t> data, int64_t t_ns, int64_t recv_ns,
-                                RawScan& done, bool& completed,
+PacketStatus ScanAssembler::add(std::span<const uint8_t> data,
+                                int64_t t_ns,
+                                int64_t recv_ns,
+                                RawScan& done,
+                                bool& completed,
                                 rs16::DecodeStatus* decode_status) {
     completed = false;
     const rs16::DecodeStatus st = rs16::decode_msop(data, raw_);

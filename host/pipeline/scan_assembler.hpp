@@ -26,7 +26,7 @@ struct TimedPoint {
 };
 
 struct RawScan {
-    uint64_t index = 0;     ///< 0 = the first complete scan
+    uint64_t index = 0;      ///< 0 = the first complete scan
     int64_t t_first_ns = 0;  ///< earliest point time [ns]
     int64_t t_last_ns = 0;   ///< latest point time [ns]
     uint32_t packets = 0;
@@ -57,7 +57,7 @@ enum class PacketStatus : uint8_t {
 };
 
 class ScanAssembler {
-public:
+  public:
     explicit ScanAssembler(const ScanAssemblerParams& params = {});
 
     /// Sensor model from a DIFOP (vertical angles, resolution, return mode); before the first
@@ -69,8 +69,12 @@ public:
 
     /// One datagram. When it completes a scan, `done` receives it and true is returned in
     /// `completed`. The partial scan before the first split is dropped (it is not a rotation).
-    PacketStatus add(std::span<const uint8_t> data, int64_t t_ns, int64_t recv_ns, RawScan& done,
-                     bool& completed, rs16::DecodeStatus* decode_status = nullptr);
+    PacketStatus add(std::span<const uint8_t> data,
+                     int64_t t_ns,
+                     int64_t recv_ns,
+                     RawScan& done,
+                     bool& completed,
+                     rs16::DecodeStatus* decode_status = nullptr);
 
     uint64_t packets() const { return packets_; }
     uint64_t packets_from_recv() const { return packets_from_recv_; }
@@ -78,7 +82,7 @@ public:
     uint64_t scans() const { return next_index_; }
     const rs16::SensorModel& model() const { return model_; }
 
-private:
+  private:
     void close(RawScan& done, bool& completed);
     void append(const rs16::MsopPoints& pts, int64_t base_ns, size_t first_block, size_t end_block);
 

@@ -54,15 +54,25 @@ void DataStretcher::begin_scan(const imu::NavState& prev_end,
         VelocityPrior::create(prev_end.v_w_mps, params_.velocity_prior_sigma_mps), nullptr, v(0));
     // (I) between consecutive nodes.
     for (std::size_t k = 0; k + 1 < n; ++k) {
-        problem_->AddResidualBlock(ImuFactor::create(prior_.intervals[k], g_w_mps2), nullptr,
-                                   q(k), p(k), v(k), q(k + 1), p(k + 1), v(k + 1));
+        problem_->AddResidualBlock(ImuFactor::create(prior_.intervals[k], g_w_mps2),
+                                   nullptr,
+                                   q(k),
+                                   p(k),
+                                   v(k),
+                                   q(k + 1),
+                                   p(k + 1),
+                                   v(k + 1));
     }
     // (S) first to last; its target is set by stretch(). Starts at the prior (zero residual).
     const BodyPose rel = prior_.states.front().pose().inverse() * prior_.states.back().pose();
     target_.q_0_N = rel.q_w_b;
     target_.p_0_N = rel.p_w_m;
-    problem_->AddResidualBlock(StretchFactor::create(&target_, params_.stretch_sigma), nullptr,
-                               q(0), p(0), q(n - 1), p(n - 1));
+    problem_->AddResidualBlock(StretchFactor::create(&target_, params_.stretch_sigma),
+                               nullptr,
+                               q(0),
+                               p(0),
+                               q(n - 1),
+                               p(n - 1));
 }
 
 void DataStretcher::reset_to_prior() {

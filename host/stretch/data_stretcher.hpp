@@ -37,8 +37,8 @@ struct StretcherParams {
 };
 
 struct StretchReport {
-    bool converged = false;   // Ceres' termination type is CONVERGENCE
-    bool usable = false;      // Ceres' Summary::IsSolutionUsable()
+    bool converged = false;  // Ceres' termination type is CONVERGENCE
+    bool usable = false;     // Ceres' Summary::IsSolutionUsable()
     int iterations = 0;
     double solve_time_s = 0.0;  // wall time of ceres::Solve
     double initial_cost = 0.0;
@@ -48,7 +48,7 @@ struct StretchReport {
 };
 
 class DataStretcher {
-public:
+  public:
     explicit DataStretcher(const StretcherParams& params = {});
 
     // S1 and the problem for one scan [prev_end.t_s, t_end_s]. The samples must be sorted and
@@ -75,7 +75,7 @@ public:
     BodyPose pose_at(double t_s) const { return stretch::pose_at(states_, t_s); }
     std::size_t node_count() const { return states_.size(); }
 
-private:
+  private:
     double* q(std::size_t k) { return &x_[10 * k]; }
     double* p(std::size_t k) { return &x_[10 * k + 4]; }
     double* v(std::size_t k) { return &x_[10 * k + 7]; }

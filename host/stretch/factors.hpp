@@ -33,8 +33,13 @@ struct ImuFactor {
     ImuFactor(const imu::Preintegrated& pim, const Eigen::Vector3d& g_w_mps2);
 
     template <typename T>
-    bool operator()(const T* q_i_, const T* p_i_, const T* v_i_, const T* q_j_, const T* p_j_,
-                    const T* v_j_, T* r_) const {
+    bool operator()(const T* q_i_,
+                    const T* p_i_,
+                    const T* v_i_,
+                    const T* q_j_,
+                    const T* p_j_,
+                    const T* v_j_,
+                    T* r_) const {
         using V3 = Eigen::Matrix<T, 3, 1>;
         const Eigen::Map<const Eigen::Quaternion<T>> q_i(q_i_), q_j(q_j_);
         const Eigen::Map<const V3> p_i(p_i_), v_i(v_i_), p_j(p_j_), v_j(v_j_);
@@ -101,7 +106,8 @@ struct StretchFactor {
         const Eigen::Map<const Eigen::Quaternion<T>> q_0(q_0_), q_n(q_n_);
         const Eigen::Map<const V3> p_0(p_0_), p_n(p_n_);
         Eigen::Map<Eigen::Matrix<T, 6, 1>> r(r_);
-        const Eigen::Quaternion<T> q_err = target_->q_0_N.conjugate().cast<T>() * (q_0.conjugate() * q_n);
+        const Eigen::Quaternion<T> q_err =
+            target_->q_0_N.conjugate().cast<T>() * (q_0.conjugate() * q_n);
         r.template head<3>() = quat_log(q_err) * T(inv_sigma_);
         r.template tail<3>() =
             (q_0.conjugate() * V3(p_n - p_0) - target_->p_0_N.cast<T>()) * T(inv_sigma_);

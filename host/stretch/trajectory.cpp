@@ -50,8 +50,8 @@ PriorTrajectory build_prior(const imu::NavState& prev_end,
                             const PriorParams& params) {
     if (samples.empty()) throw std::invalid_argument("build_prior: no IMU samples");
     if (!(t_end_s > prev_end.t_s)) throw std::invalid_argument("build_prior: empty scan interval");
-    const std::vector<double> t = node_times(prev_end.t_s, samples, t_end_s,
-                                             params.min_node_spacing_s);
+    const std::vector<double> t =
+        node_times(prev_end.t_s, samples, t_end_s, params.min_node_spacing_s);
     auto omega_at = [&](double t_s) {
         return Eigen::Vector3d(samples[imu::held_sample(samples, t_s, params.hold)].omega_radps -
                                params.bias.gyro_radps);
@@ -80,8 +80,8 @@ BodyPose pose_at(std::span<const NodeState> states, double t_s) {
     if (states.empty()) return {};
     if (t_s <= states.front().t_s) return states.front().pose();
     if (t_s >= states.back().t_s) return states.back().pose();
-    const auto it = std::upper_bound(states.begin(), states.end(), t_s,
-                                     [](double t, const NodeState& s) { return t < s.t_s; });
+    const auto it = std::upper_bound(
+        states.begin(), states.end(), t_s, [](double t, const NodeState& s) { return t < s.t_s; });
     const NodeState& b = *it;
     const NodeState& a = *(it - 1);
     const double u = (t_s - a.t_s) / (b.t_s - a.t_s);

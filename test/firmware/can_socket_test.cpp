@@ -1,16 +1,16 @@
 // firmware/drivers/can_socket: SAAVE frames (common/can) through the SocketCAN driver, over a
 // socketpair(AF_UNIX, SOCK_SEQPACKET) carrying struct can_frame records, and over vcan0 when
 // the machine has one.
+#include "drivers/can_socket.hpp"
+
+#include <gtest/gtest.h>
 #include <net/if.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
-#include <gtest/gtest.h>
-
 #include <cstring>
 
 #include "can/saave_frames.hpp"
-#include "drivers/can_socket.hpp"
 
 namespace {
 

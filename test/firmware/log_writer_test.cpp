@@ -1,16 +1,16 @@
 // rigd's own log: LCM's log API reads back every event; rotation by size; a log cut at any
 // byte reads up to its last whole event; a full disk (a small tmpfs) stops logging and says so
 // while submit() keeps returning at once.
+#include "daemon/log_writer.hpp"
+
 #include <gtest/gtest.h>
-#include <lcm/lcm-cpp.hpp>
 #include <sys/mount.h>
 #include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
+#include <lcm/lcm-cpp.hpp>
 #include <numeric>
-
-#include "daemon/log_writer.hpp"
 
 namespace fs = std::filesystem;
 using namespace tumble::rigd;
@@ -95,7 +95,8 @@ TEST(LogWriter, ALogCutAtAnyByteReadsUpToItsLastWholeEvent) {
     ASSERT_EQ(event_bytes * 20, size);
     const std::string cut = dir + "/cut.lcm";
     for (size_t n = 0; n <= size; n += 7) {
-        std::ofstream(cut, std::ios::binary | std::ios::trunc).write(bytes.data(), static_cast<long>(n));
+        std::ofstream(cut, std::ios::binary | std::ios::trunc)
+            .write(bytes.data(), static_cast<long>(n));
         EXPECT_EQ(count_events(cut), n / event_bytes) << "cut at " << n;
     }
 }
@@ -116,7 +117,7 @@ TEST(LogWriter, FullDiskStopsLoggingButNotTheCaller) {
         w.stop();
         EXPECT_EQ(w.state(), LogState::kDiskFull) << w.error();
         const auto c = w.counters();
-        EXPECT_GT(c.events, 50u);      // 256 kB took about 200 events before it filled
+        EXPECT_GT(c.events, 50u);  // 256 kB took about 200 events before it filled
         EXPECT_LT(c.events, 2000u);
         EXPECT_GT(c.dropped_off, 0u);  // refused once full, never blocked
         EXPECT_LT(accepted, 2000);

@@ -1,11 +1,12 @@
 // The MTi-30 device state machine against the Xsens emulator (the same fake rigreplay puts
 // behind a pty), wired back to back in-process with simulated time. Bytes cross only when
 // both ends run at the same baud rate, as on a real line.
+#include "devices/mti30/mti30_device.hpp"
+
 #include <gtest/gtest.h>
 
 #include <vector>
 
-#include "devices/mti30/mti30_device.hpp"
 #include "emulate/xsens_emulator.hpp"
 
 namespace {
@@ -20,8 +21,10 @@ struct Line : devices::Mti30Io {
     std::vector<devices::Mti30Sample> samples;
     uint64_t garbled = 0;
     bool write(std::span<const uint8_t> f) override {
-        if (host_baud == dev->line_baud_bps()) dev->on_host_bytes(f);
-        else ++garbled;
+        if (host_baud == dev->line_baud_bps())
+            dev->on_host_bytes(f);
+        else
+            ++garbled;
         return true;
     }
     bool set_baud(uint32_t bps) override {

@@ -9,11 +9,10 @@
 #include <spawn.h>
 #include <sys/wait.h>
 
-#include "rigd_fakes.hpp"
-
 #include "lcm/channels.hpp"
 #include "rig/imu_sample_t.hpp"
 #include "rig/lidar_packet_t.hpp"
+#include "rigd_fakes.hpp"
 
 extern char** environ;
 
@@ -30,10 +29,12 @@ std::string toml_for(const TestRig& tr, double imu_hz, double batch_period_s = -
     std::string s;
     s += "health_period_s = 0.2\n";
     s += "[rs16]\nlidar_address = \"127.0.0.1\"\nbind_address = \"127.0.0.1\"\n";
-    s += "msop_port = " + std::to_string(tr.msop_port) + "\ndifop_port = " +
-         std::to_string(tr.difop_port) + "\nucwp_port = " + std::to_string(tr.ucwp_port) + "\n";
+    s += "msop_port = " + std::to_string(tr.msop_port) +
+         "\ndifop_port = " + std::to_string(tr.difop_port) +
+         "\nucwp_port = " + std::to_string(tr.ucwp_port) + "\n";
     if (batch_period_s >= 0) s += "batch_period_s = " + std::to_string(batch_period_s) + "\n";
-    for (const auto& [name, link] : {std::pair{"mti30", tr.mti_link}, std::pair{"vn100", tr.vn_link}}) {
+    for (const auto& [name, link] :
+         {std::pair{"mti30", tr.mti_link}, std::pair{"vn100", tr.vn_link}}) {
         s += std::string("[") + name + "]\ndevice = \"" + link.string() + "\"\n";
         s += "baud = " + std::to_string(baud) + "\nrate_hz = " + std::to_string(imu_hz) + "\n";
     }
@@ -66,7 +67,8 @@ int wait_exit(pid_t pid, int64_t limit_ns) {
 }
 
 TEST(RigdBinary, CheckConfigAcceptsTheDeployedExample) {
-    const pid_t pid = spawn({kRigd, "--check-config", TUMBLE_TEST_DATA "/../../firmware/deploy/rigd.toml"});
+    const pid_t pid =
+        spawn({kRigd, "--check-config", TUMBLE_TEST_DATA "/../../firmware/deploy/rigd.toml"});
     ASSERT_GT(pid, 0);
     EXPECT_EQ(wait_exit(pid, 10 * kSec), 0);
 }
@@ -113,7 +115,8 @@ TEST(RigdBinary, SigtermFlushesAndClosesTheLog) {
     r.run(1.5, 100.0, 1.0);
     ASSERT_EQ(r.rc, 0) << "rigd exits 0 on SIGTERM";
     std::vector<std::string> files;
-    for (const auto& e : std::filesystem::directory_iterator(r.tr.log_dir)) files.push_back(e.path());
+    for (const auto& e : std::filesystem::directory_iterator(r.tr.log_dir))
+        files.push_back(e.path());
     ASSERT_EQ(files.size(), 1u);
     bool whole = false;
     const auto log = read_log(files[0], &whole);
@@ -121,7 +124,8 @@ TEST(RigdBinary, SigtermFlushesAndClosesTheLog) {
     ASSERT_FALSE(log.empty());
     // Everything sent up to the signal is in it (the ring was drained before the close).
     std::vector<Bytes> msop;
-    for (const auto& m : decode_events<rig::lidar_packet_t>(log, channels::kRs16Msop)) msop.push_back(m.data);
+    for (const auto& m : decode_events<rig::lidar_packet_t>(log, channels::kRs16Msop))
+        msop.push_back(m.data);
     EXPECT_EQ(msop, r.msop_sent);
     std::vector<Bytes> mti;
     for (const auto& m : decode_events<rig::imu_sample_t>(log, channels::kImuMti30))
@@ -161,23 +165,37 @@ TEST(RigdBinary, DISABLED_Bench) {
         const std::string json(js.begin(), js.end());
         const double data_s = stat(json, "wall_s");
         cpu[batched] += stat(json, "cpu_s") / data_s / rounds;
-        std::printf("bench %s, imu %.0f Hz x%.1f for %.1f s: sent msop %zu mti %zu vn %zu, "
-                    "logged %zu %zu %zu (lost %zd)\n  cpu %.4f of a core, %.0f wake-ups/s, "
-                    "max RSS %.1f MiB\n  %s\n",
-                    batched ? "MSOP batched" : "MSOP per datagram", imu_hz, scale, seconds,
-                    r.msop_sent.size(), r.mti_sent.size(), r.vn_sent.size(), msop, mti, vn,
-                    static_cast<ssize_t>(r.msop_sent.size() + r.mti_sent.size() +
-                                         r.vn_sent.size()) -
-                        static_cast<ssize_t>(msop + mti + vn),
-                    stat(json, "cpu_s") / data_s, stat(json, "wakeups") / data_s,
-                    stat(json, "max_rss_kib") / 1024.0, json.c_str());
+        std::printf(
+            "bench %s, imu %.0f Hz x%.1f for %.1f s: sent msop %zu mti %zu vn %zu, "
+            "logged %zu %zu %zu (lost %zd)\n  cpu %.4f of a core, %.0f wake-ups/s, "
+            "max RSS %.1f MiB\n  %s\n",
+            batched ? "MSOP batched" : "MSOP per datagram",
+            imu_hz,
+            scale,
+            seconds,
+            r.msop_sent.size(),
+            r.mti_sent.size(),
+            r.vn_sent.size(),
+            msop,
+            mti,
+            vn,
+            static_cast<ssize_t>(r.msop_sent.size() + r.mti_sent.size() + r.vn_sent.size()) -
+                static_cast<ssize_t>(msop + mti + vn),
+            stat(json, "cpu_s") / data_s,
+            stat(json, "wakeups") / data_s,
+            stat(json, "max_rss_kib") / 1024.0,
+            json.c_str());
         EXPECT_EQ(msop, r.msop_sent.size());
         EXPECT_EQ(mti, r.mti_sent.size());
         EXPECT_EQ(vn, r.vn_sent.size());
     }
-    std::printf("cpu per datagram %.4f, batched %.4f of a core: batched / per datagram = %.2f "
-                "(%d round(s) each, alternating)\n",
-                cpu[0], cpu[1], cpu[0] > 0 ? cpu[1] / cpu[0] : 0.0, rounds);
+    std::printf(
+        "cpu per datagram %.4f, batched %.4f of a core: batched / per datagram = %.2f "
+        "(%d round(s) each, alternating)\n",
+        cpu[0],
+        cpu[1],
+        cpu[0] > 0 ? cpu[1] / cpu[0] : 0.0,
+        rounds);
 }
 
 }  // namespace

@@ -9,13 +9,12 @@
 #include <linux/can.h>
 #include <sys/socket.h>
 
-#include "rigd_fakes.hpp"
-
 #include "can/saave_frames.hpp"
 #include "daemon/latency_histogram.hpp"
 #include "drivers/can_socket.hpp"
 #include "lcm/channels.hpp"
 #include "rig/saave_state_t.hpp"
+#include "rigd_fakes.hpp"
 
 namespace {
 
@@ -102,24 +101,31 @@ void check_can_path(int fifo) {
             // Rounded to the nearest 0.002 rad/s step (DBC Omega scale): half a step.
             EXPECT_NEAR(rate.omega_radps[k], s.omega_radps[k], 0.001 + 1e-9) << i << " axis " << k;
             // Sigma: 0.0001 rad/s steps, saturating at 6.5535.
-            EXPECT_NEAR(sig.sigma_radps[k], std::min(std::sqrt(s.cov_rad2ps2[k * 4]), 6.5535),
+            EXPECT_NEAR(sig.sigma_radps[k],
+                        std::min(std::sqrt(s.cov_rad2ps2[k * 4]), 6.5535),
                         0.00005 + 1e-9);
         }
         saturated_samples += s.saturated[2];
         lat.add(rx[3 * i + 2].mono_ns - s.recv_ns);
     }
     EXPECT_GT(saturated_samples, 10) << "the fake's swings reach the saturation point";
-    std::printf("%s: frame arrival -> last CAN frame of the sample at the reader: p50 %.0f us, "
-                "p99 %.0f us, max %.0f us (%llu samples)\n",
-                fifo > 0 ? "SCHED_FIFO" : "normal scheduling", us(lat.quantile_ns(0.5)),
-                us(lat.quantile_ns(0.99)), us(lat.max_ns()),
-                static_cast<unsigned long long>(lat.count()));
+    std::printf(
+        "%s: frame arrival -> last CAN frame of the sample at the reader: p50 %.0f us, "
+        "p99 %.0f us, max %.0f us (%llu samples)\n",
+        fifo > 0 ? "SCHED_FIFO" : "normal scheduling",
+        us(lat.quantile_ns(0.5)),
+        us(lat.quantile_ns(0.99)),
+        us(lat.max_ns()),
+        static_cast<unsigned long long>(lat.count()));
     // The part inside rigd (read returned -> third frame written): the rest is the socket
     // and the reader thread's wake-up, i.e. this machine's scheduler.
     const auto& in = d.stats().can_latency;
-    std::printf("  of which in rigd (frame read -> 3 frames written): p50 %.0f us, p99 %.0f us, "
-                "max %.0f us\n",
-                us(in.quantile_ns(0.5)), us(in.quantile_ns(0.99)), us(in.max_ns()));
+    std::printf(
+        "  of which in rigd (frame read -> 3 frames written): p50 %.0f us, p99 %.0f us, "
+        "max %.0f us\n",
+        us(in.quantile_ns(0.5)),
+        us(in.quantile_ns(0.99)),
+        us(in.max_ns()));
     EXPECT_EQ(in.count(), lcm.size());
     // Loose: 50 ms catches a CAN path that waits for something (a poll period, the log).
     EXPECT_LT(lat.quantile_ns(0.99), 50 * kMs);

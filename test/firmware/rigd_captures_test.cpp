@@ -7,12 +7,11 @@
 // default (mti30.require_mti10_id) and drives it when the key is off.
 #include <set>
 
-#include "rigd_fakes.hpp"
-
 #include "emulate/replay_source.hpp"
 #include "lcm/channels.hpp"
 #include "rig/health_t.hpp"
 #include "rig/imu_sample_t.hpp"
+#include "rigd_fakes.hpp"
 
 namespace {
 
@@ -36,7 +35,9 @@ void play(ImuFake& fake, const std::vector<emulate::TimedBytes>& pieces, int64_t
     sleep_ns(300 * kMs);
 }
 
-std::vector<rig::imu_sample_t> run_raw(ImuKind kind, const std::string& file, double rate_hz,
+std::vector<rig::imu_sample_t> run_raw(ImuKind kind,
+                                       const std::string& file,
+                                       double rate_hz,
                                        rig::health_t* last_health = nullptr) {
     TestRig tr;
     const Bytes data = read_file(file);
@@ -48,8 +49,9 @@ std::vector<rig::imu_sample_t> run_raw(ImuKind kind, const std::string& file, do
     DaemonThread d;
     d.start(cfg);
     // Ten times the recorded pace: the pieces are whole frames, the pace does not matter.
-    play(fake, emulate::split_raw_stream(data, xs ? emulate::RawStream::kXbus : emulate::RawStream::kVn100,
-                                         rate_hz),
+    play(fake,
+         emulate::split_raw_stream(
+             data, xs ? emulate::RawStream::kXbus : emulate::RawStream::kVn100, rate_hz),
          static_cast<int64_t>(1e8 / rate_hz));
     d.stop();
     const auto log = read_log_dir(tr.log_dir);
@@ -120,10 +122,14 @@ std::vector<GoldenSample> read_golden(const std::string& file) {
         }
         if (out.empty()) continue;
         const auto colon = line.find(':');
-        const double v = std::strtod(line.c_str() + (colon == std::string::npos ? 0 : colon + 1), nullptr);
-        if (section.rfind("PacketCounter", 0) == 0) out.back().packet_counter = std::lround(v);
-        else if (section.rfind("Acceleration", 0) == 0 && axis < 3) out.back().acc[axis++] = v;
-        else if (section.rfind("RateOfTurn", 0) == 0 && axis < 3) out.back().gyro[axis++] = v;
+        const double v =
+            std::strtod(line.c_str() + (colon == std::string::npos ? 0 : colon + 1), nullptr);
+        if (section.rfind("PacketCounter", 0) == 0)
+            out.back().packet_counter = std::lround(v);
+        else if (section.rfind("Acceleration", 0) == 0 && axis < 3)
+            out.back().acc[axis++] = v;
+        else if (section.rfind("RateOfTurn", 0) == 0 && axis < 3)
+            out.back().gyro[axis++] = v;
     }
     return out;
 }

@@ -19,8 +19,8 @@ std::vector<std::string> parse(const std::string& text, RigdConfig& c) {
 TEST(RigdConfig, ShippedExampleIsValid) {
     RigdConfig c;
     std::vector<std::string> e;
-    tumble::rigd::load_config(std::string(TUMBLE_TEST_DATA) + "/../../firmware/deploy/rigd.toml",
-                              c, e);
+    tumble::rigd::load_config(
+        std::string(TUMBLE_TEST_DATA) + "/../../firmware/deploy/rigd.toml", c, e);
     ASSERT_TRUE(e.empty()) << e.front();
     EXPECT_EQ(c.rs16.rpm, 600);
     EXPECT_EQ(c.mti30.baud, 115200);
@@ -47,21 +47,27 @@ struct Bad {
 
 TEST(RigdConfig, EachBadInputIsOneLineNamingFileLineAndKey) {
     const Bad cases[] = {
-        {"[mti30]\nbaud = 115201\n", "rigd.toml:2: key 'mti30.baud': baud rate 115201 is not one the device accepts"},
+        {"[mti30]\nbaud = 115201\n",
+         "rigd.toml:2: key 'mti30.baud': baud rate 115201 is not one the device accepts"},
         {"[vn100]\nbaud = 128001\n", "rigd.toml:2: key 'vn100.baud': baud rate 128001"},
         {"[rs16]\nmsop_prot = 6699\n", "rigd.toml:2: unknown key 'rs16.msop_prot'"},
         {"[rs16]\nrpm = 700\n", "rigd.toml:2: key 'rs16.rpm': must be 300, 600 or 1200"},
         {"[mti30]\nrate_hz = 400.0\n", "key 'mti30.baud': baud 115200 cannot carry 400 Hz"},
-        {"[mti30]\nrate_hz = \"fast\"\n", "rigd.toml:2: key 'mti30.rate_hz': expected a number, got a string"},
-        {"[rs16]\nenabled = false\n[mti30]\nenabled = false\n[vn100]\nenabled = false\n", "rigd.toml: no device enabled"},
+        {"[mti30]\nrate_hz = \"fast\"\n",
+         "rigd.toml:2: key 'mti30.rate_hz': expected a number, got a string"},
+        {"[rs16]\nenabled = false\n[mti30]\nenabled = false\n[vn100]\nenabled = false\n",
+         "rigd.toml: no device enabled"},
         {"[mti30]\ndevice = \"\"\n", "rigd.toml: an enabled IMU needs a 'device' path"},
-        {"[mti30]\nq_rig_wxyz = [1.0, 1.0, 0.0, 0.0]\n", "rigd.toml:2: key 'mti30.q_rig_wxyz': quaternion is not unit"},
+        {"[mti30]\nq_rig_wxyz = [1.0, 1.0, 0.0, 0.0]\n",
+         "rigd.toml:2: key 'mti30.q_rig_wxyz': quaternion is not unit"},
         {"[rig\n", "rigd.toml:1: expected ']' after the table name"},
     };
     for (const auto& b : cases) {
         RigdConfig c;
         const auto e = parse(b.text, c);
-        ASSERT_EQ(e.size(), 1u) << b.text << (e.empty() ? "" : " -> " + e[0] + (e.size() > 1 ? " | " + e[1] : ""));
+        ASSERT_EQ(e.size(), 1u) << b.text
+                                << (e.empty() ? ""
+                                              : " -> " + e[0] + (e.size() > 1 ? " | " + e[1] : ""));
         EXPECT_NE(e[0].find(b.expected), std::string::npos) << e[0];
     }
 }

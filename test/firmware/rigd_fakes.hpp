@@ -9,7 +9,7 @@
 
 #include <arpa/inet.h>
 #include <fcntl.h>
-#include <lcm/lcm-cpp.hpp>
+#include <gtest/gtest.h>
 #include <netinet/in.h>
 #include <poll.h>
 #include <pthread.h>
@@ -17,8 +17,6 @@
 #include <stdlib.h>
 #include <sys/socket.h>
 #include <unistd.h>
-
-#include <gtest/gtest.h>
 
 #include <algorithm>
 #include <array>
@@ -30,6 +28,7 @@
 #include <fstream>
 #include <functional>
 #include <iterator>
+#include <lcm/lcm-cpp.hpp>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -121,7 +120,7 @@ inline bool wait_bound(int port, int64_t limit_ns = 3 * kSec) {
 // sees EIO, as a pulled USB adapter gives) and removes the link; replug makes a new pty.
 
 class PtyLink {
-public:
+  public:
     explicit PtyLink(std::filesystem::path link) : link_(std::move(link)) { plug(); }
     ~PtyLink() { unplug(); }
     PtyLink(const PtyLink&) = delete;
@@ -182,7 +181,7 @@ public:
         return done == b.size();
     }
 
-private:
+  private:
     std::filesystem::path link_;
     int master_ = -1;
     int slave_keep_ = -1;
@@ -202,7 +201,7 @@ struct ImuFakeParams {
 };
 
 class ImuFake {
-public:
+  public:
     ImuFake(const std::filesystem::path& link, const ImuFakeParams& p)
         : p_(p), link_(link), xs_(p.xsens), vn_(p.vn) {}
 
@@ -230,15 +229,19 @@ public:
         host_.insert(host_.end(), in.begin(), in.end());
         note_commands(in);
         if (p_.raw_mode) return;
-        if (p_.kind == ImuKind::kXsens) xs_.on_host_bytes(in);
-        else vn_.on_host_bytes(in);
+        if (p_.kind == ImuKind::kXsens)
+            xs_.on_host_bytes(in);
+        else
+            vn_.on_host_bytes(in);
         flush();
     }
     // One synthetic sample (its recorded form) through the emulator.
     void sample(const Bytes& recorded, int64_t t_ns) {
         if (!host_seen_ || p_.raw_mode || held) return;
-        if (p_.kind == ImuKind::kXsens) xs_.on_recorded_sample(recorded);
-        else vn_.on_recorded_packet(recorded, t_ns);
+        if (p_.kind == ImuKind::kXsens)
+            xs_.on_recorded_sample(recorded);
+        else
+            vn_.on_recorded_packet(recorded, t_ns);
         flush();
     }
     // Recorded bytes: raw mode writes them as they are; else through the emulator.
@@ -248,8 +251,10 @@ public:
             write_and_note(b);
             return;
         }
-        if (p_.kind == ImuKind::kXsens) xs_.on_recorded_bytes(b);
-        else vn_.on_recorded_bytes(b, t_ns);
+        if (p_.kind == ImuKind::kXsens)
+            xs_.on_recorded_bytes(b);
+        else
+            vn_.on_recorded_bytes(b, t_ns);
         flush();
     }
     // Bytes that are not valid frames (garbage, corrupted frames): written, not recorded.
@@ -268,7 +273,7 @@ public:
         link_.plug();
     }
 
-private:
+  private:
     void flush() {
         if (p_.kind == ImuKind::kXsens) {
             auto out = xs_.output();
@@ -290,10 +295,12 @@ private:
             xf_.feed(b);
             xbus::FrameView f;
             while (xf_.next(f))
-                if (f.mid == xbus::mid::kMtData2) sent_.emplace_back(f.frame.begin(), f.frame.end());
+                if (f.mid == xbus::mid::kMtData2)
+                    sent_.emplace_back(f.frame.begin(), f.frame.end());
         } else {
             vf_.feed(b, [&](const vn100::Frame& f) {
-                if (f.kind == vn100::FrameKind::kBinary) sent_.emplace_back(f.bytes.begin(), f.bytes.end());
+                if (f.kind == vn100::FrameKind::kBinary)
+                    sent_.emplace_back(f.bytes.begin(), f.bytes.end());
             });
         }
     }
@@ -336,7 +343,8 @@ inline Bytes xsens_recorded(uint32_t i, double rate_hz) {
     m.set(xbus::Field::kStatusWord);
     m.status_word = clip ? (1u << 13) : 0u;
     m.set(xbus::Field::kRateOfTurn);
-    m.r(xbus::Field::kRateOfTurn).v = {0.3 * std::cos(t), -0.2, clip ? std::copysign(10.5, wz) : wz};
+    m.r(xbus::Field::kRateOfTurn).v = {
+        0.3 * std::cos(t), -0.2, clip ? std::copysign(10.5, wz) : wz};
     m.set(xbus::Field::kAcceleration);
     m.r(xbus::Field::kAcceleration).v = {0.1, 0.2 * std::sin(t), 9.81};
     Bytes out(512);
@@ -349,7 +357,8 @@ inline Bytes vn_recorded(uint32_t i, double rate_hz) {
     vn100::Packet p{};
     p.sel.add(0, vn100::common::kTimeStartup);
     p.sel.add(2, vn100::imu::kAccel | vn100::imu::kAngularRate | vn100::imu::kSensSat);
-    p.common.time_startup_ns = 5'000'000'000ull + static_cast<uint64_t>(std::llround(i * 1e9 / rate_hz));
+    p.common.time_startup_ns =
+        5'000'000'000ull + static_cast<uint64_t>(std::llround(i * 1e9 / rate_hz));
     const float t = static_cast<float>(i / rate_hz);
     p.imu.angular_rate_radps[0] = 0.5f * std::sin(t);
     p.imu.angular_rate_radps[2] = 1.0f;
@@ -364,7 +373,7 @@ inline Bytes vn_recorded(uint32_t i, double rate_hz) {
 // emulator.
 
 class LidarFake {
-public:
+  public:
     LidarFake(int msop_port, int difop_port, const char* from = "127.0.0.1")
         : msop_port_(msop_port), difop_port_(difop_port) {
         fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
@@ -413,7 +422,7 @@ public:
     const std::vector<Bytes>& msop_sent() const { return msop_sent_; }
     const std::vector<Bytes>& difop_sent() const { return difop_sent_; }
 
-private:
+  private:
     int fd_ = -1;
     int msop_port_, difop_port_;
     emulate::Rs16Emulator emu_;
@@ -424,14 +433,14 @@ private:
 // The sensors paced at their nominal rates times `scale` on one thread.
 
 struct RigFakeParams {
-    double scale = 1.0;          // 1: RS-16 750 MSOP/s + 1 DIFOP/s, IMUs at imu_hz
+    double scale = 1.0;  // 1: RS-16 750 MSOP/s + 1 DIFOP/s, IMUs at imu_hz
     double imu_hz = 100.0;
-    double msop_hz = 750.0;      // 10 Hz single return (rs16.md §2: 75 packets a revolution)
+    double msop_hz = 750.0;  // 10 Hz single return (rs16.md §2: 75 packets a revolution)
     bool rs16 = true;
 };
 
 class RigFake {
-public:
+  public:
     RigFake(const RigFakeParams& p, LidarFake* lidar, ImuFake* mti, ImuFake* vn)
         : p_(p), lidar_(lidar), mti_(mti), vn_(vn) {}
     ~RigFake() { stop(); }
@@ -453,13 +462,12 @@ public:
     // Extra work each loop turn (faults), under the lock.
     std::function<void(int64_t)> hook;
 
-private:
+  private:
     void loop() {
         const int64_t t0 = now_ns();
         const double s = p_.scale;
         const auto period = [&](double hz) { return static_cast<int64_t>(1e9 / (hz * s)); };
-        const int64_t msop_p = period(p_.msop_hz), difop_p = period(1.0),
-                      imu_p = period(p_.imu_hz);
+        const int64_t msop_p = period(p_.msop_hz), difop_p = period(1.0), imu_p = period(p_.imu_hz);
         int64_t next_msop = t0, next_difop = t0, next_mti = t0, next_vn = t0 + imu_p / 2;
         uint32_t i_msop = 0, i_mti = 0, i_vn = 0;
         while (run_.load()) {
@@ -508,7 +516,7 @@ struct TapMessage {
 };
 
 class LcmTap {
-public:
+  public:
     explicit LcmTap(const std::string& url) : lcm_(url + "&recv_buf_size=16777216") {
         EXPECT_TRUE(lcm_.good()) << url;
         // LCM queues at most 30 messages per subscription by default and drops the rest when
@@ -552,7 +560,7 @@ public:
         return false;
     }
 
-private:
+  private:
     static void on_message(const lcm::ReceiveBuffer* rb, const std::string& channel, LcmTap* self) {
         const auto* d = static_cast<const uint8_t*>(rb->data);
         std::lock_guard<std::mutex> lk(self->mu_);
@@ -569,7 +577,9 @@ private:
 // Waits until rigd has published at least `n` messages on `channel`: under emulation or load
 // it may run well behind the fakes, and a test that stops it early would see a loss that is
 // not there.
-inline bool wait_published(LcmTap& tap, const std::string& channel, size_t n,
+inline bool wait_published(LcmTap& tap,
+                           const std::string& channel,
+                           size_t n,
                            int64_t limit_ns = 10 * kSec) {
     const int64_t end = now_ns() + limit_ns;
     while (tap.take(channel).size() < n) {
@@ -615,7 +625,8 @@ inline std::vector<LogEvent> read_log_dir(const std::filesystem::path& dir) {
     std::vector<LogEvent> all;
     for (const auto& f : files) {
         auto ev = read_log(f);
-        all.insert(all.end(), std::make_move_iterator(ev.begin()), std::make_move_iterator(ev.end()));
+        all.insert(
+            all.end(), std::make_move_iterator(ev.begin()), std::make_move_iterator(ev.end()));
     }
     return all;
 }
@@ -635,10 +646,11 @@ std::vector<Msg> decode_events(const std::vector<LogEvent>& events, const std::s
 // rigd in a thread of the test process.
 
 class DaemonThread {
-public:
+  public:
     // fifo_priority > 0: the daemon's thread asks SCHED_FIFO at it first, as the deployed
     // unit gives rigd (CPUSchedulingPolicy=fifo); realtime() says whether it got it.
-    void start(const rigd::RigdConfig& cfg, const rigd::RunOptions& opt = {},
+    void start(const rigd::RigdConfig& cfg,
+               const rigd::RunOptions& opt = {},
                int fifo_priority = 0) {
         cfg_ = cfg;
         th_ = std::thread([this, opt, fifo_priority] {
@@ -661,7 +673,7 @@ public:
     ~DaemonThread() { stop(); }
     const rigd::RunStats& stats() const { return stats_; }
 
-private:
+  private:
     rigd::RigdConfig cfg_;
     std::atomic<bool> stop_{false}, started_{false};
     std::thread th_;

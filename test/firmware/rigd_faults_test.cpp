@@ -7,12 +7,11 @@
 #include <string>
 #include <vector>
 
-#include "rigd_fakes.hpp"
-
 #include "lcm/channels.hpp"
 #include "rig/health_t.hpp"
 #include "rig/imu_sample_t.hpp"
 #include "rig/lidar_packet_t.hpp"
+#include "rigd_fakes.hpp"
 
 namespace {
 
@@ -57,12 +56,15 @@ TEST(RigdFaults, ForeignAndWrongSizeDatagramsDroppedAndCounted) {
         sleep_ns(kMs);
     }
     const bool counted = wait_device(
-        tap, "rs16", [](const rig::device_health_t& h) { return h.drops == kForeign + kShort; },
+        tap,
+        "rs16",
+        [](const rig::device_health_t& h) { return h.drops == kForeign + kShort; },
         2 * kSec);
     d.stop();
     tap.stop();
     EXPECT_TRUE(counted) << "health rs16.drops never reached " << kForeign + kShort;
-    const auto log = decode_events<rig::lidar_packet_t>(read_log_dir(tr.log_dir), channels::kRs16Msop);
+    const auto log =
+        decode_events<rig::lidar_packet_t>(read_log_dir(tr.log_dir), channels::kRs16Msop);
     ASSERT_EQ(log.size(), static_cast<size_t>(kGood));
     for (size_t i = 0; i < log.size(); ++i) {
         ASSERT_EQ(log[i].data, good.msop_sent()[i]);
@@ -82,9 +84,11 @@ TEST(RigdFaults, SerialUnplugAndReplugStreamsAgainWithinOneSecond) {
     d.start(tr.config(false, true, false));
     RigFake fake({.rs16 = false}, nullptr, &mti, nullptr);
     fake.start();
-    ASSERT_TRUE(wait_device(tap, "mti30",
-                            [](const rig::device_health_t& h) { return h.state_name == "streaming"; },
-                            3 * kSec));
+    ASSERT_TRUE(wait_device(
+        tap,
+        "mti30",
+        [](const rig::device_health_t& h) { return h.state_name == "streaming"; },
+        3 * kSec));
     // Samples stop, and rigd has read them all, before the plug is pulled: bytes still in the
     // pty when its master closes are discarded by the kernel (as a pulled adapter loses its
     // FIFO), and under emulation rigd may run far behind.
@@ -117,8 +121,11 @@ TEST(RigdFaults, SerialUnplugAndReplugStreamsAgainWithinOneSecond) {
         sleep_ns(5 * kMs);
     }
     const bool reconnect_counted = wait_device(
-        tap, "mti30",
-        [](const rig::device_health_t& h) { return h.reconnects >= 1 && h.state_name == "streaming"; },
+        tap,
+        "mti30",
+        [](const rig::device_health_t& h) {
+            return h.reconnects >= 1 && h.state_name == "streaming";
+        },
         2 * kSec);
     fake.stop();
     EXPECT_TRUE(wait_published(tap, channels::kImuMti30, mti.sent().size()));
@@ -134,7 +141,8 @@ TEST(RigdFaults, SerialUnplugAndReplugStreamsAgainWithinOneSecond) {
     EXPECT_EQ(mti.xsens().output_configuration().count, 5u);
     EXPECT_GT(mti.sent().size(), before);
     // Every frame sent, before and after, is in the log.
-    const auto log = raws(decode_events<rig::imu_sample_t>(read_log_dir(tr.log_dir), channels::kImuMti30));
+    const auto log =
+        raws(decode_events<rig::imu_sample_t>(read_log_dir(tr.log_dir), channels::kImuMti30));
     EXPECT_EQ(log, mti.sent());
 }
 
@@ -197,7 +205,8 @@ TEST(RigdFaults, GarbageAndCorruptFramesCountedNoValidFrameLost) {
         // a length error, which checksum_errors includes).
         EXPECT_GE(h->checksum_errors, static_cast<int64_t>(corrupted) * 9 / 10) << name;
         EXPECT_GT(h->resync_bytes, static_cast<int64_t>(noise_events)) << name;
-        std::printf("%s: %lld checksum errors (%llu corrupted sent), %lld resync bytes\n", name,
+        std::printf("%s: %lld checksum errors (%llu corrupted sent), %lld resync bytes\n",
+                    name,
                     static_cast<long long>(h->checksum_errors),
                     static_cast<unsigned long long>(corrupted),
                     static_cast<long long>(h->resync_bytes));
@@ -222,7 +231,9 @@ TEST(RigdFaults, DeviceThatNeverAnswersIsRetriedWithBackoff) {
     RigFake fake({.rs16 = false}, nullptr, &mti, nullptr);
     fake.start();
     const bool backoff_seen = wait_device(
-        tap, "mti30", [](const rig::device_health_t& h) { return h.state_name == "no-answer-backoff"; },
+        tap,
+        "mti30",
+        [](const rig::device_health_t& h) { return h.state_name == "no-answer-backoff"; },
         3 * kSec);
     sleep_ns(2000 * kMs);
     fake.stop();
@@ -236,7 +247,8 @@ TEST(RigdFaults, DeviceThatNeverAnswersIsRetriedWithBackoff) {
     // first is twice the retry period, doubling up to backoff_max_s).
     ASSERT_GE(t.size(), 9u) << "at least three rounds of three tries";
     std::vector<double> gaps_s;
-    for (size_t i = 1; i < t.size(); ++i) gaps_s.push_back(static_cast<double>(t[i] - t[i - 1]) * 1e-9);
+    for (size_t i = 1; i < t.size(); ++i)
+        gaps_s.push_back(static_cast<double>(t[i] - t[i - 1]) * 1e-9);
     // The times are when the fake read each command, and the fake's thread can stall on a
     // loaded machine (under qemu by tens of ms): one stall lengthens one gap and shortens the
     // next. So each rule may be broken by the gaps around one stall, never more: a wrong retry
@@ -251,7 +263,8 @@ TEST(RigdFaults, DeviceThatNeverAnswersIsRetriedWithBackoff) {
         }
         ++rounds;
         // Scheduling slack of 40 ms either way on a shared machine.
-        if (!(g + 0.04 >= prev_backoff)) broken.push_back("back-off shrank to " + std::to_string(g));
+        if (!(g + 0.04 >= prev_backoff))
+            broken.push_back("back-off shrank to " + std::to_string(g));
         if (!(g <= 0.8 + 0.05 + 0.05)) broken.push_back("back-off " + std::to_string(g) + " > max");
         prev_backoff = g;
         max_backoff = std::max(max_backoff, g);
@@ -287,7 +300,8 @@ TEST(RigdFaults, FullDiskKeepsStreamingAndSaysDiskFull) {
     fake.start();
     // 256 KiB hold about 0.2 s of the stream.
     const bool full = tap.wait_for<rig::health_t>(
-        channels::kHealth, [](const rig::health_t& h) { return h.log_state == "disk-full"; },
+        channels::kHealth,
+        [](const rig::health_t& h) { return h.log_state == "disk-full"; },
         4 * kSec);
     sleep_ns(1000 * kMs);  // streaming on after the disk filled
     // Health while the fake still streams: one published after it stops can already say

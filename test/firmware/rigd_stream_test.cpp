@@ -1,12 +1,11 @@
 // rigd against the fakes over real transports (ptys, loopback UDP, LCM udpm): every MSOP,
 // DIFOP and IMU frame sent is in rigd's own log and on LCM, byte for byte, with receive
 // stamps monotonic per device, at 1x and 10x the nominal rates.
-#include "rigd_fakes.hpp"
-
 #include "lcm/channels.hpp"
 #include "rig/health_t.hpp"
 #include "rig/imu_sample_t.hpp"
 #include "rig/lidar_packet_t.hpp"
+#include "rigd_fakes.hpp"
 
 namespace {
 
@@ -41,14 +40,17 @@ void expect_same(const std::vector<Bytes>& sent, const Stream& got, const char* 
     for (size_t i = 0; i < sent.size(); ++i) mismatch += got.payloads[i] != sent[i];
     EXPECT_EQ(mismatch, 0u) << what << ": frames differ from what was sent";
     for (size_t i = 1; i < got.recv_ns.size(); ++i)
-        ASSERT_LE(got.recv_ns[i - 1], got.recv_ns[i]) << what << ": receive stamps go back at " << i;
+        ASSERT_LE(got.recv_ns[i - 1], got.recv_ns[i])
+            << what << ": receive stamps go back at " << i;
 }
 
 // LCM udpm is UDP multicast: a subscriber whose socket buffer overflows (the test's tap on a
 // loaded 2-core machine, at 10x) loses datagrams that rigd did send. What the tap did get
 // must still be the sent frames, in order, byte for byte; the loss is bounded (1 %) and
 // printed. rigd's own side is checked exactly (its log, and no LCM publish error).
-void expect_subsequence(const std::vector<Bytes>& sent, const Stream& got, const char* what,
+void expect_subsequence(const std::vector<Bytes>& sent,
+                        const Stream& got,
+                        const char* what,
                         double max_loss) {
     size_t j = 0;
     for (size_t i = 0; i < got.payloads.size(); ++i) {
@@ -92,39 +94,51 @@ void run_streaming(double scale, double seconds) {
     using rig::imu_sample_t;
     using rig::lidar_packet_t;
     expect_same(lidar.msop_sent(),
-                lidar_stream(decode_events<lidar_packet_t>(log, channels::kRs16Msop)), "log MSOP");
+                lidar_stream(decode_events<lidar_packet_t>(log, channels::kRs16Msop)),
+                "log MSOP");
     expect_same(lidar.difop_sent(),
-                lidar_stream(decode_events<lidar_packet_t>(log, channels::kRs16Difop)), "log DIFOP");
-    expect_same(mti.sent(), imu_stream(decode_events<imu_sample_t>(log, channels::kImuMti30)),
+                lidar_stream(decode_events<lidar_packet_t>(log, channels::kRs16Difop)),
+                "log DIFOP");
+    expect_same(mti.sent(),
+                imu_stream(decode_events<imu_sample_t>(log, channels::kImuMti30)),
                 "log MTi-30");
-    expect_same(vn.sent(), imu_stream(decode_events<imu_sample_t>(log, channels::kImuVn100)),
-                "log VN-100");
+    expect_same(
+        vn.sent(), imu_stream(decode_events<imu_sample_t>(log, channels::kImuVn100)), "log VN-100");
 
     // At 1x the tap keeps up: exact. At 10x see expect_subsequence.
     const auto lcm_check = [&](const std::vector<Bytes>& sent, const Stream& got, const char* w) {
-        if (scale <= 1.0) expect_same(sent, got, w);
-        else expect_subsequence(sent, got, w, 0.01);
+        if (scale <= 1.0)
+            expect_same(sent, got, w);
+        else
+            expect_subsequence(sent, got, w, 0.01);
     };
-    lcm_check(lidar.msop_sent(), lidar_stream(tap.decoded<lidar_packet_t>(channels::kRs16Msop)),
+    lcm_check(lidar.msop_sent(),
+              lidar_stream(tap.decoded<lidar_packet_t>(channels::kRs16Msop)),
               "LCM MSOP");
     lcm_check(lidar.difop_sent(),
-              lidar_stream(tap.decoded<lidar_packet_t>(channels::kRs16Difop)), "LCM DIFOP");
-    lcm_check(mti.sent(), imu_stream(tap.decoded<imu_sample_t>(channels::kImuMti30)),
-              "LCM MTi-30");
-    lcm_check(vn.sent(), imu_stream(tap.decoded<imu_sample_t>(channels::kImuVn100)),
-              "LCM VN-100");
+              lidar_stream(tap.decoded<lidar_packet_t>(channels::kRs16Difop)),
+              "LCM DIFOP");
+    lcm_check(mti.sent(), imu_stream(tap.decoded<imu_sample_t>(channels::kImuMti30)), "LCM MTi-30");
+    lcm_check(vn.sent(), imu_stream(tap.decoded<imu_sample_t>(channels::kImuVn100)), "LCM VN-100");
 
     const auto& st = d.stats();
     EXPECT_EQ(st.msop, lidar.msop_sent().size());
     EXPECT_EQ(st.log_dropped, 0u);
     EXPECT_EQ(st.lcm_errors, 0u);
-    std::printf("scale %.0fx: %zu MSOP, %zu DIFOP, %zu MTi, %zu VN; latency p50/p99 us: "
-                "msop %.0f/%.0f mti %.0f/%.0f vn %.0f/%.0f\n",
-                scale, lidar.msop_sent().size(), lidar.difop_sent().size(), mti.sent().size(),
-                vn.sent().size(), us(st.msop_latency.quantile_ns(0.5)),
-                us(st.msop_latency.quantile_ns(0.99)), us(st.mti_latency.quantile_ns(0.5)),
-                us(st.mti_latency.quantile_ns(0.99)), us(st.vn_latency.quantile_ns(0.5)),
-                us(st.vn_latency.quantile_ns(0.99)));
+    std::printf(
+        "scale %.0fx: %zu MSOP, %zu DIFOP, %zu MTi, %zu VN; latency p50/p99 us: "
+        "msop %.0f/%.0f mti %.0f/%.0f vn %.0f/%.0f\n",
+        scale,
+        lidar.msop_sent().size(),
+        lidar.difop_sent().size(),
+        mti.sent().size(),
+        vn.sent().size(),
+        us(st.msop_latency.quantile_ns(0.5)),
+        us(st.msop_latency.quantile_ns(0.99)),
+        us(st.mti_latency.quantile_ns(0.5)),
+        us(st.mti_latency.quantile_ns(0.99)),
+        us(st.vn_latency.quantile_ns(0.5)),
+        us(st.vn_latency.quantile_ns(0.99)));
 }
 
 TEST(RigdStream, EveryFrameInLogAndOnLcmAtNominalRate) { run_streaming(1.0, 2.0); }

@@ -3,12 +3,11 @@
 // by Mti30Device / Vn100Device; the fake RS-16 over loopback UDP into UdpReceiver and
 // Rs16Device, answering a UCWP. Each fault is checked against what arrived and the summary.
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <spawn.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
-
-#include <gtest/gtest.h>
 
 #include <algorithm>
 #include <array>
@@ -79,7 +78,8 @@ struct RunFolder {
             m.r(xbus::Field::kAcceleration).v = {0.0, 0.0, 9.81};
             std::array<uint8_t, 512> pay{}, fr{};
             const size_t np = xbus::encode_mtdata2(m, pay);
-            const size_t nf = xbus::encode_frame(xbus::mid::kMtData2, std::span(pay.data(), np), fr);
+            const size_t nf =
+                xbus::encode_frame(xbus::mid::kMtData2, std::span(pay.data(), np), fr);
             mti.append(t + 400'000, std::span(fr.data(), nf));
             vn100::Packet pk{};
             pk.sel.add(0, vn100::common::kTimeStartup);
@@ -138,7 +138,8 @@ struct Replayer {
         argv.push_back(nullptr);
         posix_spawn_file_actions_t fa;
         posix_spawn_file_actions_init(&fa);
-        posix_spawn_file_actions_addopen(&fa, 2, err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        posix_spawn_file_actions_addopen(
+            &fa, 2, err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
         EXPECT_TRUE(std::filesystem::exists(kBinary)) << "build the rigreplay target first";
         EXPECT_EQ(posix_spawn(&pid, kBinary.c_str(), &fa, nullptr, argv.data(), environ), 0);
         posix_spawn_file_actions_destroy(&fa);
@@ -194,8 +195,10 @@ struct SerialHost : IoBase {
     uint64_t samples = 0;
     bool was_open = false;
     SerialHost(const std::string& path, const Params& p)
-        : port(drivers::SerialConfig{.path = path, .baud_bps = p.initial_baud_bps,
-                                     .reopen_initial_ns = 50 * kMs, .reopen_max_ns = 200 * kMs}),
+        : port(drivers::SerialConfig{.path = path,
+                                     .baud_bps = p.initial_baud_bps,
+                                     .reopen_initial_ns = 50 * kMs,
+                                     .reopen_max_ns = 200 * kMs}),
           dev(p, *this) {}
     bool write(std::span<const uint8_t> b) override {
         return port.write_until(b, mono_now_ns() + 100 * kMs).status == IoStatus::kOk;
@@ -223,8 +226,10 @@ struct SerialHost : IoBase {
         dev.tick(mono_now_ns());
     }
 };
-using MtiHost = SerialHost<devices::Mti30Device, devices::Mti30Io, devices::Mti30Params, devices::Mti30Sample>;
-using VnHost = SerialHost<devices::Vn100Device, devices::Vn100Io, devices::Vn100Params, devices::Vn100Sample>;
+using MtiHost =
+    SerialHost<devices::Mti30Device, devices::Mti30Io, devices::Mti30Params, devices::Mti30Sample>;
+using VnHost =
+    SerialHost<devices::Vn100Device, devices::Vn100Io, devices::Vn100Params, devices::Vn100Sample>;
 
 template <typename F>
 void run_for(int64_t ns, F&& step) {
@@ -235,8 +240,15 @@ void run_for(int64_t ns, F&& step) {
 TEST(RigreplayDevices, ImusAreConfiguredThroughPtysIncludingTheBaudSwitch) {
     RunFolder run(4.0);
     const std::string mti_link = run.dir + "/mti30", vn_link = run.dir + "/vn100";
-    Replayer rr({run.dir, "--no-rs16", "--mti30-link", mti_link, "--vn100-link", vn_link,
-                 "--start-delay", "1.5", "--quiet"},
+    Replayer rr({run.dir,
+                 "--no-rs16",
+                 "--mti30-link",
+                 mti_link,
+                 "--vn100-link",
+                 vn_link,
+                 "--start-delay",
+                 "1.5",
+                 "--quiet"},
                 run.dir);
     ASSERT_TRUE(wait_for_path(mti_link) && wait_for_path(vn_link));
     // No data flows in the start delay: a long stale limit keeps the first configuration.
@@ -246,8 +258,10 @@ TEST(RigreplayDevices, ImusAreConfiguredThroughPtysIncludingTheBaudSwitch) {
     run_for(6000 * kMs, [&] {
         mti.step();
         vn.step();
-        if (mti_at_start == 0 && mti.dev.state() == devices::Mti30State::kStreaming) mti_at_start = mti.samples + 1;
-        if (vn_at_start == 0 && vn.dev.state() == devices::Vn100State::kStreaming) vn_at_start = vn.samples + 1;
+        if (mti_at_start == 0 && mti.dev.state() == devices::Mti30State::kStreaming)
+            mti_at_start = mti.samples + 1;
+        if (vn_at_start == 0 && vn.dev.state() == devices::Vn100State::kStreaming)
+            vn_at_start = vn.samples + 1;
     });
     EXPECT_EQ(rr.wait(), 0);
     const std::string s = rr.summary();
@@ -271,7 +285,8 @@ TEST(RigreplayDevices, ImusAreConfiguredThroughPtysIncludingTheBaudSwitch) {
 TEST(RigreplayDevices, AHostAtTheWrongBaudSeesGarbleOnly) {
     RunFolder run(1.0);
     const std::string link = run.dir + "/mti30";
-    Replayer rr({run.dir, "--no-rs16", "--mti30-link", link, "--start-delay", "0.5", "--quiet"}, run.dir);
+    Replayer rr({run.dir, "--no-rs16", "--mti30-link", link, "--start-delay", "0.5", "--quiet"},
+                run.dir);
     ASSERT_TRUE(wait_for_path(link));
     drivers::SerialPort port({.path = link, .baud_bps = 230400});
     ASSERT_EQ(port.open(), IoStatus::kOk);
@@ -327,7 +342,9 @@ struct LidarHost : devices::Rs16Io {
         EXPECT_EQ(difop.open(), IoStatus::kOk);
         EXPECT_EQ(ucwp.open(), IoStatus::kOk);
     }
-    bool send_ucwp(std::span<const uint8_t> p) override { return ucwp.send(p).status == IoStatus::kOk; }
+    bool send_ucwp(std::span<const uint8_t> p) override {
+        return ucwp.send(p).status == IoStatus::kOk;
+    }
     void step() {
         std::array<drivers::UdpDatagram, 64> d{};
         size_t n = 0;
@@ -341,8 +358,12 @@ struct LidarHost : devices::Rs16Io {
         dev.tick(mono_now_ns());
     }
     std::vector<std::string> args(uint16_t ucwp_port) const {
-        return {"--msop-port", std::to_string(msop.bound_port()), "--difop-port",
-                std::to_string(difop.bound_port()), "--ucwp-port", std::to_string(ucwp_port)};
+        return {"--msop-port",
+                std::to_string(msop.bound_port()),
+                "--difop-port",
+                std::to_string(difop.bound_port()),
+                "--ucwp-port",
+                std::to_string(ucwp_port)};
     }
 };
 
@@ -384,10 +405,20 @@ TEST(RigreplayDevices, AForeignSourceIsFilteredByTheReceiver) {
 TEST(RigreplayDevices, UdpFaultsDoWhatTheySayAndTheCountsMatch) {
     RunFolder run(1.5);
     LidarHost host("", 0, 600);
-    std::vector<std::string> args = {run.dir, "--quiet", "--rate", "2", "--fault", "drop:rs16:at=0.2s:count=5",
-                                     "--fault", "dup:rs16:at=0.4s:count=3", "--fault",
-                                     "reorder:rs16:at=0.6s:count=2", "--fault", "corrupt:rs16:at=0.8s:count=4",
-                                     "--fault-log", run.dir + "/faults.jsonl"};
+    std::vector<std::string> args = {run.dir,
+                                     "--quiet",
+                                     "--rate",
+                                     "2",
+                                     "--fault",
+                                     "drop:rs16:at=0.2s:count=5",
+                                     "--fault",
+                                     "dup:rs16:at=0.4s:count=3",
+                                     "--fault",
+                                     "reorder:rs16:at=0.6s:count=2",
+                                     "--fault",
+                                     "corrupt:rs16:at=0.8s:count=4",
+                                     "--fault-log",
+                                     run.dir + "/faults.jsonl"};
     for (auto& a : host.args(0)) args.push_back(a);
     Replayer rr(args, run.dir);
     run_for(1500 * kMs, [&] { host.step(); });
@@ -400,21 +431,30 @@ TEST(RigreplayDevices, UdpFaultsDoWhatTheySayAndTheCountsMatch) {
     // The windows fall on MSOP (the DIFOPs are at whole seconds), so MSOP carries them all.
     EXPECT_EQ(host.got.size(), run.msop.size() - 5 + 3);
     std::set<std::vector<uint8_t>> recorded(run.msop.begin(), run.msop.end());
-    const auto foreign = std::count_if(host.got.begin(), host.got.end(),
-                                       [&](const auto& g) { return !recorded.contains(g); });
+    const auto foreign = std::count_if(
+        host.got.begin(), host.got.end(), [&](const auto& g) { return !recorded.contains(g); });
     EXPECT_EQ(foreign, 4);  // each corrupted datagram differs from every recorded one
     EXPECT_EQ(host.dev.counters().duplicates, 3u);
     EXPECT_EQ(host.dev.counters().reorders, 2u);
     // 14 lines in the log: one per faulted datagram.
     std::ifstream log(run.dir + "/faults.jsonl");
-    EXPECT_EQ(std::count(std::istreambuf_iterator<char>(log), std::istreambuf_iterator<char>(), '\n'), 14);
+    EXPECT_EQ(
+        std::count(std::istreambuf_iterator<char>(log), std::istreambuf_iterator<char>(), '\n'),
+        14);
 }
 
 TEST(RigreplayDevices, UnplugRemovesTheLinkAndTheSerialPortReopensWhenItReturns) {
     RunFolder run(4.0);
     const std::string link = run.dir + "/mti30";
-    Replayer rr({run.dir, "--no-rs16", "--mti30-link", link, "--start-delay", "1", "--quiet",
-                 "--fault", "unplug:mti30:at=1s:for=1s"},
+    Replayer rr({run.dir,
+                 "--no-rs16",
+                 "--mti30-link",
+                 link,
+                 "--start-delay",
+                 "1",
+                 "--quiet",
+                 "--fault",
+                 "unplug:mti30:at=1s:for=1s"},
                 run.dir);
     ASSERT_TRUE(wait_for_path(link));
     MtiHost mti(link, {.rate_hz = 100.0, .stale_ns = 10'000'000'000});
@@ -441,9 +481,21 @@ TEST(RigreplayDevices, UnplugRemovesTheLinkAndTheSerialPortReopensWhenItReturns)
 TEST(RigreplayDevices, MuteAnswersNothingAndStallStopsTheStream) {
     RunFolder run(3.0);
     const std::string mti_link = run.dir + "/mti30", vn_link = run.dir + "/vn100";
-    Replayer rr({run.dir, "--no-rs16", "--mti30-link", mti_link, "--vn100-link", vn_link,
-                 "--start-delay", "1", "--quiet", "--fault", "mute:vn100", "--fault",
-                 "stall:mti30:at=1.5s:for=0.5s", "--fault", "corrupt:mti30:at=0.5s:count=3"},
+    Replayer rr({run.dir,
+                 "--no-rs16",
+                 "--mti30-link",
+                 mti_link,
+                 "--vn100-link",
+                 vn_link,
+                 "--start-delay",
+                 "1",
+                 "--quiet",
+                 "--fault",
+                 "mute:vn100",
+                 "--fault",
+                 "stall:mti30:at=1.5s:for=0.5s",
+                 "--fault",
+                 "corrupt:mti30:at=0.5s:count=3"},
                 run.dir);
     ASSERT_TRUE(wait_for_path(mti_link) && wait_for_path(vn_link));
     MtiHost mti(mti_link, {.rate_hz = 100.0, .stale_ns = 300'000'000});
@@ -472,14 +524,26 @@ TEST(RigreplayDevices, MuteAnswersNothingAndStallStopsTheStream) {
 }
 
 // The real captures (test/data/imu) through the ptys arrive byte-exact when not reconfigured.
-void expect_byte_exact(const std::string& file, const std::string& dev, uint32_t baud, const std::string& rate) {
+void expect_byte_exact(const std::string& file,
+                       const std::string& dev,
+                       uint32_t baud,
+                       const std::string& rate) {
     const std::vector<uint8_t> want = read_bytes(file);
     ASSERT_FALSE(want.empty());
     char tmpl[] = "/tmp/rigreplay-raw-XXXXXX";
     const std::string dir = ::mkdtemp(tmpl);
     const std::string link = dir + "/" + dev;
-    Replayer rr({"--" + dev + "-raw", file, "--" + dev + "-link", link, "--" + dev + "-baud",
-                 std::to_string(baud), "--rate", rate, "--start-delay", "0.5", "--quiet"},
+    Replayer rr({"--" + dev + "-raw",
+                 file,
+                 "--" + dev + "-link",
+                 link,
+                 "--" + dev + "-baud",
+                 std::to_string(baud),
+                 "--rate",
+                 rate,
+                 "--start-delay",
+                 "0.5",
+                 "--quiet"},
                 dir);
     ASSERT_TRUE(wait_for_path(link));
     drivers::SerialPort port({.path = link, .baud_bps = baud});
@@ -488,7 +552,8 @@ void expect_byte_exact(const std::string& file, const std::string& dev, uint32_t
     run_for(2500 * kMs, [&] {
         std::array<uint8_t, 4096> buf{};
         const auto r = port.read(buf, 5);
-        if (r.status == IoStatus::kOk) got.insert(got.end(), buf.begin(), buf.begin() + static_cast<long>(r.bytes));
+        if (r.status == IoStatus::kOk)
+            got.insert(got.end(), buf.begin(), buf.begin() + static_cast<long>(r.bytes));
     });
     EXPECT_EQ(rr.wait(), 0);
     EXPECT_EQ(got.size(), want.size()) << rr.summary();
@@ -499,8 +564,10 @@ void expect_byte_exact(const std::string& file, const std::string& dev, uint32_t
 }
 
 TEST(RigreplayDevices, RealXsensCapturesArriveByteExact) {
-    expect_byte_exact(TUMBLE_TEST_DATA "/imu/xsens-mtig710-float32/output.bin", "mti30", 115200, "2");
-    expect_byte_exact(TUMBLE_TEST_DATA "/imu/xsens-mtig710-fp1220/output.bin", "mti30", 115200, "2");
+    expect_byte_exact(
+        TUMBLE_TEST_DATA "/imu/xsens-mtig710-float32/output.bin", "mti30", 115200, "2");
+    expect_byte_exact(
+        TUMBLE_TEST_DATA "/imu/xsens-mtig710-fp1220/output.bin", "mti30", 115200, "2");
 }
 
 TEST(RigreplayDevices, RealVn100FieldLogArrivesByteExactLoggerTextAndAll) {

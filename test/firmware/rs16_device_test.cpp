@@ -1,10 +1,11 @@
 // The RS-16 device state machine on encoder-built datagrams: rpm set through a UCWP that keeps
 // the DIFOP's network bytes, verified through DIFOP; MSOP continuity counted from header times.
+#include "devices/rs16/rs16_device.hpp"
+
 #include <gtest/gtest.h>
 
 #include <vector>
 
-#include "devices/rs16/rs16_device.hpp"
 #include "rs16/ucwp.hpp"
 
 namespace {
@@ -119,8 +120,13 @@ TEST(Rs16Device, ClockSetIsAJumpNotReordersOrGaps) {
     Rs16Device dev({.rpm = 0}, io);
     dev.on_difop(difop_bytes(600), 0);
     int64_t now = kS;
-    const int64_t times[] = {kT0, kT0 + kPkt, kT0 - 10 * kS, kT0 - 10 * kS + kPkt,
-                             kT0 - 10 * kS + 2 * kPkt, kT0 + 5 * kS, kT0 + 5 * kS + kPkt};
+    const int64_t times[] = {kT0,
+                             kT0 + kPkt,
+                             kT0 - 10 * kS,
+                             kT0 - 10 * kS + kPkt,
+                             kT0 - 10 * kS + 2 * kPkt,
+                             kT0 + 5 * kS,
+                             kT0 + 5 * kS + kPkt};
     for (int64_t t : times) dev.on_msop(msop_at(t), now += kPkt);
     const auto& c = dev.counters();
     EXPECT_EQ(c.time_jumps, 2u);

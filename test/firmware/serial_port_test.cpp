@@ -1,13 +1,14 @@
 // firmware/drivers/serial_port over real pseudo-terminals: the driver opens the slave through
 // a symlink (as /dev/serial/by-id links are), the test plays the device on the master side.
+#include "drivers/serial_port.hpp"
+
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <poll.h>
 #include <stdlib.h>
 #include <sys/stat.h>
 #include <termios.h>
 #include <unistd.h>
-
-#include <gtest/gtest.h>
 
 #include <array>
 #include <cerrno>
@@ -19,7 +20,6 @@
 
 #include "drivers/backoff.hpp"
 #include "drivers/mono_clock.hpp"
-#include "drivers/serial_port.hpp"
 
 namespace {
 
@@ -135,8 +135,8 @@ TEST(SerialPort, RawModeReallySet) {
     termios t{};
     ASSERT_EQ(::tcgetattr(port.fd(), &t), 0);
     // Every flag that would translate or swallow bytes is off (imu.md §1.1: 8N1, no flow).
-    EXPECT_EQ(t.c_iflag & (IGNBRK | BRKINT | PARMRK | ISTRIP | INLCR | IGNCR | ICRNL | IXON | IXOFF |
-                           IXANY | INPCK),
+    EXPECT_EQ(t.c_iflag & (IGNBRK | BRKINT | PARMRK | ISTRIP | INLCR | IGNCR | ICRNL | IXON |
+                           IXOFF | IXANY | INPCK),
               0u);
     EXPECT_EQ(t.c_oflag & OPOST, 0u);
     EXPECT_EQ(t.c_lflag & (ECHO | ECHONL | ICANON | ISIG | IEXTEN), 0u);

@@ -1,8 +1,9 @@
 // firmware/drivers/udp_socket over real UDP sockets on loopback: batches, kernel stamps on the
 // one clock, source/size filtering with counters, a burst without loss, and the UCWP sender.
-#include <poll.h>
+#include "drivers/udp_socket.hpp"
 
 #include <gtest/gtest.h>
+#include <poll.h>
 
 #include <algorithm>
 #include <cstring>
@@ -10,7 +11,6 @@
 #include <vector>
 
 #include "drivers/mono_clock.hpp"
-#include "drivers/udp_socket.hpp"
 #include "util/bytes.hpp"
 
 namespace {
@@ -64,7 +64,8 @@ void send_blocking(UdpSender& s, const std::vector<uint8_t>& p) {
 }
 
 // Receives until `want` datagrams or 2 s of silence.
-std::vector<std::vector<uint8_t>> receive_n(UdpReceiver& r, std::size_t want,
+std::vector<std::vector<uint8_t>> receive_n(UdpReceiver& r,
+                                            std::size_t want,
                                             std::vector<UdpDatagram>* meta = nullptr) {
     std::vector<std::vector<uint8_t>> got;
     std::array<UdpDatagram, 64> batch{};
@@ -138,10 +139,10 @@ TEST(UdpReceiver, ForeignSourceWrongSizeAndTruncatedAreCounted) {
     auto foreign = make_sender("127.0.0.2", rx->bound_port());
     send_blocking(foreign, packet(1));
     send_blocking(foreign, packet(2));
-    send_blocking(good, packet(3, 1000));   // wrong size
-    send_blocking(good, packet(4, 1249));   // one byte too many
-    send_blocking(good, packet(5, 3000));   // beyond the 2048-byte slot: truncated
-    send_blocking(good, packet(6));         // the lidar's
+    send_blocking(good, packet(3, 1000));  // wrong size
+    send_blocking(good, packet(4, 1249));  // one byte too many
+    send_blocking(good, packet(5, 3000));  // beyond the 2048-byte slot: truncated
+    send_blocking(good, packet(6));        // the lidar's
     const auto got = receive_n(*rx, 1);
     ASSERT_EQ(got.size(), 1u);
     EXPECT_EQ(got[0], packet(6));

@@ -1,10 +1,11 @@
 // The VN-100 device state machine against the VN-100 emulator, back to back in-process with
 // simulated time; bytes cross only when both ends run at the same baud rate.
+#include "devices/vn100/vn100_device.hpp"
+
 #include <gtest/gtest.h>
 
 #include <vector>
 
-#include "devices/vn100/vn100_device.hpp"
 #include "emulate/vn100_emulator.hpp"
 
 namespace {
@@ -43,8 +44,9 @@ struct Bench {
     std::vector<uint8_t> recorded() {
         vn100::Packet pk{};
         pk.sel.add(0, vn100::common::kTimeStartup);
-        pk.sel.add(2, vn100::imu::kAccel | vn100::imu::kAngularRate | vn100::imu::kSensSat |
-                          vn100::imu::kTemp);
+        pk.sel.add(2,
+                   vn100::imu::kAccel | vn100::imu::kAngularRate | vn100::imu::kSensSat |
+                       vn100::imu::kTemp);
         pk.common.time_startup_ns = t_startup += 10'000'000;
         pk.imu.accel_mps2[2] = 9.81f;
         pk.imu.angular_rate_radps[0] = 12.5f;

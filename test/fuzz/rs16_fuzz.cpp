@@ -44,8 +44,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         std::array<uint8_t, kPacketBytes> again{};
         encode_msop(raw, again);
         MsopRaw raw2;
-        if (decode_msop(again, raw2) != DecodeStatus::kOk || raw2.distance_raw != raw.distance_raw ||
-            raw2.azimuth_cdeg != raw.azimuth_cdeg)
+        if (decode_msop(again, raw2) != DecodeStatus::kOk ||
+            raw2.distance_raw != raw.distance_raw || raw2.azimuth_cdeg != raw.azimuth_cdeg)
             std::abort();
     }
     Ucwp u;

@@ -38,7 +38,8 @@ void on_ascii(const Sentence& s) {
         const Command c = write_binary_output(output, cfg, ChecksumMode::kCrc16);
         check(c.len > 0);
         Sentence back;
-        check(lex_sentence({reinterpret_cast<const uint8_t*>(c.buf.data()), c.len}, c.buf.size(),
+        check(lex_sentence({reinterpret_cast<const uint8_t*>(c.buf.data()), c.len},
+                           c.buf.size(),
                            back) == SentenceStatus::kOk &&
               back.checksum_ok);
         Reply r2;
@@ -65,8 +66,10 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     uint64_t framed = 0;
     const auto on = [&](const Frame& fr) {
         framed += fr.bytes.size();
-        if (fr.kind == FrameKind::kBinary) on_binary(fr.bytes);
-        else on_ascii(fr.sentence);
+        if (fr.kind == FrameKind::kBinary)
+            on_binary(fr.bytes);
+        else
+            on_ascii(fr.sentence);
     };
     size_t at = 0;
     const size_t step = size ? 1 + data[0] % 61 : 1;

@@ -1,4 +1,6 @@
 // Input filters against their definitions and against PCL's VoxelGrid as the oracle.
+#include "filters/filters.hpp"
+
 #include <gtest/gtest.h>
 #include <pcl/filters/voxel_grid.h>
 #include <pcl/point_cloud.h>
@@ -9,7 +11,6 @@
 #include <map>
 #include <random>
 
-#include "filters/filters.hpp"
 #include "filters/voxel_key.hpp"
 #include "synthetic_scene.hpp"
 
@@ -22,7 +23,11 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 LidarPoint pt(double x, double y, double z, double t = 0.0) { return {{x, y, z}, t, 1.0F}; }
 
 TEST(Filters, NonFiniteRemovedAndCounted) {
-    Scan s = {pt(1, 2, 3), pt(kNaN, 0, 0), pt(0, kInf, 0), pt(4, 5, 6), pt(0, 0, -kInf),
+    Scan s = {pt(1, 2, 3),
+              pt(kNaN, 0, 0),
+              pt(0, kInf, 0),
+              pt(4, 5, 6),
+              pt(0, 0, -kInf),
               pt(1, 1, 1, kNaN)};
     EXPECT_EQ(remove_non_finite(s), 4U);
     ASSERT_EQ(s.size(), 2U);
@@ -39,8 +44,12 @@ TEST(Filters, RangeLimits) {
 
 TEST(Filters, CageBoxRemovesInsideOnly) {
     const Box cage = default_cage_box();
-    Scan s = {pt(0, 0, 0),      pt(0.49, -0.39, 0.22), pt(0.51, 0, 0), pt(0, 0.41, 0),
-              pt(0, 0, -0.28), pt(0.5, 0.4, 0.23) /* on the corner: inside (closed box) */,
+    Scan s = {pt(0, 0, 0),
+              pt(0.49, -0.39, 0.22),
+              pt(0.51, 0, 0),
+              pt(0, 0.41, 0),
+              pt(0, 0, -0.28),
+              pt(0.5, 0.4, 0.23) /* on the corner: inside (closed box) */,
               pt(3, 2, 1)};
     Scan crop = s;
     EXPECT_EQ(box_filter(s, cage, /*remove_inside=*/true), 3U);
@@ -72,9 +81,10 @@ TEST(Filters, VoxelGridMatchesPclVoxelGrid) {
     EXPECT_EQ(voxel_downsample(in, VoxelParams{}, out, scratch), 0U);
 
     pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>);
-    for (const auto& p : in) cloud->push_back(pcl::PointXYZ(static_cast<float>(p.p_m.x()),
-                                                            static_cast<float>(p.p_m.y()),
-                                                            static_cast<float>(p.p_m.z())));
+    for (const auto& p : in)
+        cloud->push_back(pcl::PointXYZ(static_cast<float>(p.p_m.x()),
+                                       static_cast<float>(p.p_m.y()),
+                                       static_cast<float>(p.p_m.z())));
     pcl::VoxelGrid<pcl::PointXYZ> vg;
     vg.setInputCloud(cloud);
     vg.setLeafSize(0.15F, 0.15F, 0.15F);
@@ -118,7 +128,9 @@ TEST(Filters, VoxelGridMatchesPclVoxelGrid) {
 
 TEST(Filters, VoxelNearestToCentroidKeepsAMeasuredPointAndItsTime) {
     // Three points in one 0.15 m cell; the centroid is (0.05, 0.05, 0.05).
-    const Scan in = {pt(0.01, 0.01, 0.01, 0.01), pt(0.06, 0.05, 0.04, 0.02), pt(0.08, 0.09, 0.1, 0.09),
+    const Scan in = {pt(0.01, 0.01, 0.01, 0.01),
+                     pt(0.06, 0.05, 0.04, 0.02),
+                     pt(0.08, 0.09, 0.1, 0.09),
                      pt(1.0, 1.0, 1.0, 0.05)};
     Scan out;
     VoxelScratch scratch;

@@ -1,17 +1,18 @@
 // Scan-to-map ICP on simulated scans: known transforms recovered, outliers, a degenerate scene,
 // the variable trimmed distance ratio in closed form, the time weights, the Data Stretcher hook,
 // and a printed cost figure.
+#include "icp/icp.hpp"
+
 #include <gtest/gtest.h>
 
 #include <chrono>
-#include <ctime>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <numbers>
 #include <random>
 
 #include "filters/filters.hpp"
-#include "icp/icp.hpp"
 #include "icp/point_to_plane.hpp"
 #include "icp/var_trimmed.hpp"
 #include "map/voxel_map.hpp"
@@ -30,7 +31,9 @@ double trans_err_m(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
     return (a.translation() - b.translation()).norm();
 }
 
-filters::Scan filtered_scan(const testing::Scene& scene, const Eigen::Isometry3d& T, unsigned seed,
+filters::Scan filtered_scan(const testing::Scene& scene,
+                            const Eigen::Isometry3d& T,
+                            unsigned seed,
                             double noise_m = 0.02) {
     testing::LidarPattern pat;
     pat.range_noise_m = noise_m;
@@ -56,13 +59,17 @@ map::VoxelMap build_map(const testing::Scene& scene, int scans) {
 
 // 0.3 m and 5 deg off the truth, on all axes.
 Eigen::Isometry3d perturbed(const Eigen::Isometry3d& T_true) {
-    const Eigen::Isometry3d dT =
-        pose(0.3 / std::sqrt(3.0), -0.3 / std::sqrt(3.0), 0.3 / std::sqrt(3.0), 2.0 * kDeg, -3.0 * kDeg, 3.4 * kDeg);
+    const Eigen::Isometry3d dT = pose(0.3 / std::sqrt(3.0),
+                                      -0.3 / std::sqrt(3.0),
+                                      0.3 / std::sqrt(3.0),
+                                      2.0 * kDeg,
+                                      -3.0 * kDeg,
+                                      3.4 * kDeg);
     return dT * T_true;
 }
 
 class IcpYard : public ::testing::Test {
-protected:
+  protected:
     static void SetUpTestSuite() {
         scene_ = new testing::Scene(testing::yard_scene());
         map_ = new map::VoxelMap(build_map(*scene_, 3));
@@ -92,10 +99,14 @@ TEST_F(IcpYard, RecoversAKnownTransform) {
     EXPECT_GE(r.trim_ratio, 0.5);
     EXPECT_LE(r.trim_ratio, 0.7);
     EXPECT_LT(r.rms_residual_m, 0.02);  // noise ±2 cm uniform: sigma 1.15 cm
-    std::printf("recovered in %zu iterations: %.2f mm, %.4f deg, trim %.2f, rms %.2f mm, eig %.2e\n",
-                r.iterations, 1e3 * trans_err_m(r.T_map_reading, T_true_),
-                rot_err_rad(r.T_map_reading, T_true_) / kDeg, r.trim_ratio, 1e3 * r.rms_residual_m,
-                r.min_eigen_ratio);
+    std::printf(
+        "recovered in %zu iterations: %.2f mm, %.4f deg, trim %.2f, rms %.2f mm, eig %.2e\n",
+        r.iterations,
+        1e3 * trans_err_m(r.T_map_reading, T_true_),
+        rot_err_rad(r.T_map_reading, T_true_) / kDeg,
+        r.trim_ratio,
+        1e3 * r.rms_residual_m,
+        r.min_eigen_ratio);
     // The prototype's knn 8 also converges, less precisely: 8 neighbours spread ~0.3 m over
     // curved surfaces (trees) and edges, whose planes do not pass through the true match.
     IcpParams p8;
@@ -103,8 +114,10 @@ TEST_F(IcpYard, RecoversAKnownTransform) {
     Icp icp8(p8);
     const IcpResult r8 = icp8.register_scan({reading, 0.1}, *map_, perturbed(T_true_));
     EXPECT_TRUE(r8.converged);
-    std::printf("knn 8: %zu iterations: %.2f mm, %.4f deg\n", r8.iterations,
-                1e3 * trans_err_m(r8.T_map_reading, T_true_), rot_err_rad(r8.T_map_reading, T_true_) / kDeg);
+    std::printf("knn 8: %zu iterations: %.2f mm, %.4f deg\n",
+                r8.iterations,
+                1e3 * trans_err_m(r8.T_map_reading, T_true_),
+                rot_err_rad(r8.T_map_reading, T_true_) / kDeg);
     EXPECT_LT(trans_err_m(r8.T_map_reading, T_true_), 0.01);
     EXPECT_LT(rot_err_rad(r8.T_map_reading, T_true_), 0.3 * kDeg);
 }
@@ -203,7 +216,10 @@ TEST(IcpDegenerate, SinglePlaneReportsRankInsteadOfGarbage) {
     const Eigen::Isometry3d T0 = pose(0.5, -0.2, 1.1, 0.02, -0.03, 0.05);
     Icp icp;
     const IcpResult r = icp.register_scan({reading, 0.1}, m, T0);
-    std::printf("floor: rank %d, eigen ratio %.2e, %s\n", r.min_rank, r.min_eigen_ratio, to_string(r.reason));
+    std::printf("floor: rank %d, eigen ratio %.2e, %s\n",
+                r.min_rank,
+                r.min_eigen_ratio,
+                to_string(r.reason));
     EXPECT_TRUE(r.rank_deficient());
     EXPECT_EQ(r.min_rank, 3);
     // Observable: height and tilt recovered (floor at z = 0 seen from 1.0 m).
@@ -249,7 +265,8 @@ TEST(VarTrimmed, PiecewiseLinearDistributionMatchesTheAnalyticOptimum) {
     // (a + c (f - m)) f = L (a f + c (f - m)^2 / 2), L = 1 + 2 lambda:
     // c (1 - L/2) f^2 + (a - c m - L a + L c m) f - L c m^2 / 2 = 0
     const double L = 1.0 + 2.0 * lambda;
-    const double qa = c * (1.0 - L / 2.0), qb = a - c * m - L * a + L * c * m, qc = -L * c * m * m / 2.0;
+    const double qa = c * (1.0 - L / 2.0), qb = a - c * m - L * a + L * c * m,
+                 qc = -L * c * m * m / 2.0;
     const double disc = std::sqrt(qb * qb - 4.0 * qa * qc);
     // qa < 0: the two roots are the minimum (smaller) and a maximum of FRMS beyond m.
     const double f_star = std::min((-qb - disc) / (2.0 * qa), (-qb + disc) / (2.0 * qa));
@@ -341,9 +358,11 @@ TEST_F(IcpYard, TimeWeightsFollowTheEndOfTheScan) {
     const IcpResult rw = weighted.register_scan({reading, 0.1}, *map_, T_true_);
     const double eu = trans_err_m(ru.T_map_reading, T_true_);
     const double ew = trans_err_m(rw.T_map_reading, T_true_);
-    std::printf("half-scan skew 5 cm: error %.1f mm unweighted, %.1f mm with (t/T)^2\n", 1e3 * eu, 1e3 * ew);
-    EXPECT_GT(eu, 0.01);       // the unweighted solution sits between the halves
-    EXPECT_LT(ew, 0.5 * eu);   // the weighted one much nearer the late half (the truth)
+    std::printf("half-scan skew 5 cm: error %.1f mm unweighted, %.1f mm with (t/T)^2\n",
+                1e3 * eu,
+                1e3 * ew);
+    EXPECT_GT(eu, 0.01);      // the unweighted solution sits between the halves
+    EXPECT_LT(ew, 0.5 * eu);  // the weighted one much nearer the late half (the truth)
 }
 
 // ---- cost ----
@@ -359,14 +378,17 @@ TEST(IcpCost, RegistrationTimePerScanAndIteration) {
     const auto scene = testing::big_yard_scene();
     map::VoxelMap m;
     for (int i = 0; i < 10; ++i) {
-        const Eigen::Isometry3d T = pose(-4.0 + 0.9 * i, 0.5 * std::sin(i), 1.0, 0.02 * std::sin(i), 0.0, 0.3 * i);
+        const Eigen::Isometry3d T =
+            pose(-4.0 + 0.9 * i, 0.5 * std::sin(i), 1.0, 0.02 * std::sin(i), 0.0, 0.3 * i);
         std::vector<Eigen::Vector3d> pts;
-        for (const auto& p : filtered_scan(scene, T, 200U + static_cast<unsigned>(i))) pts.push_back(T * p.p_m);
+        for (const auto& p : filtered_scan(scene, T, 200U + static_cast<unsigned>(i)))
+            pts.push_back(T * p.p_m);
         m.insert(pts, T.translation());
     }
     const Eigen::Isometry3d T_true = pose(1.2, 0.3, 1.02, 0.01, 0.02, 1.1);
     // A typical inter-scan prediction error: 5 cm, 1 deg.
-    const Eigen::Isometry3d T0 = pose(0.03, -0.03, 0.02, 0.3 * kDeg, -0.5 * kDeg, 0.8 * kDeg) * T_true;
+    const Eigen::Isometry3d T0 =
+        pose(0.03, -0.03, 0.02, 0.3 * kDeg, -0.5 * kDeg, 0.8 * kDeg) * T_true;
     // The scan keeps ~10 k points after the voxel grid in this yard; two scans of the same pose
     // (independent noise) make the ~20 k of a busier scene.
     filters::Scan reading = filtered_scan(scene, T_true, 300);
@@ -388,10 +410,15 @@ TEST(IcpCost, RegistrationTimePerScanAndIteration) {
         const double ms = (thread_cpu_ms() - t0) / reps;
         EXPECT_TRUE(r.converged);
         EXPECT_LT(trans_err_m(r.T_map_reading, T_true), 0.01);
-        std::printf("ICP cost: reading %zu pts, map %zu pts / %zu voxels: %.2f ms per registration, "
-                    "%.1f iterations, %.2f ms per iteration\n",
-                    reading.size(), m.size(), m.voxel_count(), ms, static_cast<double>(iters) / reps,
-                    ms * reps / static_cast<double>(iters));
+        std::printf(
+            "ICP cost: reading %zu pts, map %zu pts / %zu voxels: %.2f ms per registration, "
+            "%.1f iterations, %.2f ms per iteration\n",
+            reading.size(),
+            m.size(),
+            m.voxel_count(),
+            ms,
+            static_cast<double>(iters) / reps,
+            ms * reps / static_cast<double>(iters));
     }
 }
 

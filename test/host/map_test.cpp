@@ -31,8 +31,8 @@ std::vector<std::vector<Eigen::Vector3d>> yard_scans(int count) {
     std::vector<std::vector<Eigen::Vector3d>> scans;
     filters::VoxelScratch scratch;
     for (int i = 0; i < count; ++i) {
-        const Eigen::Isometry3d T = pose(-6.0 + 1.3 * i, 0.7 * std::sin(i), 1.0 + 0.05 * i, 0.02 * i,
-                                         -0.03 * i, 0.25 * i);
+        const Eigen::Isometry3d T =
+            pose(-6.0 + 1.3 * i, 0.7 * std::sin(i), 1.0 + 0.05 * i, 0.02 * i, -0.03 * i, 0.25 * i);
         testing::LidarPattern pat;
         pat.range_noise_m = 0.02;
         const filters::Scan raw = testing::scan_from(scene, T, pat, 10U + static_cast<unsigned>(i));
@@ -48,7 +48,8 @@ std::vector<std::vector<Eigen::Vector3d>> yard_scans(int count) {
 pcl::PointCloud<pcl::PointXYZ>::Ptr to_pcl(const VoxelMap& m, std::vector<const MapPoint*>& order) {
     pcl::PointCloud<pcl::PointXYZ>::Ptr c(new pcl::PointCloud<pcl::PointXYZ>);
     m.for_each([&](const MapPoint& pt) {
-        c->push_back(pcl::PointXYZ(static_cast<float>(pt.p_m.x()), static_cast<float>(pt.p_m.y()),
+        c->push_back(pcl::PointXYZ(static_cast<float>(pt.p_m.x()),
+                                   static_cast<float>(pt.p_m.y()),
                                    static_cast<float>(pt.p_m.z())));
         order.push_back(&pt);
     });
@@ -60,7 +61,7 @@ double angle_up_to_sign(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
 }
 
 class MapOracle : public ::testing::Test {
-protected:
+  protected:
     void SetUp() override {
         const auto scans = yard_scans(3);
         std::vector<Eigen::Vector3d> all;
@@ -84,8 +85,10 @@ TEST_F(MapOracle, NearestAndKnnMatchKdTreeFlann) {
     std::uniform_real_distribution<double> ux(-14.0, 14.0), uy(-11.0, 11.0), uz(-0.2, 4.0);
     int found = 0;
     for (int i = 0; i < 3000; ++i) {
-        const Eigen::Vector3d q = Eigen::Vector3d(ux(rng), uy(rng), uz(rng)).cast<float>().cast<double>();
-        const pcl::PointXYZ qp(static_cast<float>(q.x()), static_cast<float>(q.y()), static_cast<float>(q.z()));
+        const Eigen::Vector3d q =
+            Eigen::Vector3d(ux(rng), uy(rng), uz(rng)).cast<float>().cast<double>();
+        const pcl::PointXYZ qp(
+            static_cast<float>(q.x()), static_cast<float>(q.y()), static_cast<float>(q.z()));
         pcl::Indices idx(20);
         std::vector<float> d2f(20);
         ASSERT_EQ(kd_.nearestKSearch(qp, 20, idx, d2f), 20);
@@ -141,7 +144,8 @@ TEST_F(MapOracle, NormalsMatchPclOnTheSame20Neighbours) {
         pcl::Indices idx(20);
         std::vector<float> d2f(20);
         ASSERT_EQ(kd_.nearestKSearch((*cloud_)[i], 20, idx, d2f), 20);
-        const double r20 = std::sqrt((order_[static_cast<std::size_t>(idx[19])]->p_m - mp.p_m).squaredNorm());
+        const double r20 =
+            std::sqrt((order_[static_cast<std::size_t>(idx[19])]->p_m - mp.p_m).squaredNorm());
         if (r20 >= map_.params().normal_max_radius_m - 1e-6) continue;
         Eigen::Matrix3d cov;
         Eigen::Vector4d centroid;
@@ -154,14 +158,20 @@ TEST_F(MapOracle, NormalsMatchPclOnTheSame20Neighbours) {
         ASSERT_TRUE(mp.has_normal());
         worst_double = std::max(worst_double, angle_up_to_sign(mp.normal, n_pcl));
         const auto& nf = pcl_normals[i];
-        worst_float = std::max(worst_float, angle_up_to_sign(mp.normal, Eigen::Vector3f(nf.normal_x, nf.normal_y, nf.normal_z).cast<double>()));
+        worst_float = std::max(
+            worst_float,
+            angle_up_to_sign(
+                mp.normal, Eigen::Vector3f(nf.normal_x, nf.normal_y, nf.normal_z).cast<double>()));
         ++compared;
     }
     EXPECT_GT(compared, 500);
     EXPECT_LT(worst_double, 1e-6);
     EXPECT_LT(worst_float, 1e-3);
-    std::printf("normals: %d compared, worst %.2e rad vs PCL double, %.2e rad vs NormalEstimation\n",
-                compared, worst_double, worst_float);
+    std::printf(
+        "normals: %d compared, worst %.2e rad vs PCL double, %.2e rad vs NormalEstimation\n",
+        compared,
+        worst_double,
+        worst_float);
 }
 
 TEST(VoxelMap, IncrementalInsertEqualsBatchBuild) {
@@ -196,7 +206,7 @@ TEST(VoxelMap, VoxelCapAndSpacingRespected) {
     VoxelMap m(p);
     std::vector<Eigen::Vector3d> pts;
     for (int i = 0; i < 8; ++i) pts.emplace_back(0.05 + 0.06 * i, 0.1, 0.1);  // one 0.5 m cell
-    pts.emplace_back(0.051, 0.1, 0.1);                                          // too close
+    pts.emplace_back(0.051, 0.1, 0.1);                                        // too close
     const InsertStats st = m.insert(pts, Eigen::Vector3d::Zero());
     EXPECT_EQ(st.added, 5U);
     EXPECT_EQ(st.dropped_full, 4U);  // points 6..8 and the close one, which arrives when full
@@ -244,15 +254,23 @@ TEST(VoxelMap, RemoveFarDropsOnlyDistantCells) {
 TEST(VoxelMap, InsertCostScalesWithTheScan) {
     const auto scans = yard_scans(30);
     VoxelMap m;
-    std::printf("%6s %9s %9s %9s %9s %9s\n", "scan", "map_pts", "added", "normals", "ms", "us/added");
+    std::printf(
+        "%6s %9s %9s %9s %9s %9s\n", "scan", "map_pts", "added", "normals", "ms", "us/added");
     for (std::size_t i = 0; i < scans.size(); ++i) {
         const auto t0 = std::chrono::steady_clock::now();
         const InsertStats st = m.insert(scans[i], Eigen::Vector3d(0, 0, 1));
-        const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+        const double ms =
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
+                .count();
         EXPECT_EQ(st.normals_computed + st.normals_missing, st.added);
         if (i % 5 == 0 || i + 1 == scans.size())
-            std::printf("%6zu %9zu %9zu %9zu %9.2f %9.2f\n", i, m.size(), st.added, st.normals_computed,
-                        ms, 1e3 * ms / static_cast<double>(std::max<std::size_t>(st.added, 1)));
+            std::printf("%6zu %9zu %9zu %9zu %9.2f %9.2f\n",
+                        i,
+                        m.size(),
+                        st.added,
+                        st.normals_computed,
+                        ms,
+                        1e3 * ms / static_cast<double>(std::max<std::size_t>(st.added, 1)));
     }
 }
 

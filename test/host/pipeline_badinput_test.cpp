@@ -70,7 +70,8 @@ TEST(PipelineBadInput, CorruptedMsopIsDroppedWithAWarning) {
     int n = 0;
     o.edit = [&n](testing::SynthEvent& e) {
         if (e.channel == channels::kRs16Msop && ++n % 100 == 50) {
-            return rewrite<rig::lidar_packet_t>(e, [](rig::lidar_packet_t& m) { m.data[0] ^= 0xFF; });
+            return rewrite<rig::lidar_packet_t>(e,
+                                                [](rig::lidar_packet_t& m) { m.data[0] ^= 0xFF; });
         }
         return true;
     };
@@ -118,7 +119,8 @@ TEST(PipelineBadInput, ImuTimeGoingBackwardsIsDropped) {
     int n = 0;
     o.edit = [&n](testing::SynthEvent& e) {
         if (e.channel == channels::kImuMti30 && ++n == 130) {
-            return rewrite<rig::imu_sample_t>(e, [](rig::imu_sample_t& m) { m.t_ns -= 50'000'000; });
+            return rewrite<rig::imu_sample_t>(e,
+                                              [](rig::imu_sample_t& m) { m.t_ns -= 50'000'000; });
         }
         return true;
     };
@@ -133,7 +135,8 @@ TEST(PipelineBadInput, LidarTimeGoingBackwardsIsDropped) {
     int n = 0;
     o.edit = [&n](testing::SynthEvent& e) {
         if (e.channel == channels::kRs16Msop && ++n == 900) {
-            return rewrite<rig::lidar_packet_t>(e, [](rig::lidar_packet_t& m) { m.t_ns -= 300'000'000; });
+            return rewrite<rig::lidar_packet_t>(
+                e, [](rig::lidar_packet_t& m) { m.t_ns -= 300'000'000; });
         }
         return true;
     };
@@ -232,14 +235,17 @@ TEST(PipelineBadInput, RecvOnlyTimesStillMap) {
 TEST(PipelineBadInput, BadConfigNamesTheKey) {
     MapperConfig cfg;
     RigOverrides rig;
-    const auto errs = parse_config("[mapper]\nregistration = \"fast\"\n[filters]\nvoxel_leef_m = 0.2\n",
-                                   "x.toml", cfg, rig);
+    const auto errs = parse_config(
+        "[mapper]\nregistration = \"fast\"\n[filters]\nvoxel_leef_m = 0.2\n", "x.toml", cfg, rig);
     ASSERT_EQ(errs.size(), 2U);
     EXPECT_NE(errs[0].find("mapper.registration"), std::string::npos) << errs[0];
     EXPECT_NE(errs[1].find("voxel_leef_m"), std::string::npos) << errs[1];
-    const auto ok = parse_config("[mapper]\nregistration = \"icp\"\nsaave = false\n[rig]\n"
-                                 "cage_min_lidar_m = [-1, -1, -1]\n",
-                                 "y.toml", cfg, rig);
+    const auto ok = parse_config(
+        "[mapper]\nregistration = \"icp\"\nsaave = false\n[rig]\n"
+        "cage_min_lidar_m = [-1, -1, -1]\n",
+        "y.toml",
+        cfg,
+        rig);
     EXPECT_TRUE(ok.empty());
     EXPECT_EQ(cfg.method, Method::kIcp);
     EXPECT_FALSE(cfg.saave);

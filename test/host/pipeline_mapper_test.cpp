@@ -104,8 +104,10 @@ TEST(PipelineMapper, IcpJumpsAtBoundariesWhereStretchDoesNot) {
     const MapperRun icp = run_mapper(log, Method::kIcp, false);
     double max_jump = 0.0;
     for (std::size_t k = 1; k < icp.scans.size(); ++k)
-        max_jump = std::max(max_jump, (icp.scans[k - 1].states.back().p_map_lidar_m -
-                                       icp.scans[k].states.front().p_map_lidar_m).norm());
+        max_jump = std::max(max_jump,
+                            (icp.scans[k - 1].states.back().p_map_lidar_m -
+                             icp.scans[k].states.front().p_map_lidar_m)
+                                .norm());
     std::printf("ICP largest boundary jump with a 0.36 m/s^2 accel bias: %.4f m\n", max_jump);
     EXPECT_GT(max_jump, 1e-3);
 }
@@ -126,15 +128,20 @@ TEST(PipelineMapper, PerfectImuStretchAgreesWithIcp) {
         }
     }
     std::printf("perfect IMU: Stretch vs ICP max difference %.2e m, %.2e rad over %zu scans\n",
-                max_t, max_r, icp.scans.size());
+                max_t,
+                max_r,
+                icp.scans.size());
     for (const MapperRun* r : {&icp, &st}) {
         double wt = 0.0, wr = 0.0;
         for (const auto& s : r->scans) {
-            const RelErr e = relative_error(perfect_log(), r->scans.front().states.front(), s.states.back());
+            const RelErr e =
+                relative_error(perfect_log(), r->scans.front().states.front(), s.states.back());
             wt = std::max(wt, e.trans_m);
             wr = std::max(wr, e.rot_rad);
         }
-        std::printf("  %s against the truth: worst %.4f m %.4f deg\n", r == &icp ? "icp" : "stretch", wt,
+        std::printf("  %s against the truth: worst %.4f m %.4f deg\n",
+                    r == &icp ? "icp" : "stretch",
+                    wt,
                     wr * 180 / std::numbers::pi);
         // Each within its own registration noise of the truth (measured 0.6 cm / 0.25 deg for
         // ICP, 1.3 cm / 0.5 deg for Stretch, whose (t/T)^2 weights leave fewer effective points).
@@ -170,8 +177,12 @@ TEST(PipelineMapper, IcpRecoversKnownMotionDespiteABiasedImu) {
         }
         const RelErr end = relative_error(log, first, r.scans.back().states.back());
         std::printf("%s: end error %.4f m %.4f deg after %.2f m; worst %.4f m %.4f deg\n",
-                    method_name(m), end.trans_m, end.rot_rad * 180 / std::numbers::pi, end.truth_trans_m,
-                    worst.trans_m, worst.rot_rad * 180 / std::numbers::pi);
+                    method_name(m),
+                    end.trans_m,
+                    end.rot_rad * 180 / std::numbers::pi,
+                    end.truth_trans_m,
+                    worst.trans_m,
+                    worst.rot_rad * 180 / std::numbers::pi);
         // 5 cm and 0.3 deg, 14 times below the 0.72 m of dead reckoning. Measured 3.0 cm for ICP
         // (the baseline never corrects the velocity, so each prior is ~6 cm off and the
         // Differential checker's 1 cm leaves part of it) and 0.2 cm for Stretch.
@@ -187,8 +198,10 @@ TEST(PipelineMapper, StatesAreInTimeOrderAtTheImuRate) {
     std::size_t n = 0;
     for (const auto& s : r.scans) {
         for (std::size_t i = 0; i < s.states.size(); ++i) {
-            if (i == 0 && prev >= 0.0) EXPECT_EQ(s.states[i].t_s, prev);
-            else EXPECT_GT(s.states[i].t_s, prev);
+            if (i == 0 && prev >= 0.0)
+                EXPECT_EQ(s.states[i].t_s, prev);
+            else
+                EXPECT_GT(s.states[i].t_s, prev);
             prev = s.states[i].t_s;
             ++n;
         }

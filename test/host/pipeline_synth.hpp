@@ -68,7 +68,7 @@ struct SynthMotion {
 struct SynthOptions {
     double duration_s = 3.0;
     double imu_rate_hz = 100.0;
-    bool lidar_t_ns = true;    ///< set lidar_packet_t.t_ns (else only recv_ns)
+    bool lidar_t_ns = true;  ///< set lidar_packet_t.t_ns (else only recv_ns)
     bool imu_t_ns = true;
     double range_noise_m = 0.0;
     unsigned seed = 7;
@@ -80,14 +80,16 @@ struct SynthOptions {
     std::function<bool(SynthEvent&)> edit;
 };
 
-inline constexpr int64_t kSynthStartNs = 1'000'000'000'000LL;       // 1000 s of CLOCK_MONOTONIC
+inline constexpr int64_t kSynthStartNs = 1'000'000'000'000LL;  // 1000 s of CLOCK_MONOTONIC
 inline constexpr int64_t kSynthUtcOffsetNs = 1'700'000'000'000'000'000LL;  // lidar clock
 
 /// The synthetic rig: default_rig() with the MTi-30 turned 90 deg about z (a real extrinsic).
 inline rigspec::Rig synth_rig() {
     rigspec::Rig r = rigspec::default_rig();
     for (auto& s : r.sensors)
-        if (s.name == "mti30") s.q_rig_sensor = Eigen::Quaterniond(Eigen::AngleAxisd(std::numbers::pi / 2, Eigen::Vector3d::UnitZ()));
+        if (s.name == "mti30")
+            s.q_rig_sensor = Eigen::Quaterniond(
+                Eigen::AngleAxisd(std::numbers::pi / 2, Eigen::Vector3d::UnitZ()));
     return r;
 }
 
@@ -113,7 +115,9 @@ struct SynthLog {
         T_w_b.translation() = motion.p_w_b(t);
         return T_w_b * T_imu_lidar;
     }
-    static double run_time(double mono_s) { return mono_s - static_cast<double>(kSynthStartNs) * 1e-9; }
+    static double run_time(double mono_s) {
+        return mono_s - static_cast<double>(kSynthStartNs) * 1e-9;
+    }
 };
 
 inline void add_imu(SynthLog& log, const SynthOptions& o) {
@@ -129,7 +133,8 @@ inline void add_imu(SynthLog& log, const SynthOptions& o) {
         m.t_ns = o.imu_t_ns ? t_ns : 0;
         m.raw_len = 54;
         m.raw.assign(54, 0);
-        m.recv_ns = t_ns + (o.imu_t_ns ? 5'000'000 : static_cast<int64_t>(54 * 10.0 / 115200 * 1e9));
+        m.recv_ns =
+            t_ns + (o.imu_t_ns ? 5'000'000 : static_cast<int64_t>(54 * 10.0 / 115200 * 1e9));
         m.device_time_ns = static_cast<int64_t>(k) * 10'000'000;
         m.seq = k;
         m.packet_counter = static_cast<int32_t>(k & 0xFFFF);
@@ -171,15 +176,20 @@ inline void add_lidar(SynthLog& log, const SynthOptions& o, const Scene& scene) 
             for (std::size_t r = 0; r < rs16::kRecordsPerBlock; ++r) {
                 const rs16::Point& a = p10.points[b * 32 + r];
                 const rs16::Point& c = p20.points[b * 32 + r];
-                const Eigen::Vector3d d_l = (Eigen::Vector3d(c.x_m, c.y_m, c.z_m) - Eigen::Vector3d(a.x_m, a.y_m, a.z_m)) / 10.0;
+                const Eigen::Vector3d d_l =
+                    (Eigen::Vector3d(c.x_m, c.y_m, c.z_m) - Eigen::Vector3d(a.x_m, a.y_m, a.z_m)) /
+                    10.0;
                 const Eigen::Vector3d o_l = Eigen::Vector3d(a.x_m, a.y_m, a.z_m) - 10.0 * d_l;
-                const double t = static_cast<double>(t_first_ns - kSynthStartNs + a.time_offset_ns) * 1e-9;
+                const double t =
+                    static_cast<double>(t_first_ns - kSynthStartNs + a.time_offset_ns) * 1e-9;
                 const Eigen::Isometry3d T = log.T_w_lidar(t);
                 const double dn = d_l.norm();
                 const double s = scene.cast(T * o_l, T.linear() * d_l / dn);
                 double range = s / dn;
-                if (!(range < 100.0)) range = 0.0;
-                else range += noise(rng);
+                if (!(range < 100.0))
+                    range = 0.0;
+                else
+                    range += noise(rng);
                 in.range_m[2 * b + r / 16][r % 16] = range;
                 in.intensity[2 * b + r / 16][r % 16] = 100;
             }
@@ -214,7 +224,8 @@ inline void add_lidar(SynthLog& log, const SynthOptions& o, const Scene& scene) 
 }
 
 /// The whole log, calibration first, then every event by receive time.
-inline SynthLog make_synth_log(const SynthOptions& o = {}, const SynthMotion& motion = {},
+inline SynthLog make_synth_log(const SynthOptions& o = {},
+                               const SynthMotion& motion = {},
                                const Scene& scene = yard_scene()) {
     SynthLog log;
     log.rig = synth_rig();
@@ -222,11 +233,15 @@ inline SynthLog make_synth_log(const SynthOptions& o = {}, const SynthMotion& mo
     log.T_imu_lidar = log.rig.T_lidar_sensor("mti30")->inverse();
     add_imu(log, o);
     add_lidar(log, o, scene);
-    std::stable_sort(log.events.begin(), log.events.end(),
-                     [](const SynthEvent& a, const SynthEvent& b) { return a.recv_ns < b.recv_ns; });
+    std::stable_sort(
+        log.events.begin(), log.events.end(), [](const SynthEvent& a, const SynthEvent& b) {
+            return a.recv_ns < b.recv_ns;
+        });
     if (o.calibration) {
         log.events.insert(log.events.begin(),
-                          make_event(kSynthStartNs, channels::kCalibration, rigspec::to_message(log.rig, kSynthStartNs)));
+                          make_event(kSynthStartNs,
+                                     channels::kCalibration,
+                                     rigspec::to_message(log.rig, kSynthStartNs)));
     }
     if (o.edit) {
         std::vector<SynthEvent> kept;

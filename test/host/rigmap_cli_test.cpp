@@ -2,15 +2,15 @@
 // real LCM into a live instance (identical trajectories), damaged logs, the output formats,
 // and end to end on a rigsim run against its ground truth.
 #include <gtest/gtest.h>
-#include <lcm/lcm-cpp.hpp>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
-#include <csignal>
 #include <cmath>
+#include <csignal>
 #include <filesystem>
 #include <fstream>
+#include <lcm/lcm-cpp.hpp>
 #include <sstream>
 #include <thread>
 
@@ -25,7 +25,8 @@ const std::string kRigmap = TUMBLE_BINARY_DIR "/host/app/rigmap";
 const std::string kRigsim = TUMBLE_BINARY_DIR "/tools/rigsim/rigsim";
 
 std::string tmp_dir(const std::string& name) {
-    const fs::path p = fs::temp_directory_path() / ("rigmap_cli_" + std::to_string(getpid()) + "_" + name);
+    const fs::path p =
+        fs::temp_directory_path() / ("rigmap_cli_" + std::to_string(getpid()) + "_" + name);
     fs::remove_all(p);
     fs::create_directories(p);
     return p.string();
@@ -105,7 +106,8 @@ TEST(RigmapCli, OfflineOutputsHaveTheirFormats) {
     for (std::size_t i = 1; i < traj.size(); ++i) {
         ASSERT_EQ(traj[i].size(), 8U);
         EXPECT_GE(traj[i][0], traj[i - 1][0]);  // time order, equal only at a scan boundary
-        const double qn = std::hypot(std::hypot(traj[i][4], traj[i][5]), std::hypot(traj[i][6], traj[i][7]));
+        const double qn =
+            std::hypot(std::hypot(traj[i][4], traj[i][5]), std::hypot(traj[i][6], traj[i][7]));
         EXPECT_NEAR(qn, 1.0, 1e-9);
     }
     // Stretch (the default): each scan starts with the previous scan's last line, repeated.
@@ -113,14 +115,18 @@ TEST(RigmapCli, OfflineOutputsHaveTheirFormats) {
     for (std::size_t i = 1; i < traj.size(); ++i)
         if (traj[i][0] == traj[i - 1][0]) {
             ++repeats;
-            for (int c = 1; c < 8; ++c) EXPECT_NEAR(traj[i][static_cast<std::size_t>(c)], traj[i - 1][static_cast<std::size_t>(c)], 1e-9);
+            for (int c = 1; c < 8; ++c)
+                EXPECT_NEAR(traj[i][static_cast<std::size_t>(c)],
+                            traj[i - 1][static_cast<std::size_t>(c)],
+                            1e-9);
         }
     EXPECT_EQ(repeats, scans.size() - 1);
     const std::string twist = slurp(d + "/twist.csv");
     EXPECT_EQ(twist.rfind("t_s,scan,v_map_x_mps", 0), 0U);
     const std::string summary = slurp(d + "/summary.json");
     EXPECT_NE(summary.find("\"totals\""), std::string::npos);
-    EXPECT_NE(summary.find("\"scans_processed\": " + std::to_string(scans.size())), std::string::npos);
+    EXPECT_NE(summary.find("\"scans_processed\": " + std::to_string(scans.size())),
+              std::string::npos);
     EXPECT_GT(fs::file_size(d + "/map.pcd"), 10000U);
 }
 
@@ -129,15 +135,26 @@ TEST(RigmapCli, LiveGivesTheSameTrajectoryAsOffline) {
     lcm::LCM pub(url);
     if (!pub.good()) GTEST_SKIP() << "LCM udpm not available here (no multicast route?)";
     const std::string off = tmp_dir("cmp_off"), on = tmp_dir("cmp_on");
-    ASSERT_EQ(sh(kRigmap + " " + synth_log_path() + " --out " + off + " --quiet 2> " + off + "/err"), 0);
+    ASSERT_EQ(
+        sh(kRigmap + " " + synth_log_path() + " --out " + off + " --quiet 2> " + off + "/err"), 0);
     const std::string prefix = "RIGMAPTEST" + std::to_string(getpid()) + "_";
     const pid_t pid = fork();
     if (pid == 0) {
         const std::string err = on + "/err";
         freopen(err.c_str(), "w", stderr);
         const std::string sub_url = url + "&recv_buf_size=8388608";
-        execl(kRigmap.c_str(), kRigmap.c_str(), "--live", "--out", on.c_str(), "--lcm-url", sub_url.c_str(),
-              "--channel-prefix", prefix.c_str(), "--idle-exit", "1.5", static_cast<char*>(nullptr));
+        execl(kRigmap.c_str(),
+              kRigmap.c_str(),
+              "--live",
+              "--out",
+              on.c_str(),
+              "--lcm-url",
+              sub_url.c_str(),
+              "--channel-prefix",
+              prefix.c_str(),
+              "--idle-exit",
+              "1.5",
+              static_cast<char*>(nullptr));
         _exit(127);
     }
     // rigmap prints this line once it has subscribed: no datagram is sent before (a fixed sleep
@@ -186,7 +203,8 @@ TEST(RigmapCli, TruncatedLogWarnsAndMapsWhatIsThere) {
         std::ofstream f(d + "/cut.lcm", std::ios::binary);
         f.write(bytes.data(), static_cast<std::streamsize>(bytes.size() * 6 / 10 + 7));
     }
-    ASSERT_EQ(sh(kRigmap + " " + d + "/cut.lcm --out " + d + "/out --quiet 2> " + d + "/err"), 0) << slurp(d + "/err");
+    ASSERT_EQ(sh(kRigmap + " " + d + "/cut.lcm --out " + d + "/out --quiet 2> " + d + "/err"), 0)
+        << slurp(d + "/err");
     const std::string err = slurp(d + "/err");
     EXPECT_NE(err.find("log truncated: event"), std::string::npos) << err;
     EXPECT_GT(load_rows(d + "/out/trajectory.tum").size(), 50U);
@@ -195,12 +213,14 @@ TEST(RigmapCli, TruncatedLogWarnsAndMapsWhatIsThere) {
 TEST(RigmapCli, CorruptedLogResynchronises) {
     const std::string d = tmp_dir("corrupt");
     std::string bytes = slurp(synth_log_path());
-    for (std::size_t i = bytes.size() / 2; i < bytes.size() / 2 + 3000; ++i) bytes[i] = static_cast<char>(0xAB);
+    for (std::size_t i = bytes.size() / 2; i < bytes.size() / 2 + 3000; ++i)
+        bytes[i] = static_cast<char>(0xAB);
     {
         std::ofstream f(d + "/bad.lcm", std::ios::binary);
         f.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
     }
-    ASSERT_EQ(sh(kRigmap + " " + d + "/bad.lcm --out " + d + "/out --quiet 2> " + d + "/err"), 0) << slurp(d + "/err");
+    ASSERT_EQ(sh(kRigmap + " " + d + "/bad.lcm --out " + d + "/out --quiet 2> " + d + "/err"), 0)
+        << slurp(d + "/err");
     const std::string err = slurp(d + "/err");
     EXPECT_NE(err.find("log corrupt"), std::string::npos) << err;
     EXPECT_NE(err.find("resynchronised at event"), std::string::npos) << err;
@@ -211,7 +231,8 @@ TEST(RigmapCli, EmptyLogIsAClearError) {
     const std::string d = tmp_dir("empty");
     { std::ofstream f(d + "/empty.lcm"); }
     EXPECT_EQ(sh(kRigmap + " " + d + "/empty.lcm --out " + d + "/out 2> " + d + "/err"), 2);
-    EXPECT_NE(slurp(d + "/err").find("no RS16_MSOP events"), std::string::npos) << slurp(d + "/err");
+    EXPECT_NE(slurp(d + "/err").find("no RS16_MSOP events"), std::string::npos)
+        << slurp(d + "/err");
 }
 
 // Start-to-end error of trajectory.tum against truth.tum (same clock: the lidar frame's pose
@@ -232,7 +253,8 @@ Eigen::Isometry3d truth_at(const std::vector<std::vector<double>>& tru, double t
     const double u = std::clamp((t - tru[i][0]) / (tru[i + 1][0] - tru[i][0]), 0.0, 1.0);
     const Eigen::Isometry3d a = tum_pose(tru[i]), b = tum_pose(tru[i + 1]);
     Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-    T.linear() = Eigen::Quaterniond(a.linear()).slerp(u, Eigen::Quaterniond(b.linear())).toRotationMatrix();
+    T.linear() =
+        Eigen::Quaterniond(a.linear()).slerp(u, Eigen::Quaterniond(b.linear())).toRotationMatrix();
     T.translation() = (1 - u) * a.translation() + u * b.translation();
     return T;
 }
@@ -243,9 +265,11 @@ EndError end_error(const std::string& traj_path, const std::string& truth_path) 
     std::erase_if(est, [](const auto& r) { return r.size() != 8; });
     if (est.size() < 2 || tru.size() < 2) return {1e9, 1e9, 0.0};
     const Eigen::Isometry3d e = tum_pose(est.front()).inverse() * tum_pose(est.back());
-    const Eigen::Isometry3d t = truth_at(tru, est.front()[0]).inverse() * truth_at(tru, est.back()[0]);
+    const Eigen::Isometry3d t =
+        truth_at(tru, est.front()[0]).inverse() * truth_at(tru, est.back()[0]);
     const Eigen::Isometry3d E = t.inverse() * e;
-    return {E.translation().norm(), Eigen::AngleAxisd(E.linear()).angle() * 180.0 / std::numbers::pi,
+    return {E.translation().norm(),
+            Eigen::AngleAxisd(E.linear()).angle() * 180.0 / std::numbers::pi,
             t.translation().norm()};
 }
 
@@ -253,16 +277,18 @@ TEST(RigmapCli, EndToEndOnARigsimRun) {
     if (!fs::exists(kRigsim)) GTEST_SKIP() << "rigsim not built";
     const std::string d = tmp_dir("rigsim");
     // Seed 3: at rest about 2.3 s, then down the slope, tumbling (distance, rates and
-    // saturation change as rigsim is retuned; the first lines printed below say). The mapper takes gravity and gyro bias from the static start, so
-    // the run must have one of at least 1 s (rigsim is retuned from time to time; some seeds
-    // once started moving within 0.35 s): checked, so a retune says so instead of a bad map.
+    // saturation change as rigsim is retuned; the first lines printed below say). The mapper takes
+    // gravity and gyro bias from the static start, so the run must have one of at least 1 s (rigsim
+    // is retuned from time to time; some seeds once started moving within 0.35 s): checked, so a
+    // retune says so instead of a bad map.
     ASSERT_EQ(sh(kRigsim + " tigs --seed 3 --out " + d + "/run --lcm --duration 4 > /dev/null"), 0);
     {
         const std::string yaml = slurp(d + "/run/run.yaml");
         const std::size_t at = yaml.find("start_static_s:");
         ASSERT_NE(at, std::string::npos) << "run.yaml has no start_static_s";
         const double static_s = std::stod(yaml.substr(at + 15));
-        ASSERT_GE(static_s, 1.0) << "rigsim seed 3 no longer starts static for 1 s: pick another seed";
+        ASSERT_GE(static_s, 1.0)
+            << "rigsim seed 3 no longer starts static for 1 s: pick another seed";
     }
     for (const char* method : {"icp", "stretch"}) {
         const std::string out = d + "/" + method;
@@ -272,10 +298,15 @@ TEST(RigmapCli, EndToEndOnARigsimRun) {
             << slurp(out + ".err");
         const EndError e = end_error(out + "/trajectory.tum", d + "/run/truth.tum");
         const std::string err = slurp(out + ".err");
-        std::printf("rigsim tigs seed 3, 4 s, %s: start-to-end error %.3f m %.2f deg over %.2f m\n  %s",
-                    method, e.trans_m, e.rot_deg, e.travelled_m,
-                    err.substr(err.rfind("rigmap: ", err.size() - 2)).c_str());
-        EXPECT_GT(e.travelled_m, 3.0);  // the rig did tumble down the slope (rigsim retunes move it)
+        std::printf(
+            "rigsim tigs seed 3, 4 s, %s: start-to-end error %.3f m %.2f deg over %.2f m\n  %s",
+            method,
+            e.trans_m,
+            e.rot_deg,
+            e.travelled_m,
+            err.substr(err.rfind("rigmap: ", err.size() - 2)).c_str());
+        EXPECT_GT(e.travelled_m,
+                  3.0);  // the rig did tumble down the slope (rigsim retunes move it)
         if (std::string(method) == "icp") {
             // Measured 0.20 m and 0.6 deg. Bound 0.6 m and 3 deg (10 % of the distance): a
             // broken time base, extrinsic or deskew gives metres (the lidar turns up to 1.6 rad

@@ -5,8 +5,8 @@
 #include <cmath>
 #include <vector>
 
-#include "imu/samples.hpp"
 #include "geometry/so3.hpp"
+#include "imu/samples.hpp"
 #include "stretch/factors.hpp"
 
 namespace {
@@ -61,7 +61,8 @@ void expect_jacobians_match(ceres::CostFunction* cf, const std::vector<Block>& b
     ASSERT_TRUE(problem.Evaluate(eo, &cost, nullptr, nullptr, &crs));
     Eigen::MatrixXd J = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
     for (int r = 0; r < crs.num_rows; ++r) {
-        for (int i = crs.rows[static_cast<std::size_t>(r)]; i < crs.rows[static_cast<std::size_t>(r) + 1];
+        for (int i = crs.rows[static_cast<std::size_t>(r)];
+             i < crs.rows[static_cast<std::size_t>(r) + 1];
              ++i) {
             J(r, crs.cols[static_cast<std::size_t>(i)]) = crs.values[static_cast<std::size_t>(i)];
         }
@@ -82,7 +83,8 @@ void expect_jacobians_match(ceres::CostFunction* cf, const std::vector<Block>& b
                     manifold.Plus(saved.data(), delta.data(), b.x);
                 } else {
                     for (int i = 0; i < b.size; ++i) {
-                        b.x[i] = saved[static_cast<std::size_t>(i)] + delta[static_cast<std::size_t>(i)];
+                        b.x[i] =
+                            saved[static_cast<std::size_t>(i)] + delta[static_cast<std::size_t>(i)];
                     }
                 }
                 ASSERT_TRUE(cf->Evaluate(ptrs.data(), sign > 0 ? rp.data() : rm.data(), nullptr));
@@ -94,7 +96,9 @@ void expect_jacobians_match(ceres::CostFunction* cf, const std::vector<Block>& b
     // Truncation h^2 * (third derivative) and rounding eps * |r| / h, relative to the
     // whitened Jacobian's own scale (weights up to 1e7): 1e-6 of the largest entry.
     const double scale = std::max(1.0, J.cwiseAbs().maxCoeff());
-    EXPECT_LT((J - Jn).cwiseAbs().maxCoeff(), 1e-6 * scale) << "Ceres:\n" << J << "\nnumeric:\n" << Jn;
+    EXPECT_LT((J - Jn).cwiseAbs().maxCoeff(), 1e-6 * scale) << "Ceres:\n"
+                                                            << J << "\nnumeric:\n"
+                                                            << Jn;
 }
 
 struct Node {
@@ -126,8 +130,12 @@ TEST(StretchFactors, ImuFactorJacobians) {
     xj.v_w_mps += Vector3d(-0.1, 0.05, 0.2);
     Node a(xi), b(xj);
     expect_jacobians_match(st::ImuFactor::create(pim, kGravity),
-                           {{a.q, 4, true}, {a.p, 3, false}, {a.v, 3, false},
-                            {b.q, 4, true}, {b.p, 3, false}, {b.v, 3, false}});
+                           {{a.q, 4, true},
+                            {a.p, 3, false},
+                            {a.v, 3, false},
+                            {b.q, 4, true},
+                            {b.p, 3, false},
+                            {b.v, 3, false}});
 }
 
 TEST(StretchFactors, ImuFactorResidualsFollowTheStateChange) {

@@ -38,9 +38,7 @@ std::vector<ImuSample> centred_ramp() {
     return s;
 }
 
-double yaw_of(const Eigen::Quaterniond& q) {
-    return tumble::geometry::log_quat(q).z();
-}
+double yaw_of(const Eigen::Quaterniond& q) { return tumble::geometry::log_quat(q).z(); }
 
 TEST(StretchPrior, CentredHoldIntegratesWindowMeansWithoutLag) {
     const std::vector<ImuSample> s = centred_ramp();
@@ -78,7 +76,8 @@ TEST(StretchPrior, NodeRatesAreTheSampleWhoseWindowHoldsTheNode) {
     }
     EXPECT_NEAR(p.states.back().omega_b_radps.z(), kAlpha * 0.10, 1e-9);
     EXPECT_EQ(tumble::imu::held_sample(s, kT0 + 0.0049, SampleHold::kCentred), 3u);
-    EXPECT_EQ(tumble::imu::held_sample(s, kT0 + 0.00501, SampleHold::kCentred), 4u);  // past the midpoint
+    EXPECT_EQ(tumble::imu::held_sample(s, kT0 + 0.00501, SampleHold::kCentred),
+              4u);  // past the midpoint
     EXPECT_EQ(tumble::imu::held_sample(s, kT0 + 0.0099, SampleHold::kForward), 3u);
     EXPECT_EQ(tumble::imu::held_sample(s, 0.0, SampleHold::kCentred), 0u);
     EXPECT_EQ(tumble::imu::held_sample(s, 99.0, SampleHold::kCentred), s.size() - 1);

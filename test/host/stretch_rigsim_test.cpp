@@ -3,10 +3,9 @@
 // Stretch-ICP used to diverge (0.9-17 m start-to-end), and a whole tumble from rest to rest
 // (tigs seed 4), where the open-loop velocity once made it drift metres at rest.
 #include <gtest/gtest.h>
-
-#include <Eigen/Geometry>
 #include <unistd.h>
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -71,7 +70,8 @@ TEST(StretchRigsim, StretchIsNoWorseThanIcpAndContinuousOnAHardRun) {
     const std::string bin = TUMBLE_BINARY_DIR;
     const std::string rigsim = bin + "/tools/rigsim/rigsim", rigmap = bin + "/host/app/rigmap";
     if (!fs::exists(rigsim) || !fs::exists(rigmap)) GTEST_SKIP() << "rigsim or rigmap not built";
-    const fs::path dir = fs::temp_directory_path() / ("stretch_rigsim_" + std::to_string(::getpid()));
+    const fs::path dir =
+        fs::temp_directory_path() / ("stretch_rigsim_" + std::to_string(::getpid()));
     fs::remove_all(dir);
     ASSERT_EQ(run(rigsim + " tigs --seed 3 --duration 4 --lcm --out " + (dir / "run").string()), 0);
     const std::vector<Pose> truth = read_tum(dir / "run" / "truth.tum");
@@ -86,7 +86,9 @@ TEST(StretchRigsim, StretchIsNoWorseThanIcpAndContinuousOnAHardRun) {
         const std::vector<Pose> est = read_tum(out / "trajectory.tum");
         ASSERT_GT(est.size(), 100u);
         err[m] = start_to_end(est, truth);
-        std::printf("%-8s start-to-end %.3f m %.2f deg\n", methods[m], err[m].trans_m,
+        std::printf("%-8s start-to-end %.3f m %.2f deg\n",
+                    methods[m],
+                    err[m].trans_m,
                     err[m].rot_rad * 180.0 / M_PI);
         if (m == 1) {
             // Continuity: each scan's first state repeats the previous last state's time and
@@ -109,7 +111,8 @@ TEST(StretchRigsim, StretchIsNoWorseThanIcpAndContinuousOnAHardRun) {
 
 // Speeds over the two state-to-state intervals that meet at each scan's first state, against
 // the truth over the same intervals (docs/slam-evaluation.md "boundary"): the larger error.
-std::vector<double> boundary_linear_errors(const std::vector<Pose>& est, const std::vector<Pose>& truth) {
+std::vector<double> boundary_linear_errors(const std::vector<Pose>& est,
+                                           const std::vector<Pose>& truth) {
     std::vector<double> out;
     for (std::size_t i = 2; i + 1 < est.size(); ++i) {
         // i: a scan's first state, i - 1 the previous scan's last at the same time; as the
@@ -119,7 +122,9 @@ std::vector<double> boundary_linear_errors(const std::vector<Pose>& est, const s
         const Pose& b = est[i];
         const Pose& c = est[i + 1];
         if (b.t - a.t <= 0.0 || c.t - b.t <= 0.0) continue;
-        const auto speed = [](const Pose& x, const Pose& y) { return (y.p - x.p).norm() / (y.t - x.t); };
+        const auto speed = [](const Pose& x, const Pose& y) {
+            return (y.p - x.p).norm() / (y.t - x.t);
+        };
         const double e1 = std::abs(speed(a, b) - speed(truth_at(truth, a.t), truth_at(truth, b.t)));
         const double e2 = std::abs(speed(b, c) - speed(truth_at(truth, b.t), truth_at(truth, c.t)));
         out.push_back(std::max(e1, e2));
@@ -137,7 +142,8 @@ TEST(StretchRigsim, WholeTumbleEndsNearTheTruthWithSmoothBoundaries) {
     const std::string bin = TUMBLE_BINARY_DIR;
     const std::string rigsim = bin + "/tools/rigsim/rigsim", rigmap = bin + "/host/app/rigmap";
     if (!fs::exists(rigsim) || !fs::exists(rigmap)) GTEST_SKIP() << "rigsim or rigmap not built";
-    const fs::path dir = fs::temp_directory_path() / ("stretch_whole_" + std::to_string(::getpid()));
+    const fs::path dir =
+        fs::temp_directory_path() / ("stretch_whole_" + std::to_string(::getpid()));
     fs::remove_all(dir);
     ASSERT_EQ(run(rigsim + " tigs --seed 4 --lcm --out " + (dir / "run").string()), 0);
     const std::vector<Pose> truth = read_tum(dir / "run" / "truth.tum");
@@ -147,15 +153,20 @@ TEST(StretchRigsim, WholeTumbleEndsNearTheTruthWithSmoothBoundaries) {
     double boundary[2] = {0.0, 0.0};
     for (int m = 0; m < 2; ++m) {
         const fs::path out = dir / methods[m];
-        ASSERT_EQ(run(rigmap + " " + (dir / "run" / "run.lcm").string() + " --quiet --saave on --out " +
-                      out.string() + " --registration " + methods[m]),
-                  0);
+        ASSERT_EQ(
+            run(rigmap + " " + (dir / "run" / "run.lcm").string() + " --quiet --saave on --out " +
+                out.string() + " --registration " + methods[m]),
+            0);
         const std::vector<Pose> est = read_tum(out / "trajectory.tum");
         ASSERT_GT(est.size(), 900u);
         err[m] = start_to_end(est, truth);
         boundary[m] = median(boundary_linear_errors(est, truth));
-        std::printf("saave-%-8s start-to-end %.3f m %.2f deg, boundary linear speed error %.3f m/s\n",
-                    methods[m], err[m].trans_m, err[m].rot_rad * 180.0 / M_PI, boundary[m]);
+        std::printf(
+            "saave-%-8s start-to-end %.3f m %.2f deg, boundary linear speed error %.3f m/s\n",
+            methods[m],
+            err[m].trans_m,
+            err[m].rot_rad * 180.0 / M_PI,
+            boundary[m]);
     }
     // Measured on this run: saave-stretch 0.017 m 0.04 deg, boundary 0.041 m/s; saave-icp
     // 0.015 m 0.04 deg, 0.544 m/s. Before the velocity feedback, whole runs drifted 4.4-7 m at

@@ -28,7 +28,8 @@ std::vector<ImuSample> tumbling_samples(double rate_hz) {
         if (t > 10.25) break;
         ImuSample x;
         x.t_s = t;
-        x.omega_radps = Vector3d(3.0 * std::sin(4 * t), 9.0 * std::cos(2 * t), -2.0 + std::sin(9 * t));
+        x.omega_radps =
+            Vector3d(3.0 * std::sin(4 * t), 9.0 * std::cos(2 * t), -2.0 + std::sin(9 * t));
         x.accel_mps2 = Vector3d(10.0 * std::cos(5 * t), 4.0, 9.8 + 10.0 * std::sin(3 * t));
         s.push_back(x);
     }
@@ -99,8 +100,8 @@ TEST(DataStretcher, MeetsACorrectedEndPoseWithTheStartHeld) {
     const auto s = tumbling_samples(100.0);
     st::DataStretcher ds;  // sigma_S = 1e-6
     ds.begin_scan(prev_end(), s, kScanEnd, kGravity);
-    const st::BodyPose target =
-        corrected(ds.prior_end_pose(), Vector3d(0.004, -0.006, 0.003), Vector3d(0.02, -0.01, 0.015));
+    const st::BodyPose target = corrected(
+        ds.prior_end_pose(), Vector3d(0.004, -0.006, 0.003), Vector3d(0.02, -0.01, 0.015));
     const st::StretchReport rep = ds.stretch(target);
     EXPECT_TRUE(rep.converged);
     // Spring model (docs/stretch.md): the end misses by ~ k sigma_S^2 c, c the correction,
@@ -170,13 +171,16 @@ TEST(DataStretcher, StretchSigmaSetsTheEndError) {
         p.stretch_sigma = sigma;
         st::DataStretcher ds(p);
         ds.begin_scan(prev_end(), s, kScanEnd, kGravity);
-        const st::BodyPose target =
-            corrected(ds.prior_end_pose(), Vector3d(0.01, -0.01, 0.005), Vector3d(0.03, 0.0, -0.02));
+        const st::BodyPose target = corrected(
+            ds.prior_end_pose(), Vector3d(0.01, -0.01, 0.005), Vector3d(0.03, 0.0, -0.02));
         const st::StretchReport rep = ds.stretch(target);
         EXPECT_TRUE(rep.converged) << sigma;
         err.push_back(rep.end_rotation_error_rad);
-        std::printf("sigma_S %.0e: end error %.3e rad, %.3e m, %d iterations\n", sigma,
-                    rep.end_rotation_error_rad, rep.end_translation_error_m, rep.iterations);
+        std::printf("sigma_S %.0e: end error %.3e rad, %.3e m, %d iterations\n",
+                    sigma,
+                    rep.end_rotation_error_rad,
+                    rep.end_translation_error_m,
+                    rep.iterations);
     }
     // e = c k sigma^2 / (1 + k sigma^2): grows with sigma, by up to sigma^2 ratios (100x per
     // decade) while k sigma^2 << 1; at least 10x per decade here.
@@ -199,16 +203,20 @@ TEST(DataStretcher, SolveTimePerScan) {
             double total = 0.0;
             for (int it = 0; it < 10; ++it) {
                 const double f = 1.0 - std::pow(0.5, it + 1);
-                const st::StretchReport rep = ds.stretch(corrected(
-                    ds.prior_end_pose(), f * Vector3d(0.01, -0.01, 0.005), f * Vector3d(0.03, 0.0, -0.02)));
+                const st::StretchReport rep = ds.stretch(corrected(ds.prior_end_pose(),
+                                                                   f * Vector3d(0.01, -0.01, 0.005),
+                                                                   f * Vector3d(0.03, 0.0, -0.02)));
                 EXPECT_TRUE(rep.usable);
                 if (it == 0) first = rep.solve_time_s;
                 total += rep.solve_time_s;
             }
-            std::printf("[ timing ] %zu nodes (%g Hz), %s: first solve %.3f ms, warm mean %.3f ms\n",
-                        ds.node_count(), rate,
-                        solver == st::LinearSolver::kDenseQr ? "DENSE_QR" : "SPARSE_NORMAL_CHOLESKY",
-                        1e3 * first, 1e3 * (total - first) / 9.0);
+            std::printf(
+                "[ timing ] %zu nodes (%g Hz), %s: first solve %.3f ms, warm mean %.3f ms\n",
+                ds.node_count(),
+                rate,
+                solver == st::LinearSolver::kDenseQr ? "DENSE_QR" : "SPARSE_NORMAL_CHOLESKY",
+                1e3 * first,
+                1e3 * (total - first) / 9.0);
         }
     }
 }

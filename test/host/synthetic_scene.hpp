@@ -39,8 +39,11 @@ struct Scene {
         return best;
     }
 
-    static double hit_box(const OrientedBox& b, const Eigen::Vector3d& o, const Eigen::Vector3d& d) {
-        const Eigen::Matrix3d R = Eigen::AngleAxisd(b.yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    static double hit_box(const OrientedBox& b,
+                          const Eigen::Vector3d& o,
+                          const Eigen::Vector3d& d) {
+        const Eigen::Matrix3d R =
+            Eigen::AngleAxisd(b.yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
         const Eigen::Vector3d ol = R.transpose() * (o - b.centre_m);
         const Eigen::Vector3d dl = R.transpose() * d;
         double t0 = -std::numeric_limits<double>::infinity();
@@ -60,7 +63,9 @@ struct Scene {
         return t0 > 1e-9 ? t0 : std::numeric_limits<double>::infinity();  // origin outside
     }
 
-    static double hit_cylinder(const Cylinder& c, const Eigen::Vector3d& o, const Eigen::Vector3d& d) {
+    static double hit_cylinder(const Cylinder& c,
+                               const Eigen::Vector3d& o,
+                               const Eigen::Vector3d& d) {
         const Eigen::Vector2d oc = o.head<2>() - c.centre_m;
         const Eigen::Vector2d dd = d.head<2>();
         const double A = dd.squaredNorm();
@@ -80,7 +85,7 @@ struct Scene {
 /// orientations that the six degrees of freedom are observable.
 inline Scene yard_scene() {
     Scene s;
-    s.boxes.push_back({{0, 0, -0.1}, {20, 20, 0.1}, 0.0});     // floor, top at z = 0
+    s.boxes.push_back({{0, 0, -0.1}, {20, 20, 0.1}, 0.0});       // floor, top at z = 0
     s.boxes.push_back({{15.1, 0, 2.5}, {0.1, 12.2, 2.5}, 0.0});  // walls
     s.boxes.push_back({{-15.1, 0, 2.5}, {0.1, 12.2, 2.5}, 0.0});
     s.boxes.push_back({{0, 12.1, 2.5}, {15.2, 0.1, 2.5}, 0.0});
@@ -115,11 +120,13 @@ inline Scene big_yard_scene(unsigned seed = 11) {
     const auto clear_of_origin = [](double x, double y) { return std::hypot(x, y) > 3.0; };
     while (s.cylinders.size() < 60) {
         const double x = ux(rng), y = uy(rng);
-        if (clear_of_origin(x, y)) s.cylinders.push_back({{x, y}, 0.15 + 0.35 * u01(rng), 0.0, 6.0});
+        if (clear_of_origin(x, y))
+            s.cylinders.push_back({{x, y}, 0.15 + 0.35 * u01(rng), 0.0, 6.0});
     }
     while (s.boxes.size() < 35) {
         const double x = ux(rng), y = uy(rng);
-        const Eigen::Vector3d half(0.4 + 2.0 * u01(rng), 0.4 + 2.0 * u01(rng), 0.3 + 1.5 * u01(rng));
+        const Eigen::Vector3d half(
+            0.4 + 2.0 * u01(rng), 0.4 + 2.0 * u01(rng), 0.3 + 1.5 * u01(rng));
         if (clear_of_origin(x, y)) s.boxes.push_back({{x, y, half.z()}, half, 3.0 * u01(rng)});
     }
     return s;
@@ -158,7 +165,8 @@ inline filters::Scan scan_from(const Scene& scene,
         const double t_s = pat.scan_period_s * a / pat.azimuth_steps;
         for (int r = 0; r < pat.rings; ++r) {
             const double el = (pat.elev_min_deg + pat.elev_step_deg * r) * std::numbers::pi / 180.0;
-            const Eigen::Vector3d d_l(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
+            const Eigen::Vector3d d_l(
+                std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
             const Eigen::Vector3d d_w = T_world_lidar.linear() * d_l;
             double range = scene.cast(o, d_w);
             if (!(range >= pat.min_range_m && range <= pat.max_range_m)) continue;

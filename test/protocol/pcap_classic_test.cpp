@@ -110,8 +110,7 @@ TEST(PcapClassic, TruncatedLastRecordKeepsTheRest) {
         EXPECT_EQ(r.next(p), ReadStatus::kOk);
         EXPECT_EQ(r.next(p), ReadStatus::kOk);
         EXPECT_EQ(r.next(p), ReadStatus::kTruncated);
-        EXPECT_NE(r.error().find("at byte " + std::to_string(rec)), std::string::npos)
-            << r.error();
+        EXPECT_NE(r.error().find("at byte " + std::to_string(rec)), std::string::npos) << r.error();
     }
 }
 

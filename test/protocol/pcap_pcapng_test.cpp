@@ -100,7 +100,7 @@ std::vector<uint8_t> two_interfaces(bool big_endian) {
     Builder b;
     b.be = big_endian;
     b.shb();
-    b.idb(kLinkEthernet, -1);  // interface 0: Ethernet, µs (default)
+    b.idb(kLinkEthernet, -1);                // interface 0: Ethernet, µs (default)
     b.block(4, std::vector<uint8_t>(8, 0));  // name resolution block: skipped
     const auto eth = udp_frame(6699, 1248);
     const std::vector<uint8_t> ip(eth.begin() + 14, eth.end());

@@ -42,9 +42,8 @@ TEST_P(Tcpdump, ReadsOurFile) {
     s.src_port = 7788;
     w.append_udp(1709294400LL * 1000000000LL + 2000, s, payload);
     // Per process: CTest runs the two resolutions, and other build trees, in parallel.
-    const std::string path = ::testing::TempDir() + "tumble_tcpdump_" +
-                             std::to_string(::getpid()) + "_" +
-                             std::to_string(static_cast<int>(GetParam())) + ".pcap";
+    const std::string path = ::testing::TempDir() + "tumble_tcpdump_" + std::to_string(::getpid()) +
+                             "_" + std::to_string(static_cast<int>(GetParam())) + ".pcap";
     std::ofstream(path, std::ios::binary)
         .write(reinterpret_cast<const char*>(w.bytes().data()),
                static_cast<std::streamsize>(w.bytes().size()));
@@ -61,7 +60,8 @@ TEST_P(Tcpdump, ReadsOurFile) {
     std::remove(path.c_str());
 }
 
-INSTANTIATE_TEST_SUITE_P(MicroAndNano, Tcpdump,
+INSTANTIATE_TEST_SUITE_P(MicroAndNano,
+                         Tcpdump,
                          ::testing::Values(TimeResolution::kMicro, TimeResolution::kNano));
 
 }  // namespace

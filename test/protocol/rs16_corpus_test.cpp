@@ -68,22 +68,46 @@ std::vector<std::pair<std::string, std::vector<uint8_t>>> files() {
     w.append_udp(kT0 + 1332000, s, single);
     // A pcapng by hand: SHB, IDB (ns), one EPB with a short UDP frame.
     std::vector<uint8_t> ng;
-    auto u32 = [&](uint32_t v) { ng.resize(ng.size() + 4); store_le32(&ng[ng.size() - 4], v); };
-    u32(0x0A0D0D0A); u32(28); u32(0x1A2B3C4D); u32(1); u32(0xFFFFFFFF); u32(0xFFFFFFFF); u32(28);
-    u32(1); u32(32); u32(1); u32(65535); u32(0x00010009); u32(9); u32(0); u32(32);
+    auto u32 = [&](uint32_t v) {
+        ng.resize(ng.size() + 4);
+        store_le32(&ng[ng.size() - 4], v);
+    };
+    u32(0x0A0D0D0A);
+    u32(28);
+    u32(0x1A2B3C4D);
+    u32(1);
+    u32(0xFFFFFFFF);
+    u32(0xFFFFFFFF);
+    u32(28);
+    u32(1);
+    u32(32);
+    u32(1);
+    u32(65535);
+    u32(0x00010009);
+    u32(9);
+    u32(0);
+    u32(32);
     std::vector<uint8_t> frame(pcap::udp_frame_bytes(4, false));
     const uint8_t pl[4] = {0x55, 0xAA, 0x05, 0x0A};
     pcap::build_udp_frame(pcap::UdpFrameSpec{}, pl, frame);
     const auto epb_len = static_cast<uint32_t>(32 + ((frame.size() + 3) & ~size_t{3}));
-    u32(6); u32(epb_len); u32(0); u32(0x17B8); u32(0x12345678);
-    u32(static_cast<uint32_t>(frame.size())); u32(static_cast<uint32_t>(frame.size()));
+    u32(6);
+    u32(epb_len);
+    u32(0);
+    u32(0x17B8);
+    u32(0x12345678);
+    u32(static_cast<uint32_t>(frame.size()));
+    u32(static_cast<uint32_t>(frame.size()));
     ng.insert(ng.end(), frame.begin(), frame.end());
     while (ng.size() % 4) ng.push_back(0);
     u32(epb_len);
-    return {{"rs16/msop_single.bin", single}, {"rs16/msop_dual.bin", dual},
-            {"rs16/difop.bin", difop},        {"rs16/ucwp.bin", ucwp},
+    return {{"rs16/msop_single.bin", single},
+            {"rs16/msop_dual.bin", dual},
+            {"rs16/difop.bin", difop},
+            {"rs16/ucwp.bin", ucwp},
             {"rs16/msop_difop.bin", msop_then_difop},
-            {"pcap/difop_msop_vlan.pcap", w.bytes()}, {"pcap/one_epb.pcapng", ng}};
+            {"pcap/difop_msop_vlan.pcap", w.bytes()},
+            {"pcap/one_epb.pcapng", ng}};
 }
 
 TEST(Rs16Corpus, DISABLED_Write) {

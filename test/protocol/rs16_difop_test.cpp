@@ -13,9 +13,21 @@ namespace tumble::rs16 {
 namespace {
 
 // The spec's sample-unit table (rs_lidar_16/angle.csv), by laser id.
-constexpr std::array<double, 16> kSampleDeg = {-14.9994, -12.9766, -10.9894, -8.9750, -6.9734,
-                                               -4.9900,  -2.9946,  -0.9918,  14.9860, 12.9630,
-                                               10.9756,  8.9960,   6.9945,   5.0113,  2.9803,
+constexpr std::array<double, 16> kSampleDeg = {-14.9994,
+                                               -12.9766,
+                                               -10.9894,
+                                               -8.9750,
+                                               -6.9734,
+                                               -4.9900,
+                                               -2.9946,
+                                               -0.9918,
+                                               14.9860,
+                                               12.9630,
+                                               10.9756,
+                                               8.9960,
+                                               6.9945,
+                                               5.0113,
+                                               2.9803,
                                                1.0133};
 
 Difop sample_difop() {
@@ -52,11 +64,11 @@ TEST(Rs16Difop, RoundTripAndOffsets) {
     // Offsets straight from the §4.1 table.
     EXPECT_EQ(load_be16(&w[8]), 1200);
     EXPECT_EQ(w[10], 192);
-    EXPECT_EQ(w[13], 105);  // C0 A8 01 69
+    EXPECT_EQ(w[13], 105);               // C0 A8 01 69
     EXPECT_EQ(load_be16(&w[24]), 6688);  // 1A 20
     EXPECT_EQ(w[24], 0x1A);
     EXPECT_EQ(load_be16(&w[28]), 8899);  // 22 C3
-    EXPECT_EQ(w[32], 0x5D);  // 5D C0 1F 40 (MAN B.3)
+    EXPECT_EQ(w[32], 0x5D);              // 5D C0 1F 40 (MAN B.3)
     EXPECT_EQ(w[33], 0xC0);
     EXPECT_EQ(w[34], 0x1F);
     EXPECT_EQ(w[35], 0x40);
@@ -131,9 +143,12 @@ TEST(Rs16Difop, TopFrmResolutionRule) {
         std::array<uint8_t, 3> b41_43;
         double res_m;
     };
-    const Case cases[] = {{{0x00, 0x00, 0x00}, 0.01}, {{0xFF, 0xFF, 0xFF}, 0.01},
-                          {{0x55, 0xAA, 0x5A}, 0.01}, {{0xE9, 0x01, 0x00}, 0.01},
-                          {{0x23, 0x06, 0x06}, 0.005}, {{0xE9, 0x01, 0x01}, 0.005},
+    const Case cases[] = {{{0x00, 0x00, 0x00}, 0.01},
+                          {{0xFF, 0xFF, 0xFF}, 0.01},
+                          {{0x55, 0xAA, 0x5A}, 0.01},
+                          {{0xE9, 0x01, 0x00}, 0.01},
+                          {{0x23, 0x06, 0x06}, 0.005},
+                          {{0xE9, 0x01, 0x01}, 0.005},
                           {{0x00, 0x00, 0x01}, 0.005}};
     for (const auto& c : cases) {
         Difop d = sample_difop();
@@ -190,7 +205,8 @@ TEST(Rs16Ucwp, KeepsDifopNetworkBytesExactly) {
 
 TEST(Rs16Ucwp, OnlyLegalRpmAndOptionalTime) {
     const Difop d = sample_difop();
-    for (int rpm : {300, 600, 1200}) EXPECT_TRUE(ucwp_from_difop(d, static_cast<uint16_t>(rpm)).has_value());
+    for (int rpm : {300, 600, 1200})
+        EXPECT_TRUE(ucwp_from_difop(d, static_cast<uint16_t>(rpm)).has_value());
     for (int rpm : {0, 299, 900, 1201, 3600})
         EXPECT_FALSE(ucwp_from_difop(d, static_cast<uint16_t>(rpm)).has_value());
     EXPECT_FALSE(ucwp_from_difop(d, 600, int64_t{0}).has_value());  // 1970 is not encodable

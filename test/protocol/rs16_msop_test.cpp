@@ -187,15 +187,16 @@ TEST(Rs16Msop, LastBlockUsesNominalDelta) {
     m = SensorModel{};
     m.mode = ReturnMode::kDual;
     pts = decode(in, m);
-    EXPECT_NEAR(pts.points[11 * 32 + 5].azimuth_deg, (az11 + 20.0 * 14.0 / 55.5) / 100.0,
-                kAzTol_deg);
+    EXPECT_NEAR(
+        pts.points[11 * 32 + 5].azimuth_deg, (az11 + 20.0 * 14.0 / 55.5) / 100.0, kAzTol_deg);
 }
 
 TEST(Rs16Msop, BlindZoneRuleWhenDeltaExceedsOneDegree) {
     // FOV 240° -> 80° (the MAN B.3 example): blind range (24000 - 8000) = 16000 cdeg.
     auto in = single_input(7800, 40, 0.005);
     MsopRaw raw = build_msop(in);
-    for (size_t b = 6; b < 12; ++b) raw.azimuth_cdeg[b] = static_cast<uint16_t>(24000 + 40 * (b - 6));
+    for (size_t b = 6; b < 12; ++b)
+        raw.azimuth_cdeg[b] = static_cast<uint16_t>(24000 + 40 * (b - 6));
     SensorModel m;
     m.fov_start_cdeg = 24000;
     m.fov_end_cdeg = 8000;

@@ -42,7 +42,8 @@ TEST(Rs16Scan, SplitAtPacketBoundaryAndOtherAngle) {
     // Crossing 0° is not a split when the split angle is 90°.
     ScanSplitter t(ScanSplitParams{90.0});
     t.feed(packet(35800), kT0, ReturnMode::kStrongest);
-    EXPECT_EQ(t.feed(packet(35800 + 480), kT0 + 1332000, ReturnMode::kStrongest).new_scan_block, -1);
+    EXPECT_EQ(t.feed(packet(35800 + 480), kT0 + 1332000, ReturnMode::kStrongest).new_scan_block,
+              -1);
 }
 
 TEST(Rs16Scan, CountsMissingPacketsByTime) {

@@ -82,8 +82,10 @@ TEST(Rs16Time, MatchesTimegmOnSeededSample) {
         sub(0, 999);
     for (int i = 0; i < 5000; ++i) {
         const int y = year(rng), mo = month(rng);
-        std::uniform_int_distribution<int> day(1, static_cast<int>(days_in_month(y, static_cast<unsigned>(mo))));
-        const YmdTime t = ymd(y, mo, day(rng), hour(rng), minsec(rng), minsec(rng), sub(rng), sub(rng));
+        std::uniform_int_distribution<int> day(
+            1, static_cast<int>(days_in_month(y, static_cast<unsigned>(mo))));
+        const YmdTime t =
+            ymd(y, mo, day(rng), hour(rng), minsec(rng), minsec(rng), sub(rng), sub(rng));
         std::tm tm{};
         tm.tm_year = y - 1900;
         tm.tm_mon = mo - 1;

@@ -26,8 +26,12 @@ TEST(Vn100Ascii, ManualChecksumVectors) {
     EXPECT_EQ(write_settings(ChecksumMode::kXor8).str(), "$VNWNV*57\r\n");
     EXPECT_EQ(restore_factory(ChecksumMode::kXor8).str(), "$VNRFS*5F\r\n");
     EXPECT_EQ(reset(ChecksumMode::kXor8).str(), "$VNRST*4D\r\n");
-    for (const char* s : {"$VNRRG,5*46\r\n", "$VNWRG,5,9600*60\r\n", "$VNWNV*57\r\n",
-                          "$VNRFS*5F\r\n", "$VNRST*4D\r\n", "$VNRRG,07,40*5C\r\n"}) {
+    for (const char* s : {"$VNRRG,5*46\r\n",
+                          "$VNWRG,5,9600*60\r\n",
+                          "$VNWNV*57\r\n",
+                          "$VNRFS*5F\r\n",
+                          "$VNRST*4D\r\n",
+                          "$VNRRG,07,40*5C\r\n"}) {
         Sentence sen;
         ASSERT_EQ(lex(s, sen), SentenceStatus::kOk) << s;
         EXPECT_TRUE(sen.checksum_ok) << s;
@@ -56,8 +60,9 @@ TEST(Vn100Ascii, RigBinaryOutputCommand) {
     cfg.async_mode = 1;
     cfg.rate_divisor = 8;
     cfg.sel.add(kCommon, common::kTimeStartup | common::kAngularRate);
-    cfg.sel.add(kImu, imu::kUncompAccel | imu::kUncompGyro | imu::kAccel | imu::kAngularRate |
-                          imu::kSensSat);
+    cfg.sel.add(
+        kImu,
+        imu::kUncompAccel | imu::kUncompGyro | imu::kAccel | imu::kAngularRate | imu::kSensSat);
     EXPECT_EQ(write_binary_output(1, cfg, ChecksumMode::kXor8).str(),
               "$VNWRG,75,1,8,05,0021,0E0C*51\r\n");
     // Turning an output off (manual example).
@@ -110,25 +115,34 @@ TEST(Vn100Ascii, CommandsRoundTripInBothModes) {
     cfg.sel.add(kAttitude, 0x01FF);
     for (ChecksumMode mode : {ChecksumMode::kXor8, ChecksumMode::kCrc16}) {
         SCOPED_TRACE(mode == ChecksumMode::kXor8 ? "xor8" : "crc16");
-        const Command cmds[] = {
-            read_register(75, mode),         write_register(30, "0,0,0,0,3,0,1", mode),
-            write_settings(mode),            restore_factory(mode),
-            reset(mode),                     async_output(false, mode),
-            async_output(true, mode),        write_baud_rate(921600, 2, mode),
-            write_ador(0, 0, mode),          write_adof(200, 1, mode),
-            write_binary_output(3, cfg, mode)};
-        const char* bodies[] = {"VNRRG,75",      "VNWRG,30,0,0,0,0,3,0,1",
-                                "VNWNV",         "VNRFS",
-                                "VNRST",         "VNASY,0",
-                                "VNASY,1",       "VNWRG,5,921600,2",
-                                "VNWRG,6,0",     "VNWRG,7,200,1",
+        const Command cmds[] = {read_register(75, mode),
+                                write_register(30, "0,0,0,0,3,0,1", mode),
+                                write_settings(mode),
+                                restore_factory(mode),
+                                reset(mode),
+                                async_output(false, mode),
+                                async_output(true, mode),
+                                write_baud_rate(921600, 2, mode),
+                                write_ador(0, 0, mode),
+                                write_adof(200, 1, mode),
+                                write_binary_output(3, cfg, mode)};
+        const char* bodies[] = {"VNRRG,75",
+                                "VNWRG,30,0,0,0,0,3,0,1",
+                                "VNWNV",
+                                "VNRFS",
+                                "VNRST",
+                                "VNASY,0",
+                                "VNASY,1",
+                                "VNWRG,5,921600,2",
+                                "VNWRG,6,0",
+                                "VNWRG,7,200,1",
                                 "VNWRG,77,3,2,15,3F3D,1FFF,01FF"};
         for (size_t i = 0; i < std::size(cmds); ++i) {
             Sentence s;
             ASSERT_EQ(lex(cmds[i].str(), s), SentenceStatus::kOk) << cmds[i].str();
             EXPECT_TRUE(s.checksum_ok);
-            EXPECT_EQ(s.kind, mode == ChecksumMode::kXor8 ? ChecksumKind::kXor8
-                                                          : ChecksumKind::kCrc16);
+            EXPECT_EQ(s.kind,
+                      mode == ChecksumMode::kXor8 ? ChecksumKind::kXor8 : ChecksumKind::kCrc16);
             EXPECT_EQ(s.body, bodies[i]);
             EXPECT_EQ(s.bytes, cmds[i].len);
         }

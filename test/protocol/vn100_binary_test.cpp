@@ -24,8 +24,24 @@ std::vector<uint8_t> read_data(const std::string& rel) {
 }
 
 // The manual's YPR example (imu.md §2.4).
-const std::vector<uint8_t> kManualYpr = {0xFA, 0x01, 0x08, 0x00, 0x93, 0x50, 0x2E, 0x42, 0x83,
-                                         0x3E, 0xF1, 0x3F, 0x48, 0xB5, 0x04, 0xBB, 0x92, 0x88};
+const std::vector<uint8_t> kManualYpr = {0xFA,
+                                         0x01,
+                                         0x08,
+                                         0x00,
+                                         0x93,
+                                         0x50,
+                                         0x2E,
+                                         0x42,
+                                         0x83,
+                                         0x3E,
+                                         0xF1,
+                                         0x3F,
+                                         0x48,
+                                         0xB5,
+                                         0x04,
+                                         0xBB,
+                                         0x92,
+                                         0x88};
 
 std::span<const uint8_t> str_bytes(const char* s) {
     return {reinterpret_cast<const uint8_t*>(s), std::strlen(s)};
@@ -63,14 +79,14 @@ TEST(Vn100Binary, ManualPacketDecodes) {
 
 TEST(Vn100Binary, SizeTableSpotChecks) {
     // imu.md §2.3 table.
-    EXPECT_EQ(field_size(kCommon, 0), 8u);    // TimeStartup
-    EXPECT_EQ(field_size(kCommon, 9), 24u);   // Imu
-    EXPECT_EQ(field_size(kCommon, 10), 20u);  // MagPres
-    EXPECT_EQ(field_size(kCommon, 11), 28u);  // DeltaTheta
-    EXPECT_EQ(field_size(kCommon, 13), 4u);   // SyncInCnt
-    EXPECT_EQ(field_size(kImu, 6), 16u);      // DeltaTheta
-    EXPECT_EQ(field_size(kImu, 11), 2u);      // SensSat
-    EXPECT_EQ(field_size(kImu, 12), 40u);     // Raw
+    EXPECT_EQ(field_size(kCommon, 0), 8u);     // TimeStartup
+    EXPECT_EQ(field_size(kCommon, 9), 24u);    // Imu
+    EXPECT_EQ(field_size(kCommon, 10), 20u);   // MagPres
+    EXPECT_EQ(field_size(kCommon, 11), 28u);   // DeltaTheta
+    EXPECT_EQ(field_size(kCommon, 13), 4u);    // SyncInCnt
+    EXPECT_EQ(field_size(kImu, 6), 16u);       // DeltaTheta
+    EXPECT_EQ(field_size(kImu, 11), 2u);       // SensSat
+    EXPECT_EQ(field_size(kImu, 12), 40u);      // Raw
     EXPECT_EQ(field_size(kAttitude, 3), 36u);  // DCM
     EXPECT_EQ(field_size(kAttitude, 9), 0u);   // not on a VN-100
     EXPECT_EQ(field_size(kCommon, 15), 0u);
@@ -95,9 +111,9 @@ TEST(Vn100Binary, HeaderRejections) {
     EXPECT_EQ(parse({0xFA, 0x10, 0x00, 0x02}), HeaderStatus::kUnknownField);  // attitude bit 9
     // Common + IMU + INS, every known field: 2 + 6 + 198 + 152 + 262 + 2 = 622 > 600.
     EXPECT_EQ(parse({0xFA, 0x25, 0xFF, 0x7F, 0xFF, 0x1F, 0xFF, 0x1F}), HeaderStatus::kTooLong);
-    EXPECT_EQ(parse_header(std::vector<uint8_t>{0xFA, 0x25, 0xFF, 0x7F, 0xFF, 0x1F, 0xFF, 0x1F},
-                           622, h),
-              HeaderStatus::kOk);
+    EXPECT_EQ(
+        parse_header(std::vector<uint8_t>{0xFA, 0x25, 0xFF, 0x7F, 0xFF, 0x1F, 0xFF, 0x1F}, 622, h),
+        HeaderStatus::kOk);
     EXPECT_EQ(h.packet_bytes, 622u);
     EXPECT_EQ(parse({0xFA, 0x14, 0x3E, 0x00, 0x3A, 0x00}), HeaderStatus::kOk);
     EXPECT_EQ(h.header_bytes, 6u);
@@ -141,7 +157,9 @@ void randomise(Packet& p, std::mt19937& rng) {
                 case PartKind::kU64:
                     static_cast<uint64_t*>(v)[i] = (uint64_t{rng()} << 32) | rng();
                     break;
-                case PartKind::kF32: static_cast<float*>(v)[i] = f(rng); break;
+                case PartKind::kF32:
+                    static_cast<float*>(v)[i] = f(rng);
+                    break;
             }
         }
     }

@@ -12,10 +12,9 @@
 #include <string>
 #include <vector>
 
+#include "../support/alloc_counter.hpp"
 #include "vn100/crc16.hpp"
 #include "vn100/vn_framer.hpp"
-
-#include "../support/alloc_counter.hpp"
 
 namespace tumble::vn100 {
 namespace {
@@ -38,8 +37,24 @@ Bytes head(const Bytes& x, size_t n) { return {x.begin(), x.begin() + static_cas
 
 // The manual's YPR packet (imu.md §2.4): no 0xFA or '$' in its payload or CRC, so the counts
 // of every case below can be worked out by hand.
-const Bytes kE = {0xFA, 0x01, 0x08, 0x00, 0x93, 0x50, 0x2E, 0x42, 0x83,
-                  0x3E, 0xF1, 0x3F, 0x48, 0xB5, 0x04, 0xBB, 0x92, 0x88};
+const Bytes kE = {0xFA,
+                  0x01,
+                  0x08,
+                  0x00,
+                  0x93,
+                  0x50,
+                  0x2E,
+                  0x42,
+                  0x83,
+                  0x3E,
+                  0xF1,
+                  0x3F,
+                  0x48,
+                  0xB5,
+                  0x04,
+                  0xBB,
+                  0x92,
+                  0x88};
 const Bytes kS = b("$VNRRG,5*46\r\n");
 const Bytes kNmea = b("$GPRMC,000012.800,V,,,,,0.00,0.00,060180,,,N*49\r\n");  // from F00294
 
@@ -71,8 +86,8 @@ Bytes time_group_packet() {
 }
 
 struct Counts {
-    uint64_t frames = 0, binary = 0, ascii = 0, checksum = 0, length = 0, resync = 0,
-             truncated = 0, bad_sentences = 0, ascii_bad = 0;
+    uint64_t frames = 0, binary = 0, ascii = 0, checksum = 0, length = 0, resync = 0, truncated = 0,
+             bad_sentences = 0, ascii_bad = 0;
     bool operator==(const Counts&) const = default;
 };
 std::ostream& operator<<(std::ostream& o, const Counts& c) {
@@ -103,8 +118,15 @@ Result run(const Bytes& stream, const std::vector<size_t>& cuts = {}) {
     f.finish(on);
     const auto& k = f.counters();
     const auto& s = f.stats();
-    r.counts = {k.frames, s.binary_frames, k.ascii_lines, k.checksum_errors, k.length_errors,
-                k.resync_bytes, s.truncated_at_end, s.bad_sentences, s.ascii_checksum_errors};
+    r.counts = {k.frames,
+                s.binary_frames,
+                k.ascii_lines,
+                k.checksum_errors,
+                k.length_errors,
+                k.resync_bytes,
+                s.truncated_at_end,
+                s.bad_sentences,
+                s.ascii_checksum_errors};
     r.bytes_in = k.bytes_in;
     r.overflow = k.overflow_bytes;
     // Every byte is in exactly one delivered frame or counted as resync.
@@ -136,40 +158,61 @@ std::vector<Case> cases() {
         // A bad CRC drops one byte; the rest of the candidate holds no sync: 18 resync bytes.
         {"bad crc", cat({flip(kE, 17), kE}), {1, 1, 0, 1, 0, 18, 0, 0, 0}, {kE}},
         {"bad payload byte", cat({flip(kE, 9), kE}), {1, 1, 0, 1, 0, 18, 0, 0, 0}, {kE}},
-        {"extension group bit", cat({Bytes{0xFA, 0x81, 0x01, 0x00}, kE}),
-         {1, 1, 0, 0, 1, 4, 0, 0, 0}, {kE}},
-        {"extension field bit", cat({Bytes{0xFA, 0x01, 0x01, 0x80}, kE}),
-         {1, 1, 0, 0, 1, 4, 0, 0, 0}, {kE}},
+        {"extension group bit",
+         cat({Bytes{0xFA, 0x81, 0x01, 0x00}, kE}),
+         {1, 1, 0, 0, 1, 4, 0, 0, 0},
+         {kE}},
+        {"extension field bit",
+         cat({Bytes{0xFA, 0x01, 0x01, 0x80}, kE}),
+         {1, 1, 0, 0, 1, 4, 0, 0, 0},
+         {kE}},
         {"empty group byte", cat({Bytes{0xFA, 0x00}, kE}), {1, 1, 0, 0, 1, 2, 0, 0, 0}, {kE}},
-        {"unknown field", cat({Bytes{0xFA, 0x10, 0x00, 0x02}, kE}), {1, 1, 0, 0, 1, 4, 0, 0, 0},
+        {"unknown field",
+         cat({Bytes{0xFA, 0x10, 0x00, 0x02}, kE}),
+         {1, 1, 0, 0, 1, 4, 0, 0, 0},
          {kE}},
         // Common + IMU + INS with every known field: 622 bytes > the 600-byte cap.
-        {"huge length", cat({Bytes{0xFA, 0x25, 0xFF, 0x7F, 0xFF, 0x1F, 0xFF, 0x1F}, kE}),
-         {1, 1, 0, 0, 1, 8, 0, 0, 0}, {kE}},
+        {"huge length",
+         cat({Bytes{0xFA, 0x25, 0xFF, 0x7F, 0xFF, 0x1F, 0xFF, 0x1F}, kE}),
+         {1, 1, 0, 0, 1, 8, 0, 0, 0},
+         {kE}},
         // The cut packet's derived length runs into the next one; its CRC fails, then the
         // next packet is found inside the dropped candidate.
         {"truncated packet", cat({head(kE, 10), kE}), {1, 1, 0, 1, 0, 10, 0, 0, 0}, {kE}},
         // FA 14 3E | FA ...: the IMU field word reads 0xFA3E, bit 15 set.
-        {"truncated header", cat({head(kE, 0), Bytes{0xFA, 0x14, 0x3E}, kE}),
-         {1, 1, 0, 0, 1, 3, 0, 0, 0}, {kE}},
+        {"truncated header",
+         cat({head(kE, 0), Bytes{0xFA, 0x14, 0x3E}, kE}),
+         {1, 1, 0, 0, 1, 3, 0, 0, 0},
+         {kE}},
         {"ascii reply", kS, {1, 0, 1, 0, 0, 0, 0, 0, 0}, {kS}},
-        {"ascii bad checksum", cat({b("$VNRRG,5*47\r\n"), kE}), {1, 1, 1, 1, 0, 0, 0, 0, 1},
+        {"ascii bad checksum",
+         cat({b("$VNRRG,5*47\r\n"), kE}),
+         {1, 1, 1, 1, 0, 0, 0, 0, 1},
          {b("$VNRRG,5*47\r\n"), kE}},
         {"nmea from the log", kNmea, {1, 0, 1, 0, 0, 0, 0, 0, 0}, {kNmea}},
-        {"text without checksum", cat({b("$VNRRG,5\r\n"), kE}), {1, 1, 0, 0, 0, 10, 0, 1, 0},
-         {kE}},
+        {"text without checksum", cat({b("$VNRRG,5\r\n"), kE}), {1, 1, 0, 0, 0, 10, 0, 1, 0}, {kE}},
         // FA 20 "he": INS field word 0x6568 has bit 13, which has no size.
-        {"0xFA inside text", cat({b("note \xFA here\r\n"), kE}), {1, 1, 0, 0, 1, 13, 0, 0, 0},
+        {"0xFA inside text",
+         cat({b("note \xFA here\r\n"), kE}),
+         {1, 1, 0, 0, 1, 13, 0, 0, 0},
          {kE}},
         // FA 24 "VN": IMU field word 0x4E56 has bit 14, which has no size.
         {"0xFA before a sentence", cat({Bytes{0xFA}, kS}), {1, 0, 1, 0, 1, 1, 0, 0, 0}, {kS}},
         // '$' fails on the 0xFA; the 0xFA candidate's attitude word 0xFA0A has bit 15.
-        {"0xFA inside a sentence", cat({b("$VNRRG,\xFA" "5*46\r\n"), kE}),
-         {1, 1, 0, 0, 1, 14, 0, 1, 0}, {kE}},
-        {"'$' and 0xFA inside binary payload", cat({dp, kE}), {2, 2, 0, 0, 0, 0, 0, 0, 0},
+        {"0xFA inside a sentence",
+         cat({b("$VNRRG,\xFA"
+                "5*46\r\n"),
+              kE}),
+         {1, 1, 0, 0, 1, 14, 0, 1, 0},
+         {kE}},
+        {"'$' and 0xFA inside binary payload",
+         cat({dp, kE}),
+         {2, 2, 0, 0, 0, 0, 0, 0, 0},
          {dp, kE}},
-        {"interleaved ascii and binary", cat({kS, kE, gga, dp, kE, kS}),
-         {6, 3, 3, 0, 0, 0, 0, 0, 0}, {kS, kE, gga, dp, kE, kS}},
+        {"interleaved ascii and binary",
+         cat({kS, kE, gga, dp, kE, kS}),
+         {6, 3, 3, 0, 0, 0, 0, 0, 0},
+         {kS, kE, gga, dp, kE, kS}},
         // Framed whole by its size table; the decoder, not the framer, rejects the group.
         {"other product's packet", cat({tp, kE}), {2, 2, 0, 0, 0, 0, 0, 0, 0}, {tp, kE}},
         {"0xFA alone at end", cat({kE, Bytes{0xFA}}), {1, 1, 0, 0, 0, 1, 1, 0, 0}, {kE}},
@@ -177,12 +220,13 @@ std::vector<Case> cases() {
         {"eof mid packet", cat({kE, head(kE, 10)}), {1, 1, 0, 0, 0, 10, 1, 0, 0}, {kE}},
         {"eof mid sentence", cat({kE, b("$VNRRG,5*4")}), {1, 1, 0, 0, 0, 10, 1, 0, 0}, {kE}},
         {"eof after \\r", cat({kE, b("$VNRRG,5*46\r")}), {1, 1, 0, 0, 0, 12, 1, 0, 0}, {kE}},
-        {"sentence over the cap", cat({b("$"), Bytes(400, 'A'), b("*00\r\n"), kE}),
-         {1, 1, 0, 0, 1, 406, 0, 0, 0}, {kE}},
+        {"sentence over the cap",
+         cat({b("$"), Bytes(400, 'A'), b("*00\r\n"), kE}),
+         {1, 1, 0, 0, 1, 406, 0, 0, 0},
+         {kE}},
         {"empty stream", {}, {0, 0, 0, 0, 0, 0, 0, 0, 0}, {}},
     };
 }
-
 
 TEST(Vn100Framer, TableOfCases) {
     for (const auto& c : cases()) {
@@ -245,8 +289,10 @@ TEST(Vn100Framer, FieldLogYieldsThePacketsOnlyFile) {
         Bytes binary;
         size_t nmea = 0;
         for (const auto& [kind, bytes] : r.frames) {
-            if (kind == FrameKind::kBinary) binary.insert(binary.end(), bytes.begin(), bytes.end());
-            else nmea += bytes[1] == 'G' && bytes[2] == 'P';
+            if (kind == FrameKind::kBinary)
+                binary.insert(binary.end(), bytes.begin(), bytes.end());
+            else
+                nmea += bytes[1] == 'G' && bytes[2] == 'P';
         }
         EXPECT_EQ(binary, only);  // byte for byte, in order
         EXPECT_EQ(nmea, 21u);

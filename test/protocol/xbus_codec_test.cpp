@@ -75,21 +75,33 @@ TEST(XbusMessages, VerifiedFramesByteExact) {
 
 TEST(XbusMessages, VerifiedSetOutputConfigurationFrames) {
     OutputConfiguration a;  // MTi-300 style, 100 Hz ([XSP] yaml)
-    for (auto [id, hz] : {std::pair{0x1020, 0xFFFF}, {0x1060, 0xFFFF}, {0x1010, 0xFFFF},
-                          {0x2010, 100}, {0x4020, 100}, {0x8020, 100}, {0xC020, 100},
-                          {0x0810, 100}, {0xE020, 0xFFFF}})
+    for (auto [id, hz] : {std::pair{0x1020, 0xFFFF},
+                          {0x1060, 0xFFFF},
+                          {0x1010, 0xFFFF},
+                          {0x2010, 100},
+                          {0x4020, 100},
+                          {0x8020, 100},
+                          {0xC020, 100},
+                          {0x0810, 100},
+                          {0xE020, 0xFFFF}})
         ASSERT_TRUE(a.add(static_cast<uint16_t>(id), static_cast<uint16_t>(hz)));
     EXPECT_EQ(make([&](auto o) { return encode_set_output_configuration(a, o); }),
               hex("FA FF C0 24 10 20 FF FF 10 60 FF FF 10 10 FF FF 20 10 00 64 40 20 00 64 80 "
                   "20 00 64 C0 20 00 64 08 10 00 64 E0 20 FF FF 49"));
     OutputConfiguration b;  // the rig's 400 Hz worked example
-    for (auto [id, hz] : {std::pair{0x1020, 0xFFFF}, {0x1060, 0xFFFF}, {0xE020, 0xFFFF},
-                          {0x8020, 400}, {0x4020, 400}, {0x8030, 400}, {0x4010, 400},
+    for (auto [id, hz] : {std::pair{0x1020, 0xFFFF},
+                          {0x1060, 0xFFFF},
+                          {0xE020, 0xFFFF},
+                          {0x8020, 400},
+                          {0x4020, 400},
+                          {0x8030, 400},
+                          {0x4010, 400},
                           {0x2010, 100}})
         ASSERT_TRUE(b.add(static_cast<uint16_t>(id), static_cast<uint16_t>(hz)));
     const Bytes fb = make([&](auto o) { return encode_set_output_configuration(b, o); });
-    EXPECT_EQ(fb, hex("FA FF C0 20 10 20 FF FF 10 60 FF FF E0 20 FF FF 80 20 01 90 40 20 01 90 "
-                      "80 30 01 90 40 10 01 90 20 10 00 64 AF"));
+    EXPECT_EQ(fb,
+              hex("FA FF C0 20 10 20 FF FF 10 60 FF FF E0 20 FF FF 80 20 01 90 40 20 01 90 "
+                  "80 30 01 90 40 10 01 90 20 10 00 64 AF"));
     // And back.
     const Parsed p = parse_one(fb);
     EXPECT_EQ(message_name(p.mid, p.payload.size()), "SetOutputConfiguration");
@@ -138,8 +150,21 @@ TEST(XbusMessages, EmptyMessagesRoundTripWithTheirNames) {
 
 TEST(XbusMessages, BaudCodesRoundTrip) {
     // imu.md §1.1: every rate encodes, and its code decodes to it.
-    const uint32_t rates[] = {4000000, 3686400, 2000000, 921600, 460800, 230400, 115200, 76800,
-                              57600,   38400,   28800,   19200,  14400,  9600,   4800};
+    const uint32_t rates[] = {4000000,
+                              3686400,
+                              2000000,
+                              921600,
+                              460800,
+                              230400,
+                              115200,
+                              76800,
+                              57600,
+                              38400,
+                              28800,
+                              19200,
+                              14400,
+                              9600,
+                              4800};
     for (uint32_t bps : rates) {
         const Bytes set = make([bps](auto o) { return encode_set_baudrate(bps, o); });
         const Parsed p = parse_one(set);
@@ -208,7 +233,7 @@ TEST(XbusMessages, OutputConfigurationRoundTripAndLimits) {
         for (size_t i = 0; i < cfg.count; ++i) EXPECT_EQ(back.entries[i], cfg.entries[i]);
     }
     OutputConfiguration bad;
-    EXPECT_FALSE(decode_output_configuration(hex("10 20 FF"), bad));  // not a multiple of 4
+    EXPECT_FALSE(decode_output_configuration(hex("10 20 FF"), bad));   // not a multiple of 4
     EXPECT_FALSE(decode_output_configuration(Bytes(4 * 33, 0), bad));  // 33 entries
 }
 
@@ -252,10 +277,14 @@ TEST(Mtdata2, FixedPointVectors) {
 // (relative 2^-24), the fixed formats to half their step (2^-21, 2^-33), float64 is exact.
 double tolerance(Precision p, double x) {
     switch (p) {
-        case Precision::kFloat32: return std::ldexp(std::abs(x), -24);
-        case Precision::kFp1220: return std::ldexp(1.0, -21);
-        case Precision::kFp1632: return std::ldexp(1.0, -33);
-        case Precision::kFloat64: return 0.0;
+        case Precision::kFloat32:
+            return std::ldexp(std::abs(x), -24);
+        case Precision::kFp1220:
+            return std::ldexp(1.0, -21);
+        case Precision::kFp1632:
+            return std::ldexp(1.0, -33);
+        case Precision::kFloat64:
+            return 0.0;
     }
     return 0.0;
 }
@@ -362,8 +391,9 @@ TEST(Mtdata2, MalformedPacketsAreStatusNotCrash) {
 TEST(Mtdata2, UnknownIdsAreSkippedBySizeAndCounted) {
     // GnssSatInfo (variable size), PacketCounter with a precision bit (undefined), a frame
     // code 0xC (undefined), then a real PacketCounter.
-    const Bytes p = hex("70 20 03 AA BB CC  10 21 02 12 34  80 2C 0C 00 00 00 00 00 00 00 00 00 "
-                        "00 00 00  10 20 02 00 2A");
+    const Bytes p =
+        hex("70 20 03 AA BB CC  10 21 02 12 34  80 2C 0C 00 00 00 00 00 00 00 00 00 "
+            "00 00 00  10 20 02 00 2A");
     MtData2 m;
     ASSERT_EQ(decode_mtdata2(p, m), Mtdata2Status::kOk);
     EXPECT_EQ(m.unknown_ids, 3u);
@@ -387,7 +417,7 @@ TEST(Mtdata2, StatusWordClipBits) {
         }
     }
     EXPECT_TRUE(decode_status_word(0x80000u).clipping);
-    EXPECT_FALSE(decode_status_word(0x3F00u).clipping);  // bit 19 is sent, not derived
+    EXPECT_FALSE(decode_status_word(0x3F00u).clipping);        // bit 19 is sent, not derived
     const StatusFlags real = decode_status_word(0x01800047u);  // OR over the capture
     EXPECT_TRUE(real.self_test);
     EXPECT_TRUE(real.filter_valid);

@@ -1,13 +1,13 @@
 // The Xbus lexer's rules (imu.md §1.2, §4 "Implications"), table-driven: every case says
 // which frames come out and exactly what the counters must show.
+#include "xbus/xbus_framer.hpp"
+
 #include <gtest/gtest.h>
 
 #include <numeric>
 #include <random>
 #include <string>
 #include <vector>
-
-#include "xbus/xbus_framer.hpp"
 
 namespace tumble::xbus {
 namespace {
@@ -73,8 +73,7 @@ Result run(const Bytes& bytes, const std::vector<size_t>& cuts, FramerParams p =
     return r;
 }
 
-void check(const Result& r, const std::vector<Bytes>& frames, const Expect& e,
-           size_t bytes_in) {
+void check(const Result& r, const std::vector<Bytes>& frames, const Expect& e, size_t bytes_in) {
     ASSERT_EQ(r.frames.size(), frames.size());
     for (size_t i = 0; i < frames.size(); ++i) EXPECT_EQ(r.frames[i], frames[i]) << "frame " << i;
     EXPECT_EQ(r.counters.frames, frames.size());
@@ -171,7 +170,9 @@ TEST_P(FramerCases, RandomReadSizes) {
     }
 }
 
-INSTANTIATE_TEST_SUITE_P(Lexer, FramerCases, ::testing::ValuesIn(cases()),
+INSTANTIATE_TEST_SUITE_P(Lexer,
+                         FramerCases,
+                         ::testing::ValuesIn(cases()),
                          [](const ::testing::TestParamInfo<Case>& p) { return p.param.name; });
 
 TEST(Framer, FrameSplitAcrossThreeReadsAtEveryPair) {

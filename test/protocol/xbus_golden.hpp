@@ -118,10 +118,11 @@ inline uint32_t parse_binary(const std::string& s) {
 // Golden GNSS PVT keys in payload order.
 inline const std::vector<std::string>& pvt_keys() {
     static const std::vector<std::string> k = {
-        "ITOW",  "Year",    "Month", "Day",  "Hour",    "Min",     "Sec",     "Valid", "TAcc",
-        "Nano",  "FixType", "Flags", "NumSV", "Reserved1", "Lon",  "Lat",     "Height", "HMSL",
-        "HAcc",  "VAcc",    "VelN",  "VelE", "VelD",    "GSpeed",  "HeadMot", "SAcc",  "HeadAcc",
-        "HeadVeh", "GDOP",  "PDOP",  "TDOP", "VDOP",    "HDOP",    "NDOP",    "EDOP"};
+        "ITOW",  "Year", "Month",  "Day",     "Hour",  "Min",     "Sec",
+        "Valid", "TAcc", "Nano",   "FixType", "Flags", "NumSV",   "Reserved1",
+        "Lon",   "Lat",  "Height", "HMSL",    "HAcc",  "VAcc",    "VelN",
+        "VelE",  "VelD", "GSpeed", "HeadMot", "SAcc",  "HeadAcc", "HeadVeh",
+        "GDOP",  "PDOP", "TDOP",   "VDOP",    "HDOP",  "NDOP",    "EDOP"};
     return k;
 }
 

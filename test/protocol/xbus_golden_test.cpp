@@ -1,5 +1,7 @@
 // The Xbus codec against the real MTi-G-710 captures and the values their publisher's own
 // decoder printed (test/data/imu/PROVENANCE.md). Library level; rigdecode has its own test.
+#include "xbus_golden.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -8,7 +10,6 @@
 #include "xbus/mtdata2.hpp"
 #include "xbus/xbus_framer.hpp"
 #include "xbus/xbus_messages.hpp"
-#include "xbus_golden.hpp"
 
 namespace tumble::xbus {
 namespace {
@@ -37,15 +38,41 @@ Decoded lex(const std::vector<uint8_t>& bytes, size_t chunk) {
 }
 
 int64_t pvt_value(const GnssPvt& g, size_t k) {
-    const int64_t v[] = {g.itow_ms,     g.year,       g.month,        g.day,
-                         g.hour,        g.minute,     g.second,       g.valid,
-                         g.t_acc_ns,    g.nano_ns,    g.fix_type,     g.flags,
-                         g.num_sv,      g.reserved1,  g.lon_1e7deg,   g.lat_1e7deg,
-                         g.height_mm,   g.hmsl_mm,    g.h_acc_mm,     g.v_acc_mm,
-                         g.vel_n_mmps,  g.vel_e_mmps, g.vel_d_mmps,   g.g_speed_mmps,
-                         g.head_mot_1e5deg, g.s_acc_mmps, g.head_acc_1e5deg, g.head_veh_1e5deg,
-                         g.gdop,        g.pdop,       g.tdop,         g.vdop,
-                         g.hdop,        g.ndop,       g.edop};
+    const int64_t v[] = {g.itow_ms,
+                         g.year,
+                         g.month,
+                         g.day,
+                         g.hour,
+                         g.minute,
+                         g.second,
+                         g.valid,
+                         g.t_acc_ns,
+                         g.nano_ns,
+                         g.fix_type,
+                         g.flags,
+                         g.num_sv,
+                         g.reserved1,
+                         g.lon_1e7deg,
+                         g.lat_1e7deg,
+                         g.height_mm,
+                         g.hmsl_mm,
+                         g.h_acc_mm,
+                         g.v_acc_mm,
+                         g.vel_n_mmps,
+                         g.vel_e_mmps,
+                         g.vel_d_mmps,
+                         g.g_speed_mmps,
+                         g.head_mot_1e5deg,
+                         g.s_acc_mmps,
+                         g.head_acc_1e5deg,
+                         g.head_veh_1e5deg,
+                         g.gdop,
+                         g.pdop,
+                         g.tdop,
+                         g.vdop,
+                         g.hdop,
+                         g.ndop,
+                         g.edop};
     return v[k];
 }
 
@@ -234,7 +261,9 @@ TEST_P(XbusGolden, ReencodingReproducesThePayload) {
     EXPECT_EQ(n, 100u);
 }
 
-INSTANTIATE_TEST_SUITE_P(Captures, XbusGolden, ::testing::ValuesIn(kCaptures),
+INSTANTIATE_TEST_SUITE_P(Captures,
+                         XbusGolden,
+                         ::testing::ValuesIn(kCaptures),
                          [](const ::testing::TestParamInfo<CaptureCase>& p) {
                              std::string s = p.param.dir;
                              for (char& c : s)

@@ -22,7 +22,8 @@ TEST(Determinism, SameSeedSameBytesDifferentSeedDifferentBytes) {
             ASSERT_TRUE(b.files.count(name));
             EXPECT_FALSE(bytes.empty()) << name;
             EXPECT_TRUE(bytes == b.files.at(name)) << suite << " " << name;
-            if (bytes == c.files.at(name)) ADD_FAILURE() << "seeds 7 and 8 give the same " << suite << "/" << name;
+            if (bytes == c.files.at(name))
+                ADD_FAILURE() << "seeds 7 and 8 give the same " << suite << "/" << name;
         }
         ASSERT_EQ(a.lcm_events.size(), b.lcm_events.size());
         for (size_t i = 0; i < a.lcm_events.size(); ++i) {

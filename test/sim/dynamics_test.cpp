@@ -1,11 +1,12 @@
 // rigsim's rigid-body dynamics: conservation in flight (to RK4's order) and contacts.
+#include "dynamics.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdio>
 #include <string>
 
-#include "dynamics.hpp"
 #include "scenes.hpp"
 
 using namespace tumble::rigsim;
@@ -76,36 +77,38 @@ World flat_ground() {
 // The defaults and the TIGS soil (damping faded in over 2 cm instead of 4 mm).
 TEST(Dynamics, DroppedRigContactsLast5To20msAndComesToRest) {
     for (const ContactParams& cp : {ContactParams{}, tigs_params(0).contact}) {
-    SCOPED_TRACE("damping_depth_m " + std::to_string(cp.damping_depth_m));
-    const World w = flat_ground();
-    const RigParams rig = RigParams::tigs();
-    RigidBody b(rig, &w, cp, 1e-4);
-    BodyState s;
-    // flat on a face, 0.3 m above the ground
-    s.p_m = Vec3(0, 0, rig.cage_half_m + 0.3) + rig.com_rig_m;
-    b.set_state(s, 0.0);
-    // The impact pulse: from the first touch until the contact force falls back below twice
-    // the weight (a soil landing hardly rebounds, so the cage may stay in touch after it).
-    double start = -1, end = -1;
-    double peak_a = 0;
-    while (b.t() < 6.0 && !b.asleep()) {
-        const Kinematics k = b.step();
-        const double sf = (k.a_mps2 - gravity_world()).norm();
-        peak_a = std::max(peak_a, sf);
-        if (k.contacts > 0 && start < 0) start = k.t_s;
-        if (start >= 0 && end < 0 && peak_a > 2 * kGravity && sf < 2 * kGravity) end = k.t_s;
-    }
-    ASSERT_GT(end, start);
-    // first impact: compliant, neither an impulse (< 5 ms) nor a mattress (> 20 ms)
-    EXPECT_GE(end - start, 5e-3);
-    EXPECT_LE(end - start, 20e-3);
-    // a 0.3 m drop (2.4 m/s): finite, no 1e4 m/s^2 spike (the damper's c v / m is ~700)
-    EXPECT_LT(peak_a, 1000.0);
-    EXPECT_TRUE(b.asleep()) << "still moving after 6 s";
-    // at rest on a face: the face centre just under the surface (static sink m g / k ~ 1 mm)
-    EXPECT_NEAR(b.state().p_m.z(), rig.cage_half_m + rig.com_rig_m.z(), 0.01);
-    std::printf("damping depth %.3f m: pulse %.1f ms, peak %.0f m/s^2\n", cp.damping_depth_m,
-                (end - start) * 1e3, peak_a);
+        SCOPED_TRACE("damping_depth_m " + std::to_string(cp.damping_depth_m));
+        const World w = flat_ground();
+        const RigParams rig = RigParams::tigs();
+        RigidBody b(rig, &w, cp, 1e-4);
+        BodyState s;
+        // flat on a face, 0.3 m above the ground
+        s.p_m = Vec3(0, 0, rig.cage_half_m + 0.3) + rig.com_rig_m;
+        b.set_state(s, 0.0);
+        // The impact pulse: from the first touch until the contact force falls back below twice
+        // the weight (a soil landing hardly rebounds, so the cage may stay in touch after it).
+        double start = -1, end = -1;
+        double peak_a = 0;
+        while (b.t() < 6.0 && !b.asleep()) {
+            const Kinematics k = b.step();
+            const double sf = (k.a_mps2 - gravity_world()).norm();
+            peak_a = std::max(peak_a, sf);
+            if (k.contacts > 0 && start < 0) start = k.t_s;
+            if (start >= 0 && end < 0 && peak_a > 2 * kGravity && sf < 2 * kGravity) end = k.t_s;
+        }
+        ASSERT_GT(end, start);
+        // first impact: compliant, neither an impulse (< 5 ms) nor a mattress (> 20 ms)
+        EXPECT_GE(end - start, 5e-3);
+        EXPECT_LE(end - start, 20e-3);
+        // a 0.3 m drop (2.4 m/s): finite, no 1e4 m/s^2 spike (the damper's c v / m is ~700)
+        EXPECT_LT(peak_a, 1000.0);
+        EXPECT_TRUE(b.asleep()) << "still moving after 6 s";
+        // at rest on a face: the face centre just under the surface (static sink m g / k ~ 1 mm)
+        EXPECT_NEAR(b.state().p_m.z(), rig.cage_half_m + rig.com_rig_m.z(), 0.01);
+        std::printf("damping depth %.3f m: pulse %.1f ms, peak %.0f m/s^2\n",
+                    cp.damping_depth_m,
+                    (end - start) * 1e3,
+                    peak_a);
     }
 }
 
@@ -122,7 +125,8 @@ TEST(Dynamics, CageSupportMapIsTheFarthestPointOfAConvexEnvelope) {
     for (int i = 0; i < 400; ++i) dirs.emplace_back(rnd(), rnd(), rnd());
     for (const Vec3& u : dirs) {
         const double hu = cage_support_rig(rig, u).dot(u.normalized());
-        for (const Vec3& v : dirs) EXPECT_LE(cage_support_rig(rig, v).dot(u.normalized()), hu + 1e-12);
+        for (const Vec3& v : dirs)
+            EXPECT_LE(cage_support_rig(rig, v).dot(u.normalized()), hu + 1e-12);
     }
     // face centre at cage_half_m; rounded edges and corners well inside a box's (0.42, 0.52)
     EXPECT_NEAR(cage_support_rig(rig, Vec3(0, 0, -1)).z(), -rig.cage_half_m, 1e-12);
@@ -131,7 +135,8 @@ TEST(Dynamics, CageSupportMapIsTheFarthestPointOfAConvexEnvelope) {
     // the smooth map: a 1 deg tilt of the normal at the face centre moves the contact point by
     // the face's radius of curvature times 1 deg, a few cm, not across the face
     const double d = (cage_support_rig(rig, Vec3(std::sin(M_PI / 180), 0, -1)) -
-                      cage_support_rig(rig, Vec3(0, 0, -1))).norm();
+                      cage_support_rig(rig, Vec3(0, 0, -1)))
+                         .norm();
     EXPECT_LT(d, 0.05);
 }
 

@@ -16,7 +16,8 @@ TEST(Geometry, ExpLogRoundTrip) {
     for (const double ang : {1e-9, 1e-5, 0.1, 1.0, 2.5, 3.1}) {
         const Vec3 phi = ang * Vec3(0.2, -0.5, 0.84).normalized();
         EXPECT_LT((Log(Exp(phi)) - phi).norm(), 1e-12 * std::max(1.0, ang)) << ang;
-        EXPECT_LT((Exp(phi) - Eigen::AngleAxisd(ang, phi.normalized()).toRotationMatrix()).norm(), 1e-14);
+        EXPECT_LT((Exp(phi) - Eigen::AngleAxisd(ang, phi.normalized()).toRotationMatrix()).norm(),
+                  1e-14);
     }
 }
 
@@ -29,7 +30,8 @@ TEST(Geometry, SlerpEndpointsAndMidpoint) {
     // shortest arc even when b is given with the opposite sign
     Quat nb = b;
     nb.coeffs() = -nb.coeffs();
-    EXPECT_LT(slerp(a, nb, 0.5).angularDistance(Quat(Eigen::AngleAxisd(0.8, Vec3::UnitX()))), 1e-12);
+    EXPECT_LT(slerp(a, nb, 0.5).angularDistance(Quat(Eigen::AngleAxisd(0.8, Vec3::UnitX()))),
+              1e-12);
 }
 
 TEST(Geometry, QuatDerivativeMatchesExp) {

@@ -123,7 +123,8 @@ TEST(Imu, WhiteNoiseVarianceIsDensitySquaredTimesRate) {
     const ImuSpec spec = ImuSpec::mti30();
     ImuModel m(spec, Pose{}, 10000.0, 5, 1);
     std::vector<ImuOutput> outs;
-    for (int k = 0; k < 10000 * 60; ++k) m.push(static_cast<double>(k) * 1e-4, Vec3::Zero(), Vec3(0, 0, kGravity), &outs);
+    for (int k = 0; k < 10000 * 60; ++k)
+        m.push(static_cast<double>(k) * 1e-4, Vec3::Zero(), Vec3(0, 0, kGravity), &outs);
     double mean = 0, var = 0;
     for (const auto& o : outs) mean += o.gyro_radps.x();
     mean /= static_cast<double>(outs.size());

@@ -39,7 +39,8 @@ TEST(Raycast, FlatHeightfieldGivesAnalyticRange) {
             double r = 0;
             const double expect = 1.5 / -d.z();
             const Vec3 hitp = o + expect * d;
-            if (std::abs(hitp.x()) > 49.0 || std::abs(hitp.y()) > 49.0) continue;  // off the terrain
+            if (std::abs(hitp.x()) > 49.0 || std::abs(hitp.y()) > 49.0)
+                continue;  // off the terrain
             ASSERT_TRUE(w.raycast(o, d, 150.0, &r)) << el << " " << az;
             // float heights: 1e-6 relative
             EXPECT_NEAR(r, expect, 1e-5 * expect) << el << " " << az;
@@ -47,7 +48,8 @@ TEST(Raycast, FlatHeightfieldGivesAnalyticRange) {
     }
     double r = 0;
     EXPECT_FALSE(w.raycast(o, Vec3(0, 0.6, 0.8), 150.0, &r));  // sky
-    EXPECT_FALSE(w.raycast(o, Vec3(1, 0, -0.001).normalized(), 150.0, &r));  // beyond the finite terrain
+    EXPECT_FALSE(
+        w.raycast(o, Vec3(1, 0, -0.001).normalized(), 150.0, &r));  // beyond the finite terrain
 }
 
 TEST(Raycast, TiltedHeightfieldGivesAnalyticRange) {
@@ -60,7 +62,7 @@ TEST(Raycast, TiltedHeightfieldGivesAnalyticRange) {
             const double e = el * M_PI / 180, z = az * M_PI / 180;
             const Vec3 d(std::cos(e) * std::cos(z), std::cos(e) * std::sin(z), std::sin(e));
             const double denom = d.dot(n);
-            if (denom >= -1e-3) continue;  // parallel or leaving the plane
+            if (denom >= -1e-3) continue;                // parallel or leaving the plane
             const double expect = -0.8 * n.z() / denom;  // distance along d to the plane
             if (expect > 60) continue;
             double r = 0;

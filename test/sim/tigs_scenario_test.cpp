@@ -1,7 +1,8 @@
 // The TIGS scenario against the paper's runs (§5.1, Table 1; docs/rigsim.md): pushed off the
 // plateau, the rig tumbles fast enough to saturate the MTi-30, its VN-100 reads impacts of
 // tens of g (the axes clip at 16 g), and it comes to rest 5-12 m from where it started.
-// Seeds 0-6 and 11 (6 and 11 once rolled off before the push), physics and IMUs only (no ray casting): `rigsim survey tigs` prints all 32.
+// Seeds 0-6 and 11 (6 and 11 once rolled off before the push), physics and IMUs only (no ray
+// casting): `rigsim survey tigs` prints all 32.
 #include <gtest/gtest.h>
 
 #include "run.hpp"

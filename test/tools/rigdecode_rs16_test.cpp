@@ -1,8 +1,8 @@
 // rigdecode rs16 run as a user runs it, on a pcap the library writes: exit codes, counts, and
 // printed points equal to the library's.
 #include <gtest/gtest.h>
-#include <unistd.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <array>
 #include <cstdlib>
@@ -87,12 +87,13 @@ MsopRaw test_msop(int k) {
     in.start_azimuth_cdeg = 35000 + 480.0 * k;
     in.range_resolution_m = 0.01;
     for (size_t f = 0; f < 24; ++f)
-        for (size_t l = 0; l < 16; ++l) in.range_m[f][l] = 3.0 + 0.5 * static_cast<double>(l) + 0.01 * static_cast<double>(f);
+        for (size_t l = 0; l < 16; ++l)
+            in.range_m[f][l] = 3.0 + 0.5 * static_cast<double>(l) + 0.01 * static_cast<double>(f);
     return build_msop(in);
 }
 
 class RigdecodeRs16 : public ::testing::Test {
-protected:
+  protected:
     void SetUp() override {
         pcap::Writer w(pcap::TimeResolution::kNano);
         std::array<uint8_t, kPacketBytes> b{};

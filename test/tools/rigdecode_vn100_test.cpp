@@ -1,9 +1,8 @@
 // rigdecode vn100 run as a user runs it: on the real SD-card log and its packets-only file, on
 // a stamped capture, on synthetic ASCII and rig packets (key names), and for its exit codes.
 #include <gtest/gtest.h>
-#include <unistd.h>
-
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <bit>
 #include <cmath>
@@ -35,7 +34,9 @@ struct Json {
 
 bool parse_flat(const std::string& s, Json& out) {
     size_t i = 0;
-    const auto ws = [&] { while (i < s.size() && s[i] == ' ') ++i; };
+    const auto ws = [&] {
+        while (i < s.size() && s[i] == ' ') ++i;
+    };
     const auto str = [&](std::string& v) {
         if (s[i] != '"') return false;
         for (++i; i < s.size() && s[i] != '"'; ++i) {
@@ -93,8 +94,8 @@ std::string tmp(const std::string& name) {
 
 std::string write_file(const std::string& name, const Bytes& b) {
     const std::string p = tmp(name);
-    std::ofstream(p, std::ios::binary).write(reinterpret_cast<const char*>(b.data()),
-                                             static_cast<std::streamsize>(b.size()));
+    std::ofstream(p, std::ios::binary)
+        .write(reinterpret_cast<const char*>(b.data()), static_cast<std::streamsize>(b.size()));
     return p;
 }
 
@@ -193,7 +194,7 @@ TEST(RigdecodeVn100, FieldLog) {
 
 TEST(RigdecodeVn100, PacketsOnly) {
     const RunResult r = rigdecode(std::string(TUMBLE_TEST_DATA) +
-                            "/imu/vn100-field-log/F00294_vn100_packets_only.bin");
+                                  "/imu/vn100-field-log/F00294_vn100_packets_only.bin");
     ASSERT_EQ(r.rc, 0);
     EXPECT_EQ(r.lines.size(), 99u);
     EXPECT_EQ(r.summary.num("frames"), 99);
@@ -224,8 +225,8 @@ TEST(RigdecodeVn100, StampedCapture) {
 // The rig's own packet and ASCII replies: the key rule of docs/protocols/vn100.md.
 TEST(RigdecodeVn100, KeysOfRigPacketAndReplies) {
     Packet p;
-    p.sel.add(kCommon, common::kTimeStartup | common::kAngularRate | common::kAccel |
-                           common::kMagPres);
+    p.sel.add(kCommon,
+              common::kTimeStartup | common::kAngularRate | common::kAccel | common::kMagPres);
     p.sel.add(kImu, imu::kAccel | imu::kAngularRate | imu::kSensSat | imu::kDeltaTheta);
     p.sel.add(kAttitude, attitude::kAccelNed | attitude::kYawPitchRoll | attitude::kQuaternion);
     p.common.time_startup_ns = 18446744073709551000ull;  // beyond double's exact integers
@@ -257,9 +258,19 @@ TEST(RigdecodeVn100, KeysOfRigPacketAndReplies) {
     const Json& b = r.lines[1];
     EXPECT_EQ(b.scalar.at("type"), "binary");
     EXPECT_EQ(b.scalar.at("time_startup"), "18446744073709551000");  // integer, not a double
-    for (const char* k : {"angular_rate", "accel", "mag", "temp", "pres", "imu_accel",
-                          "imu_angular_rate", "imu_sens_sat", "imu_delta_time", "imu_delta_theta",
-                          "attitude_accel_ned", "attitude_yaw_pitch_roll", "attitude_quaternion"})
+    for (const char* k : {"angular_rate",
+                          "accel",
+                          "mag",
+                          "temp",
+                          "pres",
+                          "imu_accel",
+                          "imu_angular_rate",
+                          "imu_sens_sat",
+                          "imu_delta_time",
+                          "imu_delta_theta",
+                          "attitude_accel_ned",
+                          "attitude_yaw_pitch_roll",
+                          "attitude_quaternion"})
         EXPECT_TRUE(b.has(k)) << k;
     for (const char* k : {"imu_mag", "imu_temp", "delta_theta", "attitude_dcm", "quaternion"})
         EXPECT_FALSE(b.has(k)) << k;

@@ -1,9 +1,8 @@
 // rigdecode xbus run as a user runs it: on the real captures (every frame and every golden
 // value), on a stamped capture, and for its exit codes.
 #include <gtest/gtest.h>
-#include <unistd.h>
-
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cctype>
 #include <cstdio>
@@ -25,7 +24,7 @@ namespace {
 // --- a minimal reader for rigdecode's flat JSON lines: numbers, strings, booleans, null
 // and arrays of those. Numbers are kept as text so no precision is lost before comparing.
 struct Value {
-    std::string scalar;              // number text, string contents, "true"/"false"/"null"
+    std::string scalar;  // number text, string contents, "true"/"false"/"null"
     bool is_string = false;
     std::vector<std::string> items;  // array elements (number or boolean text)
     bool is_array = false;
@@ -33,7 +32,7 @@ struct Value {
 using Object = std::map<std::string, Value>;
 
 class Parser {
-public:
+  public:
     explicit Parser(const std::string& s) : s_(s) {}
     bool object(Object& out) {
         ws();
@@ -56,7 +55,7 @@ public:
         }
     }
 
-private:
+  private:
     bool value(Value& v) {
         if (peek() == '"') {
             v.is_string = true;
@@ -119,8 +118,8 @@ std::string tmp_path(const std::string& name) {
 
 RunResult run_rigdecode(const std::string& args) {
     const std::string out = tmp_path("out.jsonl"), err = tmp_path("err.txt");
-    const std::string cmd = std::string(TUMBLE_BINARY_DIR) + "/tools/rigdecode/rigdecode " +
-                            args + " >" + out + " 2>" + err;
+    const std::string cmd = std::string(TUMBLE_BINARY_DIR) + "/tools/rigdecode/rigdecode " + args +
+                            " >" + out + " 2>" + err;
     RunResult r;
     const int st = std::system(cmd.c_str());
     r.rc = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
@@ -253,7 +252,9 @@ TEST_P(RigdecodeXbusGolden, PrintsEveryFrameAndEveryGoldenValue) {
     EXPECT_EQ(as_u64(r.summary, "count_MTData2"), 100u);
 }
 
-INSTANTIATE_TEST_SUITE_P(Captures, RigdecodeXbusGolden, ::testing::ValuesIn(kCaptures),
+INSTANTIATE_TEST_SUITE_P(Captures,
+                         RigdecodeXbusGolden,
+                         ::testing::ValuesIn(kCaptures),
                          [](const ::testing::TestParamInfo<CaptureCase>& p) {
                              std::string s = p.param.dir;
                              for (char& c : s)

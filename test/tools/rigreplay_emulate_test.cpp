@@ -1,8 +1,7 @@
 // rigreplay's no-I/O parts (common/emulate: fault plan, RS-16 emulator, replay sources, the
 // IMU emulators' recorded-stream passthrough) and the binary's command line and bench mode.
-#include <sys/wait.h>
-
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 
 #include <array>
 #include <cstdio>
@@ -299,7 +298,8 @@ struct SmallRun {
             pw.append_udp(i * 1'332'000LL, pcap::UdpFrameSpec{}, buf);
         }
         std::ofstream(dir + "/rs16.pcap", std::ios::binary)
-            .write(reinterpret_cast<const char*>(pw.bytes().data()), static_cast<std::streamsize>(pw.bytes().size()));
+            .write(reinterpret_cast<const char*>(pw.bytes().data()),
+                   static_cast<std::streamsize>(pw.bytes().size()));
     }
     ~SmallRun() {
         std::error_code ec;
@@ -309,7 +309,8 @@ struct SmallRun {
 
 int run_tool(const std::string& args, std::string* err_text) {
     const std::string err_path = std::filesystem::temp_directory_path() / "rigreplay_tool_test.err";
-    const std::string cmd = std::string(TUMBLE_BINARY_DIR "/tools/rigreplay/rigreplay ") + args + " 2>" + err_path;
+    const std::string cmd =
+        std::string(TUMBLE_BINARY_DIR "/tools/rigreplay/rigreplay ") + args + " 2>" + err_path;
     const int st = std::system(cmd.c_str());
     std::ifstream f(err_path);
     err_text->assign(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());

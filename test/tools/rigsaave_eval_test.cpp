@@ -1,7 +1,6 @@
 // `rigeval saave --quick --json` on two short rigsim runs (the CI-sized evaluation of
 // docs/saave-evaluation.md): the JSON has the keys and SAAVE reduces the error.
 #include <gtest/gtest.h>
-
 #include <sys/wait.h>
 
 #include <cmath>
@@ -55,8 +54,9 @@ TEST(RigsaaveEval, QuickJsonOnTwoShortRunsShowsAReduction) {
     fs::remove_all(dir);
     fs::create_directories(dir);
     for (const char* seed : {"2", "3"}) {
-        ASSERT_EQ(sh(kRigsim + " tigs --seed " + seed + " --duration 7 --mti-gyro-clip 7.85 --lcm --out " + dir +
-                     "/run_" + seed + " > /dev/null 2>&1"),
+        ASSERT_EQ(sh(kRigsim + " tigs --seed " + seed +
+                     " --duration 7 --mti-gyro-clip 7.85 --lcm --out " + dir + "/run_" + seed +
+                     " > /dev/null 2>&1"),
                   0);
     }
     const std::string out = dir + "/eval.json";
@@ -75,8 +75,8 @@ TEST(RigsaaveEval, QuickJsonOnTwoShortRunsShowsAReduction) {
     EXPECT_LT(with, without);
     EXPECT_GT(red, 0.0);
     EXPECT_NEAR(red, 100.0 * (1.0 - with / without), 1e-9);
-    for (const char* key : {"\"vn100\"", "\"truth\"", "\"per_run\"", "\"variants\"",
-                            "\"com_sensitivity\""})
+    for (const char* key :
+         {"\"vn100\"", "\"truth\"", "\"per_run\"", "\"variants\"", "\"com_sensitivity\""})
         EXPECT_NE(json.find(key), std::string::npos) << key;
 }
 

@@ -2,7 +2,6 @@
 // the CSV and LCM outputs, the accuracy through a synthetic saturation, the config override
 // and the one-line errors with their exit codes (0 ok, 1 unreadable input, 2 usage/config).
 #include <gtest/gtest.h>
-
 #include <sys/wait.h>
 
 #include <Eigen/Geometry>
@@ -104,8 +103,9 @@ int write_log(const std::string& path, const LogSpec& spec = {}) {
         const int64_t t_ns = ns_at(k);
         const Truth tr = truth_at(static_cast<double>(k) / kRate_hz);
         const bool moving = tr.omega.norm() > 0.0;
-        const Vector3d f = moving ? Vector3d(tr.omega_dot.cross(t) + tr.omega.cross(tr.omega.cross(t)))
-                                  : Vector3d(0.0, 0.0, 9.80665);
+        const Vector3d f = moving
+                               ? Vector3d(tr.omega_dot.cross(t) + tr.omega.cross(tr.omega.cross(t)))
+                               : Vector3d(0.0, 0.0, 9.80665);
         if (k % 25 == 0) {  // something else in the log: a lidar packet
             rig::lidar_packet_t p{};
             p.recv_ns = t_ns + 500'000;
@@ -164,13 +164,16 @@ ToolRun run(const std::string& args, const std::string& dir) {
     return r;
 }
 
-size_t lines(const std::string& s) { return static_cast<size_t>(std::count(s.begin(), s.end(), '\n')); }
+size_t lines(const std::string& s) {
+    return static_cast<size_t>(std::count(s.begin(), s.end(), '\n'));
+}
 
 class RigsaaveTool : public ::testing::Test {
-protected:
+  protected:
     void SetUp() override {
         dir_ = (fs::path(::testing::TempDir()) /
-                ("rigsaave_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name())))
+                ("rigsaave_" +
+                 std::string(::testing::UnitTest::GetInstance()->current_test_info()->name())))
                    .string();
         fs::remove_all(dir_);
         fs::create_directories(dir_);
@@ -351,12 +354,17 @@ TEST_F(RigsaaveTool, ConfigOverridesTheLeverArm) {
     // The centre of mass moved by +1 cm on x moves t by -1 cm on x (IMU axes = rig axes).
     const std::string com = dir_ + "/com.toml";
     const Vector3d c = tumble::rigspec::default_rig().com_rig_m + Vector3d(0.01, 0.0, 0.0);
-    std::ofstream(com) << "[rig]\ncom_rig_m = [" << c.x() << ", " << c.y() << ", " << c.z() << "]\n";
+    std::ofstream(com) << "[rig]\ncom_rig_m = [" << c.x() << ", " << c.y() << ", " << c.z()
+                       << "]\n";
     const ToolRun rc = run(log_ + " --out " + dir_ + "/com --config " + com, dir_);
     ASSERT_EQ(rc.rc, 0) << rc.err;
     char want[64];
-    std::snprintf(want, sizeof want, "[%.4f, %.4f, %.4f] m from config com_rig_m", t.x() - 0.01,
-                  t.y(), t.z());
+    std::snprintf(want,
+                  sizeof want,
+                  "[%.4f, %.4f, %.4f] m from config com_rig_m",
+                  t.x() - 0.01,
+                  t.y(),
+                  t.z());
     EXPECT_NE(rc.err.find(want), std::string::npos) << rc.err << " wanted " << want;
 }
 
@@ -401,9 +409,11 @@ TEST_F(RigsaaveTool, BadInputsGiveOneLineErrorsAndExitCodes) {
         {junk + " --out " + dir_ + "/o", 1, "not an LCM log"},
         {no_mti + " --out " + dir_ + "/o", 1, "no MTi-30 samples on channel IMU_MTI30"},
         {log_ + " --out " + dir_ + "/o --config " + dir_ + "/none.toml", 2, "cannot read config"},
-        {log_ + " --out " + dir_ + "/o --config " + bad_cfg, 2,
+        {log_ + " --out " + dir_ + "/o --config " + bad_cfg,
+         2,
          bad_cfg + ":3: unknown key 'saave.flight_gat'"},
-        {log_ + " --out " + dir_ + "/o --config " + bad_val, 2,
+        {log_ + " --out " + dir_ + "/o --config " + bad_val,
+         2,
          bad_val + ":2: key 'saave.estimate_var_rad2ps2': expected a number"},
     };
     for (const Case& c : cases) {
@@ -423,7 +433,8 @@ TEST_F(RigsaaveTool, TruncatedLogWarnsAndUsesWhatWasRead) {
     fs::resize_file(log_, size * 2 / 3 - 7);  // cut inside an event
     const ToolRun r = run(log_ + " --out " + dir_ + "/out", dir_);
     ASSERT_EQ(r.rc, 0) << r.err;
-    EXPECT_NE(r.err.find("warning: " + log_ + ": truncated after byte"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("warning: " + log_ + ": truncated after byte"), std::string::npos)
+        << r.err;
     const std::vector<CsvRow> rows = read_csv(dir_ + "/out/saave.csv");
     // Events are about the same size, so roughly 2/3 of the samples survive.
     EXPECT_GT(rows.size(), static_cast<size_t>(n) / 2);

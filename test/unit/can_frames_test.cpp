@@ -55,9 +55,16 @@ std::map<uint32_t, DbcFrame> parse_dbc(const std::string& path) {
         } else if (std::regex_match(line, m, sg)) {
             EXPECT_NE(current, nullptr) << "SG_ before any BO_: " << line;
             if (current == nullptr) continue;
-            current->signals.push_back({m[1], std::stoi(m[2]), std::stoi(m[3]), m[4].str()[0],
-                                        m[5].str()[0], std::stod(m[6]), std::stod(m[7]),
-                                        std::stod(m[8]), std::stod(m[9]), m[10]});
+            current->signals.push_back({m[1],
+                                        std::stoi(m[2]),
+                                        std::stoi(m[3]),
+                                        m[4].str()[0],
+                                        m[5].str()[0],
+                                        std::stod(m[6]),
+                                        std::stod(m[7]),
+                                        std::stod(m[8]),
+                                        std::stod(m[9]),
+                                        m[10]});
         } else if (std::regex_match(line, m, ba)) {
             frames.at(static_cast<uint32_t>(std::stoul(m[1]))).cycle_ms = std::stoi(m[2]);
         } else {
@@ -122,8 +129,8 @@ TEST(CanDbc, LayoutTablesMatchTheDbcFile) {
                 owner[static_cast<std::size_t>(b)] = static_cast<int>(i);
             }
             // The stated range is representable in the raw bits.
-            const double raw_max = d.sign == '-' ? std::ldexp(1.0, d.length - 1) - 1
-                                                 : std::ldexp(1.0, d.length) - 1;
+            const double raw_max =
+                d.sign == '-' ? std::ldexp(1.0, d.length - 1) - 1 : std::ldexp(1.0, d.length) - 1;
             const double raw_min = d.sign == '-' ? -std::ldexp(1.0, d.length - 1) : 0.0;
             EXPECT_LE(d.max, raw_max * d.scale + d.offset + 1e-9);
             EXPECT_GE(d.min, raw_min * d.scale + d.offset - 1e-9);

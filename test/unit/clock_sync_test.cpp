@@ -101,9 +101,9 @@ TEST(Unwrapper, XsensSampleTimeFineWrapsOnce) {
 // a constant floor plus random jitter.
 struct SyntheticDevice {
     double drift = 0.0;
-    int64_t offset_ns = 0;      // mono = device * (1 + drift) + offset
+    int64_t offset_ns = 0;  // mono = device * (1 + drift) + offset
     int64_t floor_ns = 0;
-    bool exponential = true;    // exponential jitter of the mean, or uniform [0, 2 mean]
+    bool exponential = true;  // exponential jitter of the mean, or uniform [0, 2 mean]
     double jitter_mean_ns = 2e6;
     std::mt19937_64 rng{12345};
 
@@ -129,8 +129,8 @@ struct ErrorStats {
 };
 
 // Runs the filter over `seconds` of 100 Hz samples; error statistics after `settle_s`.
-ErrorStats run(SyntheticDevice& dev, PassiveSync& sync, int64_t device0_ns, double seconds,
-               double settle_s) {
+ErrorStats run(
+    SyntheticDevice& dev, PassiveSync& sync, int64_t device0_ns, double seconds, double settle_s) {
     std::vector<double> err;
     std::vector<double> jit;
     const auto n = static_cast<int64_t>(seconds * 100.0);
@@ -196,7 +196,8 @@ TEST_P(DriftJitter, ConvergesAndRemovesJitter) {
     RecordProperty("error_std_us", std::to_string(st.std_ns / 1e3));
 }
 
-INSTANTIATE_TEST_SUITE_P(Clocks, DriftJitter,
+INSTANTIATE_TEST_SUITE_P(Clocks,
+                         DriftJitter,
                          ::testing::Combine(::testing::Values(-50.0, 0.0, 50.0),
                                             ::testing::Bool()));
 
@@ -217,8 +218,9 @@ TEST(PassiveSync, HandlesXsensWrap) {
         const int64_t device_ns = unwrap.unwrap(raw) * 100'000;
         sync.add(device_ns, dev.recv(device_ns));
         if (k > 2000) {
-            max_err = std::max(max_err, std::abs(static_cast<double>(sync.to_mono(device_ns) -
-                                                                     dev.true_mono(device_ns))));
+            max_err = std::max(
+                max_err,
+                std::abs(static_cast<double>(sync.to_mono(device_ns) - dev.true_mono(device_ns))));
         }
     }
     EXPECT_EQ(unwrap.wraps(), 1);

@@ -1,11 +1,11 @@
 // The generated rig types: encode/decode round trips, an LCM log written and read back with
 // LCM's own log API, and a real publish/subscribe over UDP multicast on loopback.
 #include <gtest/gtest.h>
-#include <lcm/lcm-cpp.hpp>
 #include <unistd.h>
 
 #include <chrono>
 #include <cstdio>
+#include <lcm/lcm-cpp.hpp>
 #include <random>
 #include <string>
 #include <vector>
@@ -26,7 +26,8 @@ T round_trip(const T& in) {
     std::vector<uint8_t> buf(static_cast<size_t>(in.getEncodedSize()));
     EXPECT_EQ(in.encode(buf.data(), 0, static_cast<int>(buf.size())), static_cast<int>(buf.size()));
     T out;
-    EXPECT_EQ(out.decode(buf.data(), 0, static_cast<int>(buf.size())), static_cast<int>(buf.size()));
+    EXPECT_EQ(out.decode(buf.data(), 0, static_cast<int>(buf.size())),
+              static_cast<int>(buf.size()));
     return out;
 }
 
@@ -93,7 +94,9 @@ TEST(LcmTypes, ImuSampleRoundTrip) {
     s.raw_len = 3;
     s.raw = {0xFA, 0xFF, 0x36};
     const auto out = round_trip(s);
-    EXPECT_EQ(int{out.device}, int{rig::imu_sample_t::DEVICE_MTI30});  // lcm-gen constants have no out-of-line definition: copy them
+    EXPECT_EQ(int{out.device},
+              int{rig::imu_sample_t::DEVICE_MTI30});  // lcm-gen constants have no out-of-line
+                                                      // definition: copy them
     EXPECT_EQ(out.gyro_radps[2], 10.5);
     EXPECT_EQ(out.accel_mps2[0], -199.9);
     EXPECT_TRUE(out.gyro_clip[2]);
@@ -187,7 +190,7 @@ TEST(LcmTypes, LogFileWriteAndReadBack) {
 }
 
 class Receiver {
-public:
+  public:
     void on(const lcm::ReceiveBuffer*, const std::string&, const rig::imu_sample_t* s) {
         got.push_back(s->packet_counter);
     }

@@ -1,4 +1,6 @@
 // IMU preintegration (common/imu): closed-form motions, Monte-Carlo covariance, bias Jacobians.
+#include "imu/preintegration.hpp"
+
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
@@ -6,9 +8,8 @@
 #include <random>
 #include <vector>
 
-#include "imu/preintegration.hpp"
-#include "imu/samples.hpp"
 #include "geometry/so3.hpp"
+#include "imu/samples.hpp"
 
 namespace {
 
@@ -80,7 +81,9 @@ struct Circle {
     double Omega = 3.0;
     Quaterniond R_c = some_rotation();
     Quaterniond R(double t) const { return Eigen::AngleAxisd(Omega * t, Vector3d::UnitZ()) * R_c; }
-    Vector3d p(double t) const { return r_m * Vector3d(std::cos(Omega * t), std::sin(Omega * t), 0); }
+    Vector3d p(double t) const {
+        return r_m * Vector3d(std::cos(Omega * t), std::sin(Omega * t), 0);
+    }
     Vector3d v(double t) const {
         return r_m * Omega * Vector3d(-std::sin(Omega * t), std::cos(Omega * t), 0);
     }
@@ -155,8 +158,7 @@ TEST(Preintegration, CovarianceMatchesMonteCarlo) {
         }
         const Preintegrated& r = pre.result();
         Eigen::Matrix<double, 9, 1> e;
-        e << geo::log_quat(ref.dR.conjugate() * r.dR), r.dv_mps - ref.dv_mps,
-            r.dp_m - ref.dp_m;
+        e << geo::log_quat(ref.dR.conjugate() * r.dR), r.dv_mps - ref.dv_mps, r.dp_m - ref.dp_m;
         C += e * e.transpose();
     }
     C /= N;
@@ -180,7 +182,8 @@ TEST(Preintegration, BiasJacobiansMatchCentralDifferences) {
         for (int k = 0; k < steps; ++k) {
             const double t = k * dt;
             pre.integrate(Vector3d(5.0 * std::sin(2 * t), 3.0, -4.0 + 10 * t),
-                          Vector3d(3.0, 9.0 * std::cos(t), 20.0 * t), dt);
+                          Vector3d(3.0, 9.0 * std::cos(t), 20.0 * t),
+                          dt);
         }
         return pre.result();
     };

@@ -1,6 +1,7 @@
+#include "rig/rig.hpp"
+
 #include <gtest/gtest.h>
 
-#include "rig/rig.hpp"
 #include "rig/rig_lcm.hpp"
 
 namespace {
@@ -21,7 +22,8 @@ TEST(Rig, LeverArmIsExpressedInTheImuFrame) {
     // Turn the MTi-30 by 90 deg about z: the rig-frame offset (-0.022, -0.085) becomes
     // (-0.085, 0.022) in the IMU frame.
     for (auto& s : r.sensors)
-        if (s.name == "mti30") s.q_rig_sensor = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ());
+        if (s.name == "mti30")
+            s.q_rig_sensor = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ());
     const auto t = r.lever_arm_imu_m("mti30");
     ASSERT_TRUE(t.has_value());
     EXPECT_NEAR((*t - Eigen::Vector3d(-0.085, 0.022, 0.055)).norm(), 0.0, 1e-12);
@@ -37,7 +39,8 @@ TEST(Rig, MessageRoundTripAndConsistencyCheck) {
     EXPECT_EQ(back.name, r.name);
     EXPECT_EQ(back.imus[1].gyro_saturation_radps, 34.9);
     EXPECT_NEAR((back.sensor("vn100")->p_rig_sensor_m - r.sensor("vn100")->p_rig_sensor_m).norm(),
-                0.0, 0.0);
+                0.0,
+                0.0);
     m.imus[0].lever_arm_imu_m[0] += 0.01;  // 1 cm off: reported
     const auto problems = from_message(m, back);
     ASSERT_EQ(problems.size(), 1u);

@@ -15,8 +15,10 @@ namespace {
 const Eigen::Vector3d kLeverArm_m(-0.022, -0.085, 0.055);  // the prototype's rig (method.md)
 constexpr double kSat_radps = 10.5;
 // MTi-30 noise at 100 Hz: σ = N·√f_s (params.hpp).
-const double kSigmaAccel_mps2 = std::sqrt(discrete_variance_from_density(kMti30AccelDensity_mps2_sqrthz, 100.0));
-const double kSigmaGyro_radps = std::sqrt(discrete_variance_from_density(kMti30GyroDensity_radps_sqrthz, 100.0));
+const double kSigmaAccel_mps2 =
+    std::sqrt(discrete_variance_from_density(kMti30AccelDensity_mps2_sqrthz, 100.0));
+const double kSigmaGyro_radps =
+    std::sqrt(discrete_variance_from_density(kMti30GyroDensity_radps_sqrthz, 100.0));
 
 ImuParams rig_imu() {
     ImuParams imu;
@@ -140,15 +142,17 @@ TEST_P(SpinRecovery, OwnAxisFeedbackStaysAtTheNoiseLevel) {
     EXPECT_LT((est.axis() - c.w_radps.normalized()).norm(), 0.01);
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    TumblingRates, SpinRecovery,
-    ::testing::Values(SpinCase{{12.0, 3.0, -2.0}, 0}, SpinCase{{15.0, 3.0, -2.0}, 0},
-                      SpinCase{{-19.0, -1.5, 4.0}, 0}, SpinCase{{2.0, 16.0, -3.0}, 1},
-                      SpinCase{{-4.0, 2.5, -13.5}, 2}));
+INSTANTIATE_TEST_SUITE_P(TumblingRates,
+                         SpinRecovery,
+                         ::testing::Values(SpinCase{{12.0, 3.0, -2.0}, 0},
+                                           SpinCase{{15.0, 3.0, -2.0}, 0},
+                                           SpinCase{{-19.0, -1.5, 4.0}, 0},
+                                           SpinCase{{2.0, 16.0, -3.0}, 1},
+                                           SpinCase{{-4.0, 2.5, -13.5}, 2}));
 
 // A plain fixture for the rules: noise-free free fall unless the test says otherwise.
 class EstimatorRules : public ::testing::Test {
-protected:
+  protected:
     EstimatorParams params;
     const Eigen::Vector3d w{15.0, 3.0, -2.0};
     EstimatorResult run(Estimator& est, const EstimatorInput& in) { return est.estimate(in); }
@@ -348,7 +352,7 @@ TEST(FlightClassifier, HysteresisAndRunLengths) {
     EXPECT_FALSE(fc.update(0.5));
     EXPECT_FALSE(fc.update(0.5));
     EXPECT_TRUE(fc.update(0.5));
-    EXPECT_TRUE(fc.update(4.0));  // dead band holds flight
+    EXPECT_TRUE(fc.update(4.0));   // dead band holds flight
     EXPECT_FALSE(fc.update(9.8));  // one sample above 0.6 g: contact
     EXPECT_FALSE(fc.update(4.0));
 }

@@ -53,7 +53,8 @@ TEST(SaaveEvalMetrics, SpeedErrorIgnoresTheReferenceFrame) {
     std::normal_distribution<double> n(0.0, 8.0);
     for (int i = 0; i < 100; ++i) {
         const Eigen::Vector3d w(n(rng), n(rng), n(rng)), ref(n(rng), n(rng), n(rng));
-        const Eigen::Quaterniond q = Eigen::Quaterniond(Eigen::Vector4d(n(rng), n(rng), n(rng), n(rng))).normalized();
+        const Eigen::Quaterniond q =
+            Eigen::Quaterniond(Eigen::Vector4d(n(rng), n(rng), n(rng), n(rng))).normalized();
         EXPECT_NEAR(speed_error(w, q * ref), speed_error(w, ref), 1e-13);
         EXPECT_NEAR(speed_error(w, ref), std::abs(w.norm() - ref.norm()), 0.0);
     }

@@ -12,9 +12,8 @@
 #include <random>
 #include <vector>
 
-#include "saave/pipeline.hpp"
-
 #include "../support/alloc_counter.hpp"
+#include "saave/pipeline.hpp"
 
 namespace tumble::saave {
 namespace {
@@ -37,8 +36,10 @@ struct Truth {
 Truth tumble(std::uint64_t seed) {
     std::mt19937_64 rng(seed);
     std::normal_distribution<double> n01(0.0, 1.0);
-    const double sa = std::sqrt(discrete_variance_from_density(kMti30AccelDensity_mps2_sqrthz, 100.0));
-    const double sg = std::sqrt(discrete_variance_from_density(kMti30GyroDensity_radps_sqrthz, 100.0));
+    const double sa =
+        std::sqrt(discrete_variance_from_density(kMti30AccelDensity_mps2_sqrthz, 100.0));
+    const double sg =
+        std::sqrt(discrete_variance_from_density(kMti30GyroDensity_radps_sqrthz, 100.0));
     const Eigen::Vector3d e = Eigen::Vector3d(5.0, 1.0, -0.7).normalized();
     Truth tr;
     for (int k = 0; k < 300; ++k) {
@@ -105,9 +106,9 @@ TEST(SaavePipeline, RecoversTheSaturatedAxisThroughATumble) {
 TEST(SaavePipeline, CountsEveryFailureClass) {
     Truth tr = tumble(2);
     Pipeline pipe(rig_params());
-    tr.in[150].accel_clip[1] = true;                                   // saturated and clipped
+    tr.in[150].accel_clip[1] = true;                                      // saturated and clipped
     tr.in[160].gyro_radps[2] = std::numeric_limits<double>::quiet_NaN();  // dropped
-    tr.in[170].t_s = tr.in[168].t_s;                                     // back in time: dropped
+    tr.in[170].t_s = tr.in[168].t_s;                                      // back in time: dropped
     PipelineOutput out;
     for (std::size_t k = 0; k < tr.in.size(); ++k) {
         const PipelineStatus st = pipe.step(tr.in[k], out);
@@ -153,8 +154,9 @@ TEST(SaavePipeline, OptionDKeepsRejectedAxesAboveTheSaturationPoint) {
     }
     // Moment-matched truncation: the mean is strictly above the bound.
     EXPECT_GT(worst_with, 10.5);
-    EXPECT_EQ(without.counters().rejected[static_cast<std::size_t>(RejectReason::kDegenerateLeverArm)],
-              without.counters().saturated_samples);
+    EXPECT_EQ(
+        without.counters().rejected[static_cast<std::size_t>(RejectReason::kDegenerateLeverArm)],
+        without.counters().saturated_samples);
 }
 
 TEST(SaavePipeline, MeasurementMapping) {

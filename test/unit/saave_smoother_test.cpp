@@ -44,7 +44,8 @@ struct DenseResult {
 
 // GP regression in one piece: the joint prior of (ω, ω̇) at every grid time built from Φ and Q
 // (Σ_kk = ΦΣΦᵀ + Q, Σ_kj = Φ Σ_(k−1)j), conditioned on the measurements of ω.
-DenseResult dense_gp(const std::vector<double>& t, const std::vector<DenseMeasurement>& meas,
+DenseResult dense_gp(const std::vector<double>& t,
+                     const std::vector<DenseMeasurement>& meas,
                      const SmootherParams& p) {
     const auto m = static_cast<Eigen::Index>(t.size());
     Eigen::VectorXd mu(2 * m);
@@ -125,28 +126,31 @@ SmootherRun make_run(std::size_t n, std::uint64_t seed) {
     return run;
 }
 
-std::vector<DenseMeasurement> axis_measurements(const SmootherRun& run, std::size_t axis,
+std::vector<DenseMeasurement> axis_measurements(const SmootherRun& run,
+                                                std::size_t axis,
                                                 std::size_t grid_stride = 1,
                                                 std::size_t upto = SIZE_MAX) {
     std::vector<DenseMeasurement> out;
     for (std::size_t k = 0; k < run.samples.size() && k <= upto; ++k) {
         const AxisMeasurement& a = run.samples[k].axis[axis];
-        if (a.kind == MeasurementKind::kValue) out.push_back({k * grid_stride, a.z_radps, a.var_rad2ps2});
+        if (a.kind == MeasurementKind::kValue)
+            out.push_back({k * grid_stride, a.z_radps, a.var_rad2ps2});
     }
     return out;
 }
 
 std::vector<double> times(const SmootherRun& run, std::size_t upto = SIZE_MAX) {
     std::vector<double> t;
-    for (std::size_t k = 0; k < run.samples.size() && k <= upto; ++k) t.push_back(run.samples[k].t_s);
+    for (std::size_t k = 0; k < run.samples.size() && k <= upto; ++k)
+        t.push_back(run.samples[k].t_s);
     return t;
 }
 
 // Tolerances: the dense solve loses ~cond(S)·ε relative to the largest magnitudes involved (the
 // prior variances for the covariances, since Σ − ΣHᵀS⁻¹HΣ cancels them, and the means, ≤ 5
 // rad/s); the factor 100 covers the O(n) accumulation of the recursions. With cond ~3e6 that is
-// ~1e-7 on the means; the measured differences are ~1e-10. A modelling error (wrong Q term, wrong gain) shows at 1e-3 or
-// more, far above these bounds.
+// ~1e-7 on the means; the measured differences are ~1e-10. A modelling error (wrong Q term, wrong
+// gain) shows at 1e-3 or more, far above these bounds.
 struct Tolerance {
     double mean;
     double cov;
@@ -208,7 +212,8 @@ TEST(SaaveSmoother, CausalFilterIsTheDensePosteriorGivenThePast) {
         }
         if (k == 0 || k == 1 || k == 37 || k == 150 || k == 299) {
             for (std::size_t axis = 0; axis < 3; ++axis) {
-                const DenseResult d = dense_gp(times(run, k), axis_measurements(run, axis, 1, k), p);
+                const DenseResult d =
+                    dense_gp(times(run, k), axis_measurements(run, axis, 1, k), p);
                 const Tolerance tol = tolerance(d);
                 const AxisGauss& f = filter.filtered()[axis];
                 EXPECT_LT((f.mean - d.mean[k]).cwiseAbs().maxCoeff(), tol.mean) << k;
@@ -284,7 +289,9 @@ TEST(SaaveSmoother, InterpolationMatchesDenseGpOnAFinerGrid) {
 // Runs a fixed-lag smoother over the whole run (pushing, then flushing) and returns the
 // largest |mean difference| to the full smoother over all samples and axes; checks on the way
 // that the fixed-lag variance never goes below the full one.
-double fixed_lag_max_diff(const SmootherRun& run, const SmootherParams& p, std::size_t lag,
+double fixed_lag_max_diff(const SmootherRun& run,
+                          const SmootherParams& p,
+                          std::size_t lag,
                           const RtsSmoother& full) {
     FixedLagSmoother fl(p, lag);
     std::vector<RateEstimate> out;
@@ -346,8 +353,8 @@ TEST(SaaveSmoother, FixedLagTendsToTheFullSmootherWithThePapersParameters) {
     for (std::size_t k = 0; k < run.samples.size(); ++k) {
         AxisMeasurement& a = run.samples[k].axis[0];
         if (k >= 100 && k < 160) {
-            a = (k % 7 == 3) ? AxisMeasurement{} : AxisMeasurement{MeasurementKind::kValue,
-                                                                     a.z_radps + 1.0, 3.65};
+            a = (k % 7 == 3) ? AxisMeasurement{}
+                             : AxisMeasurement{MeasurementKind::kValue, a.z_radps + 1.0, 3.65};
         } else if (a.kind == MeasurementKind::kValue) {
             a.var_rad2ps2 = 2.74e-5;
         }

@@ -1,8 +1,8 @@
+#include "capture/serial_capture.hpp"
+
 #include <gtest/gtest.h>
 
 #include <vector>
-
-#include "capture/serial_capture.hpp"
 
 namespace {
 

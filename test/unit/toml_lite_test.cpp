@@ -1,6 +1,6 @@
-#include <gtest/gtest.h>
-
 #include "config/toml_lite.hpp"
+
+#include <gtest/gtest.h>
 
 namespace {
 
@@ -65,9 +65,10 @@ TEST(TomlLite, ErrorsNameTheLineAndTheProblem) {
 
 TEST(TomlLite, ReaderChecksTypesRangesAndUnknownKeys) {
     Document d;
-    ASSERT_FALSE(parse("[mti30]\nbaud = 115200\nrate_hz = 5000\nlever = [1, 2]\ntypo_key = 1\n"
-                       "[rs16]\nmode = \"dual\"\n",
-                       d));
+    ASSERT_FALSE(
+        parse("[mti30]\nbaud = 115200\nrate_hz = 5000\nlever = [1, 2]\ntypo_key = 1\n"
+              "[rs16]\nmode = \"dual\"\n",
+              d));
     Reader r(d, "rig.toml");
     int64_t baud = 0;
     double rate = 100.0;
@@ -84,7 +85,9 @@ TEST(TomlLite, ReaderChecksTypesRangesAndUnknownKeys) {
     r.check_unknown();
     const auto& e = r.errors();
     ASSERT_EQ(e.size(), 4u);
-    EXPECT_EQ(e[0], "rig.toml:3: key 'mti30.rate_hz': value 5000.000000 out of range [1.000000, 400.000000]");
+    EXPECT_EQ(
+        e[0],
+        "rig.toml:3: key 'mti30.rate_hz': value 5000.000000 out of range [1.000000, 400.000000]");
     EXPECT_NE(e[1].find("rig.toml:4: key 'mti30.lever'"), std::string::npos);
     EXPECT_NE(e[2].find("rig.toml:7: key 'rs16.mode'"), std::string::npos);
     EXPECT_EQ(e[3], "rig.toml:5: unknown key 'mti30.typo_key'");

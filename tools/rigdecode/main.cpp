@@ -52,7 +52,8 @@ bool read_file(const std::string& path, std::vector<uint8_t>& out, std::string& 
 }
 
 // A raw stream is one chunk without stamps; a capture file is its recorded chunks.
-bool split_serial(const std::vector<uint8_t>& file, std::vector<SerialChunk>& chunks,
+bool split_serial(const std::vector<uint8_t>& file,
+                  std::vector<SerialChunk>& chunks,
                   std::string& err) {
     if (!tumble::capture::is_capture(file)) {
         chunks.push_back({std::nullopt, file});
@@ -69,8 +70,8 @@ bool split_serial(const std::vector<uint8_t>& file, std::vector<SerialChunk>& ch
                 return true;
             case tumble::capture::ReadStatus::kTruncated:
                 // A capture cut short (power loss) keeps every whole record before the cut.
-                std::fprintf(stderr, "rigdecode: warning: capture truncated at byte %zu\n",
-                             r.offset());
+                std::fprintf(
+                    stderr, "rigdecode: warning: capture truncated at byte %zu\n", r.offset());
                 return true;
             case tumble::capture::ReadStatus::kBadLength:
                 err = "bad record length at byte " + std::to_string(r.offset());
@@ -90,9 +91,12 @@ int main(int argc, char** argv) {
             std::fputs(kUsage, stdout);
             return 0;
         }
-        if (a == "--points") opt.points = true;
-        else if (a.starts_with("--")) return usage_error("unknown option " + std::string(a));
-        else pos.push_back(a);
+        if (a == "--points")
+            opt.points = true;
+        else if (a.starts_with("--"))
+            return usage_error("unknown option " + std::string(a));
+        else
+            pos.push_back(a);
     }
     if (pos.size() != 2) return usage_error("expected PROTOCOL and FILE");
     const std::string proto(pos[0]), path(pos[1]);

@@ -29,7 +29,10 @@ int decode_xbus(std::span<const SerialChunk> chunks, std::FILE* out, JsonLine& s
 int decode_vn100(std::span<const SerialChunk> chunks, std::FILE* out, JsonLine& summary);
 // `file` is a whole pcap or pcapng file; on a malformed file `error` says what and where and
 // the return is 1.
-int decode_rs16(std::span<const uint8_t> file, const Options& opt, std::FILE* out,
-                JsonLine& summary, std::string& error);
+int decode_rs16(std::span<const uint8_t> file,
+                const Options& opt,
+                std::FILE* out,
+                JsonLine& summary,
+                std::string& error);
 
 }  // namespace tumble::rigdecode

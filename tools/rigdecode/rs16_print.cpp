@@ -28,17 +28,30 @@ struct Counts {
 
 std::string endpoint(uint32_t ip, uint16_t port) {
     char b[32];
-    std::snprintf(b, sizeof b, "%u.%u.%u.%u:%u", ip >> 24, (ip >> 16) & 255u, (ip >> 8) & 255u,
-                  ip & 255u, unsigned{port});
+    std::snprintf(b,
+                  sizeof b,
+                  "%u.%u.%u.%u:%u",
+                  ip >> 24,
+                  (ip >> 16) & 255u,
+                  (ip >> 8) & 255u,
+                  ip & 255u,
+                  unsigned{port});
     return b;
 }
 
 std::string iso_time(const YmdTime& t) {
     char b[40];
-    std::snprintf(b, sizeof b, "%04u-%02u-%02uT%02u:%02u:%02u.%03u%03uZ",
-                  2000u + t.year_since_2000, unsigned{t.month}, unsigned{t.day},
-                  unsigned{t.hour}, unsigned{t.minute}, unsigned{t.second},
-                  unsigned{t.millisecond}, unsigned{t.microsecond});
+    std::snprintf(b,
+                  sizeof b,
+                  "%04u-%02u-%02uT%02u:%02u:%02u.%03u%03uZ",
+                  2000u + t.year_since_2000,
+                  unsigned{t.month},
+                  unsigned{t.day},
+                  unsigned{t.hour},
+                  unsigned{t.minute},
+                  unsigned{t.second},
+                  unsigned{t.millisecond},
+                  unsigned{t.microsecond});
     return b;
 }
 
@@ -60,16 +73,20 @@ Kind classify(std::span<const uint8_t> p) {
 
 const char* kind_name(Kind k) {
     switch (k) {
-        case Kind::kMsop: return "msop";
-        case Kind::kDifop: return "difop";
-        case Kind::kUcwp: return "ucwp";
-        case Kind::kNone: break;
+        case Kind::kMsop:
+            return "msop";
+        case Kind::kDifop:
+            return "difop";
+        case Kind::kUcwp:
+            return "ucwp";
+        case Kind::kNone:
+            break;
     }
     return "none";
 }
 
 class Printer {
-public:
+  public:
     Printer(const Options& opt, std::FILE* out) : opt_(opt), out_(out) {}
 
     void datagram(const pcap::Packet& pkt, const pcap::UdpDatagram& d) {
@@ -121,7 +138,7 @@ public:
 
     Counts& counts() { return c_; }
 
-private:
+  private:
     void head(const char* type, const pcap::Packet& pkt, const pcap::UdpDatagram& d) {
         line_.clear();
         line_.str("type", type);
@@ -245,8 +262,11 @@ private:
 
 }  // namespace
 
-int decode_rs16(std::span<const uint8_t> file, const Options& opt, std::FILE* out,
-                JsonLine& summary, std::string& error) {
+int decode_rs16(std::span<const uint8_t> file,
+                const Options& opt,
+                std::FILE* out,
+                JsonLine& summary,
+                std::string& error) {
     pcap::Reader reader;
     if (!reader.open(file)) {
         error = reader.error();

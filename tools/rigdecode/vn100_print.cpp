@@ -19,10 +19,14 @@ using namespace tumble::vn100;
 
 const char* group_prefix(int g) {
     switch (g) {
-        case kCommon: return "";
-        case kImu: return "imu_";
-        case kAttitude: return "attitude_";
-        default: return "group_";
+        case kCommon:
+            return "";
+        case kImu:
+            return "imu_";
+        case kAttitude:
+            return "attitude_";
+        default:
+            return "group_";
     }
 }
 
@@ -39,13 +43,21 @@ void put_part(JsonLine& j, const FieldPart& part, Packet& p) {
         case PartKind::kU8:
             j.str(key, to_hex({static_cast<const uint8_t*>(v), part.count}));
             break;
-        case PartKind::kU16: j.num(key, uint32_t{*static_cast<const uint16_t*>(v)}); break;
-        case PartKind::kU32: j.num(key, *static_cast<const uint32_t*>(v)); break;
-        case PartKind::kU64: j.num(key, *static_cast<const uint64_t*>(v)); break;
+        case PartKind::kU16:
+            j.num(key, uint32_t{*static_cast<const uint16_t*>(v)});
+            break;
+        case PartKind::kU32:
+            j.num(key, *static_cast<const uint32_t*>(v));
+            break;
+        case PartKind::kU64:
+            j.num(key, *static_cast<const uint64_t*>(v));
+            break;
         case PartKind::kF32: {
             const auto* f = static_cast<const float*>(v);
-            if (part.count == 1) j.num(key, *f);
-            else j.array(key, std::span<const float>(f, part.count));
+            if (part.count == 1)
+                j.num(key, *f);
+            else
+                j.array(key, std::span<const float>(f, part.count));
             break;
         }
     }
@@ -77,9 +89,12 @@ void put_binary(JsonLine& j, const Frame& fr, Stats& st) {
 
 const char* checksum_name(ChecksumKind k) {
     switch (k) {
-        case ChecksumKind::kXor8: return "xor8";
-        case ChecksumKind::kCrc16: return "crc16";
-        case ChecksumKind::kBypass: return "bypass";
+        case ChecksumKind::kXor8:
+            return "xor8";
+        case ChecksumKind::kCrc16:
+            return "crc16";
+        case ChecksumKind::kBypass:
+            return "bypass";
     }
     return "?";
 }
@@ -104,7 +119,9 @@ void put_ascii(JsonLine& j, const Frame& fr, Stats& st) {
     }
 }
 
-void print_frame(const Frame& fr, const std::optional<int64_t>& recv_ns, std::FILE* out,
+void print_frame(const Frame& fr,
+                 const std::optional<int64_t>& recv_ns,
+                 std::FILE* out,
                  Stats& st) {
     JsonLine j;
     j.str("type", fr.kind == FrameKind::kBinary ? "binary" : "ascii");

@@ -16,9 +16,12 @@ using namespace tumble::xbus;
 
 std::string_view frame_name(CoordFrame f) {
     switch (f) {
-        case CoordFrame::kEnu: return "ENU";
-        case CoordFrame::kNed: return "NED";
-        case CoordFrame::kNwu: return "NWU";
+        case CoordFrame::kEnu:
+            return "ENU";
+        case CoordFrame::kNed:
+            return "NED";
+        case CoordFrame::kNwu:
+            return "NWU";
     }
     return "?";
 }
@@ -53,18 +56,30 @@ void put_mtdata2(JsonLine& j, std::span<const uint8_t> payload, Stats& st) {
     for (const FieldInfo& fi : field_table()) {
         if (!m.has(fi.field)) continue;
         switch (fi.field) {
-            case Field::kPacketCounter: j.num("packet_counter", uint32_t{m.packet_counter}); break;
-            case Field::kSampleTimeFine: j.num("sample_time_fine", m.sample_time_fine); break;
-            case Field::kSampleTimeCoarse: j.num("sample_time_coarse", m.sample_time_coarse); break;
+            case Field::kPacketCounter:
+                j.num("packet_counter", uint32_t{m.packet_counter});
+                break;
+            case Field::kSampleTimeFine:
+                j.num("sample_time_fine", m.sample_time_fine);
+                break;
+            case Field::kSampleTimeCoarse:
+                j.num("sample_time_coarse", m.sample_time_coarse);
+                break;
             case Field::kUtcTime: {
                 std::array<char, kUtcIsoBytes> buf{};
                 j.str("utc_time", format_utc_iso(m.utc, buf));
                 j.num("utc_flags", uint32_t{m.utc.flags});
                 break;
             }
-            case Field::kBaroPressure: j.num("baro_pressure_pa", m.baro_pressure_pa); break;
-            case Field::kStatusByte: j.num("status_byte", uint32_t{m.status_byte}); break;
-            case Field::kStatusWord: put_status_word(j, m.status_word); break;
+            case Field::kBaroPressure:
+                j.num("baro_pressure_pa", m.baro_pressure_pa);
+                break;
+            case Field::kStatusByte:
+                j.num("status_byte", uint32_t{m.status_byte});
+                break;
+            case Field::kStatusWord:
+                put_status_word(j, m.status_word);
+                break;
             case Field::kGnssPvt: {
                 const auto names = gnss_pvt_names();
                 const auto values = gnss_pvt_values(m.gnss_pvt);
@@ -78,8 +93,10 @@ void put_mtdata2(JsonLine& j, std::span<const uint8_t> payload, Stats& st) {
             default: {
                 // Real-valued: float32 values are printed widened to double, exactly.
                 const RealField& rf = m.r(fi.field);
-                if (fi.reals == 1) j.num(fi.key, rf.v[0]);
-                else j.array(fi.key, std::span<const double>(rf.v.data(), fi.reals));
+                if (fi.reals == 1)
+                    j.num(fi.key, rf.v[0]);
+                else
+                    j.array(fi.key, std::span<const double>(rf.v.data(), fi.reals));
                 if (has_frame(fi.field))
                     j.str(std::string(fi.key) + "_frame", frame_name(rf.frame));
                 break;
@@ -113,7 +130,9 @@ void put_output_config(JsonLine& j, std::span<const uint8_t> payload, Stats& st)
 
 void put_payload(JsonLine& j, const FrameView& v, Stats& st) {
     switch (v.mid) {
-        case mid::kMtData2: put_mtdata2(j, v.payload, st); return;
+        case mid::kMtData2:
+            put_mtdata2(j, v.payload, st);
+            return;
         case mid::kDeviceId: {
             uint64_t id = 0;
             if (decode_device_id(v.payload, id)) {
@@ -129,8 +148,10 @@ void put_payload(JsonLine& j, const FrameView& v, Stats& st) {
         case mid::kSetBaudrateAck: {
             if (v.payload.empty()) return;
             uint32_t bps = 0;
-            if (decode_baudrate(v.payload, bps)) j.num("baud_bps", bps);
-            else j.num("baud_code", uint32_t{v.payload[0]});
+            if (decode_baudrate(v.payload, bps))
+                j.num("baud_bps", bps);
+            else
+                j.num("baud_code", uint32_t{v.payload[0]});
             return;
         }
         case mid::kSetOutputConfiguration:
@@ -155,7 +176,9 @@ void put_payload(JsonLine& j, const FrameView& v, Stats& st) {
     }
 }
 
-void print_frame(const FrameView& v, const std::optional<int64_t>& recv_ns, std::FILE* out,
+void print_frame(const FrameView& v,
+                 const std::optional<int64_t>& recv_ns,
+                 std::FILE* out,
                  Stats& st) {
     JsonLine j;
     j.num("mid", uint32_t{v.mid});

@@ -85,8 +85,8 @@ EvalRun load_run(const std::string& dir) {
     for (const rig::imu_sample_t& m : r.log.vn100) {
         const bool clipped = m.gyro_clip[0] != 0 || m.gyro_clip[1] != 0 || m.gyro_clip[2] != 0;
         if (r.vn100.size() > 0 && m.t_ns <= r.vn100.t_ns.back()) continue;
-        r.vn100.push(m.t_ns, Eigen::Vector3d(m.gyro_radps[0], m.gyro_radps[1], m.gyro_radps[2]),
-                     clipped);
+        r.vn100.push(
+            m.t_ns, Eigen::Vector3d(m.gyro_radps[0], m.gyro_radps[1], m.gyro_radps[2]), clipped);
     }
     if (r.log.calibration) {
         rigspec::Rig rig;
@@ -95,8 +95,9 @@ EvalRun load_run(const std::string& dir) {
         const auto* mti = rig.sensor("mti30");
         const auto* vn = rig.sensor("vn100");
         if (mti && vn)
-            r.R_mti_vn = (mti->q_rig_sensor.normalized().conjugate() * vn->q_rig_sensor.normalized())
-                             .toRotationMatrix();
+            r.R_mti_vn =
+                (mti->q_rig_sensor.normalized().conjugate() * vn->q_rig_sensor.normalized())
+                    .toRotationMatrix();
     }
     for (const rig::imu_sample_t& m : r.log.mti30) {
         const Eigen::Vector3d a(m.accel_mps2[0], m.accel_mps2[1], m.accel_mps2[2]);
@@ -118,7 +119,8 @@ std::vector<std::string> find_runs(const std::vector<std::string>& args) {
         if (!fs::is_directory(a)) throw std::runtime_error(a + ": not a run folder (no run.lcm)");
         std::vector<std::string> kids;
         for (const auto& e : fs::directory_iterator(a))
-            if (e.is_directory() && fs::exists(e.path() / "run.lcm")) kids.push_back(e.path().string());
+            if (e.is_directory() && fs::exists(e.path() / "run.lcm"))
+                kids.push_back(e.path().string());
         if (kids.empty()) throw std::runtime_error(a + ": no run folders (with run.lcm) in it");
         std::sort(kids.begin(), kids.end());
         runs.insert(runs.end(), kids.begin(), kids.end());
@@ -133,8 +135,9 @@ std::vector<Variant> option_variants() {
         {"b_flight_gate", "flight_gate = true\n"},
         {"c_tangential_check", "tangential_check = true\n"},
         {"d_lower_bound", "lower_bound_when_rejected = true\n"},
-        {"abcd", "multi_axis_from_prior = true\nflight_gate = true\ntangential_check = true\n"
-                 "lower_bound_when_rejected = true\n"},
+        {"abcd",
+         "multi_axis_from_prior = true\nflight_gate = true\ntangential_check = true\n"
+         "lower_bound_when_rejected = true\n"},
     };
     std::vector<Variant> v;
     for (const double var : {3.65, saave::kPrototypeEstimateVar_rad2ps2}) {

@@ -74,8 +74,13 @@ std::string fmt(double v, const char* f = "%.3f") {
 
 std::string table_cells(const ErrorSummary& s) {
     char b[128];
-    std::snprintf(b, sizeof b, "%6zu %8s %7s %7s", s.samples, fmt(s.median_without_radps).c_str(),
-                  fmt(s.median_with_radps).c_str(), fmt(s.reduction_pct, "%.1f").c_str());
+    std::snprintf(b,
+                  sizeof b,
+                  "%6zu %8s %7s %7s",
+                  s.samples,
+                  fmt(s.median_without_radps).c_str(),
+                  fmt(s.median_with_radps).c_str(),
+                  fmt(s.reduction_pct, "%.1f").c_str());
     return b;
 }
 
@@ -121,8 +126,8 @@ void write_series(const std::string& path, const EvalRun& run, const RunResult& 
         for (std::size_t i = 0; i < 3; ++i) cell(std::sqrt(s.cov_rad2ps2[4 * i]));
         for (bool v : s.saturated) f << (v ? ",1" : ",0");
         const auto vn = interpolate(run.vn100, s.t_ns, 50'000'000);
-        const Eigen::Vector3d vm = vn ? Eigen::Vector3d(run.R_mti_vn * *vn)
-                                      : Eigen::Vector3d::Constant(std::nan(""));
+        const Eigen::Vector3d vm =
+            vn ? Eigen::Vector3d(run.R_mti_vn * *vn) : Eigen::Vector3d::Constant(std::nan(""));
         for (int i = 0; i < 3; ++i) cell(vm[i]);
         const auto tr = interpolate(run.truth, s.t_ns, 5'000'000);
         for (int i = 0; i < 3; ++i) cell(tr ? (*tr)[i] : std::nan(""));
@@ -155,7 +160,8 @@ int run(const Args& a) {
         } catch (const std::exception& e) {
             return fail(1, e.what());
         }
-        if (r.log.truncated) std::fprintf(stderr, "rigeval_saave: warning: %s/run.lcm is truncated\n", d.c_str());
+        if (r.log.truncated)
+            std::fprintf(stderr, "rigeval_saave: warning: %s/run.lcm is truncated\n", d.c_str());
         names.push_back(r.name);
         for (std::size_t v = 0; v < variants.size(); ++v) {
             RunResult res;
@@ -166,8 +172,11 @@ int run(const Args& a) {
             }
             by_variant[v].add(res);
             if (v != 0) continue;
-            RunSummary rs{summarize(res.vn100), summarize(res.truth), summarize(res.vn100_clear),
-                          summarize(res.truth_clear), 0};
+            RunSummary rs{summarize(res.vn100),
+                          summarize(res.truth),
+                          summarize(res.vn100_clear),
+                          summarize(res.truth_clear),
+                          0};
             for (const SampleRow& row : res.rows) rs.near_impact += row.near_impact ? 1 : 0;
             total_near_impact += rs.near_impact;
             per_run.push_back(rs);
@@ -180,10 +189,16 @@ int run(const Args& a) {
             }
             char b[256];
             for (const SampleRow& row : res.rows) {
-                std::snprintf(b, sizeof b, "%s,%lld,%d,%.6g,%.6g,%.6g,%.6g\n", r.name.c_str(),
-                              static_cast<long long>(row.t_ns), row.near_impact ? 1 : 0,
+                std::snprintf(b,
+                              sizeof b,
+                              "%s,%lld,%d,%.6g,%.6g,%.6g,%.6g\n",
+                              r.name.c_str(),
+                              static_cast<long long>(row.t_ns),
+                              row.near_impact ? 1 : 0,
                               row.err_without_vn,
-                              row.err_with_vn, row.err_without_truth, row.err_with_truth);
+                              row.err_with_vn,
+                              row.err_without_truth,
+                              row.err_with_truth);
                 error_rows.push_back(b);
             }
         }
@@ -191,7 +206,8 @@ int run(const Args& a) {
             by_shift[s].add(evaluate(r, com_config(r.com_rig_m, shifts[s]), false));
     }
 
-    const ErrorSummary all_vn = summarize(by_variant[0].vn), all_truth = summarize(by_variant[0].truth);
+    const ErrorSummary all_vn = summarize(by_variant[0].vn),
+                       all_truth = summarize(by_variant[0].truth);
     JsonLine j;
     j.str("reference", "vn100");
     j.num("runs", static_cast<uint64_t>(dirs.size()));
@@ -231,7 +247,9 @@ int run(const Args& a) {
         r.raw("truth", summary_json(summarize(by_shift[s].truth)));
         com_json.push_back(r.finish());
     }
-    j.raw("per_run", join(runs_json)).raw("variants", join(var_json)).raw("com_sensitivity", join(com_json));
+    j.raw("per_run", join(runs_json))
+        .raw("variants", join(var_json))
+        .raw("com_sensitivity", join(com_json));
     const std::string json = j.finish();
 
     if (!a.dump.empty()) {
@@ -246,7 +264,8 @@ int run(const Args& a) {
         vf << "variant,samples,vn_without,vn_with,vn_reduction_pct,truth_without,truth_with,"
               "truth_reduction_pct\n";
         for (std::size_t v = 0; v < variants.size(); ++v) {
-            const ErrorSummary sv = summarize(by_variant[v].vn), st = summarize(by_variant[v].truth);
+            const ErrorSummary sv = summarize(by_variant[v].vn),
+                               st = summarize(by_variant[v].truth);
             vf << variants[v].name << ',' << sv.samples << ',' << sv.median_without_radps << ','
                << sv.median_with_radps << ',' << sv.reduction_pct << ',' << st.median_without_radps
                << ',' << st.median_with_radps << ',' << st.reduction_pct << '\n';
@@ -256,8 +275,8 @@ int run(const Args& a) {
         for (std::size_t s = 0; s < shifts.size(); ++s) {
             const ErrorSummary sv = summarize(by_shift[s].vn), st = summarize(by_shift[s].truth);
             cf << axes[shifts[s].axis] << ',' << shifts[s].shift_m << ',' << sv.median_with_radps
-               << ',' << sv.reduction_pct << ',' << st.median_with_radps << ','
-               << st.reduction_pct << '\n';
+               << ',' << sv.reduction_pct << ',' << st.median_with_radps << ',' << st.reduction_pct
+               << '\n';
         }
         // The plotted run is loaded again (one run): keeping every run's log would cost memory.
         for (std::size_t i = 0; i < dirs.size(); ++i) {
@@ -272,38 +291,81 @@ int run(const Args& a) {
         std::printf("%s\n", json.c_str());
         return 0;
     }
-    std::printf("SAAVE angular-speed error over saturated MTi-30 samples: median of "
-                "| |w| - |w_ref| | [rad/s]\n%zu runs, %zu MTi-30 samples, %zu saturated, %zu "
-                "estimated (paper set-up), %zu within +-20 ms of |a| > 50 m/s^2 (impacts)\n\n",
-                dirs.size(), total_samples, total_sat, total_est, total_near_impact);
-    std::printf("%-22s | %-30s | %-30s | %-30s\n", "", "reference VN-100 (paper 6.2)",
-                "reference: true rate", "VN-100, away from impacts");
-    std::printf("%-22s | %6s %8s %7s %7s | %6s %8s %7s %7s | %6s %8s %7s %7s\n", "run", "sat",
-                "without", "with", "red.%", "sat", "without", "with", "red.%", "sat", "without",
-                "with", "red.%");
+    std::printf(
+        "SAAVE angular-speed error over saturated MTi-30 samples: median of "
+        "| |w| - |w_ref| | [rad/s]\n%zu runs, %zu MTi-30 samples, %zu saturated, %zu "
+        "estimated (paper set-up), %zu within +-20 ms of |a| > 50 m/s^2 (impacts)\n\n",
+        dirs.size(),
+        total_samples,
+        total_sat,
+        total_est,
+        total_near_impact);
+    std::printf("%-22s | %-30s | %-30s | %-30s\n",
+                "",
+                "reference VN-100 (paper 6.2)",
+                "reference: true rate",
+                "VN-100, away from impacts");
+    std::printf("%-22s | %6s %8s %7s %7s | %6s %8s %7s %7s | %6s %8s %7s %7s\n",
+                "run",
+                "sat",
+                "without",
+                "with",
+                "red.%",
+                "sat",
+                "without",
+                "with",
+                "red.%",
+                "sat",
+                "without",
+                "with",
+                "red.%");
     for (std::size_t i = 0; i < names.size(); ++i)
-        std::printf("%-22s | %s | %s | %s\n", names[i].c_str(), table_cells(per_run[i].vn).c_str(),
+        std::printf("%-22s | %s | %s | %s\n",
+                    names[i].c_str(),
+                    table_cells(per_run[i].vn).c_str(),
                     table_cells(per_run[i].truth).c_str(),
                     table_cells(per_run[i].vn_clear).c_str());
-    std::printf("%-22s | %s | %s | %s\n\n", "all runs", table_cells(all_vn).c_str(),
+    std::printf("%-22s | %s | %s | %s\n\n",
+                "all runs",
+                table_cells(all_vn).c_str(),
                 table_cells(all_truth).c_str(),
                 table_cells(summarize(by_variant[0].vn_clear)).c_str());
     if (variants.size() > 1) {
-        std::printf("%-22s | %6s %8s %7s %7s | %6s %8s %7s %7s\n", "variant (all runs)", "sat",
-                    "without", "with", "red.%", "sat", "without", "with", "red.%");
+        std::printf("%-22s | %6s %8s %7s %7s | %6s %8s %7s %7s\n",
+                    "variant (all runs)",
+                    "sat",
+                    "without",
+                    "with",
+                    "red.%",
+                    "sat",
+                    "without",
+                    "with",
+                    "red.%");
         for (std::size_t v = 0; v < variants.size(); ++v)
-            std::printf("%-22s | %s | %s\n", variants[v].name.c_str(),
+            std::printf("%-22s | %s | %s\n",
+                        variants[v].name.c_str(),
                         table_cells(summarize(by_variant[v].vn)).c_str(),
                         table_cells(summarize(by_variant[v].truth)).c_str());
         std::printf("\n");
     }
     if (!shifts.empty()) {
-        std::printf("%-22s | %6s %8s %7s %7s | %6s %8s %7s %7s\n", "COM error (paper set-up)",
-                    "sat", "without", "with", "red.%", "sat", "without", "with", "red.%");
+        std::printf("%-22s | %6s %8s %7s %7s | %6s %8s %7s %7s\n",
+                    "COM error (paper set-up)",
+                    "sat",
+                    "without",
+                    "with",
+                    "red.%",
+                    "sat",
+                    "without",
+                    "with",
+                    "red.%");
         for (std::size_t s = 0; s < shifts.size(); ++s) {
             char name[32];
-            std::snprintf(name, sizeof name, "%c %+.0f cm", axes[shifts[s].axis], shifts[s].shift_m * 100);
-            std::printf("%-22s | %s | %s\n", name, table_cells(summarize(by_shift[s].vn)).c_str(),
+            std::snprintf(
+                name, sizeof name, "%c %+.0f cm", axes[shifts[s].axis], shifts[s].shift_m * 100);
+            std::printf("%-22s | %s | %s\n",
+                        name,
+                        table_cells(summarize(by_shift[s].vn)).c_str(),
                         table_cells(summarize(by_shift[s].truth)).c_str());
         }
     }

@@ -50,7 +50,8 @@ struct Series {
 
 /// Linear interpolation at t between the two samples around it, which must be valid and at
 /// most max_gap_ns apart; nullopt outside the series or across a gap. Exact at a sample.
-inline std::optional<Eigen::Vector3d> interpolate(const Series& s, std::int64_t t,
+inline std::optional<Eigen::Vector3d> interpolate(const Series& s,
+                                                  std::int64_t t,
                                                   std::int64_t max_gap_ns) {
     if (s.size() == 0 || t < s.t_ns.front() || t > s.t_ns.back()) return std::nullopt;
     const auto it = std::lower_bound(s.t_ns.begin(), s.t_ns.end(), t);
@@ -62,7 +63,8 @@ inline std::optional<Eigen::Vector3d> interpolate(const Series& s, std::int64_t 
     }
     const std::size_t i = j - 1;  // t > t_ns.front(), so j ≥ 1
     if (bad(i) || bad(j) || s.t_ns[j] - s.t_ns[i] > max_gap_ns) return std::nullopt;
-    const double u = static_cast<double>(t - s.t_ns[i]) / static_cast<double>(s.t_ns[j] - s.t_ns[i]);
+    const double u =
+        static_cast<double>(t - s.t_ns[i]) / static_cast<double>(s.t_ns[j] - s.t_ns[i]);
     return ((1.0 - u) * s.value[i] + u * s.value[j]).eval();
 }
 
@@ -73,7 +75,8 @@ inline double speed_error(const Eigen::Vector3d& estimate, const Eigen::Vector3d
 
 /// Whether a time in `sorted_t_ns` (increasing) lies within ±window_ns of t: the impact
 /// diagnostic of docs/saave-evaluation.md (samples near |a| > 50 m/s², where free fall fails).
-inline bool near_any(const std::vector<std::int64_t>& sorted_t_ns, std::int64_t t,
+inline bool near_any(const std::vector<std::int64_t>& sorted_t_ns,
+                     std::int64_t t,
                      std::int64_t window_ns) {
     const auto it = std::lower_bound(sorted_t_ns.begin(), sorted_t_ns.end(), t - window_ns);
     return it != sorted_t_ns.end() && *it <= t + window_ns;
@@ -110,8 +113,11 @@ inline ErrorSummary summarize(const ErrorSet& e) {
 
 /// One saturated sample against a reference series: appends both errors, or counts it as
 /// uncovered.
-inline void add_sample(ErrorSet& e, const Series& reference, std::int64_t t_ns,
-                       const Eigen::Vector3d& gyro_radps, const Eigen::Vector3d& saave_radps,
+inline void add_sample(ErrorSet& e,
+                       const Series& reference,
+                       std::int64_t t_ns,
+                       const Eigen::Vector3d& gyro_radps,
+                       const Eigen::Vector3d& saave_radps,
                        std::int64_t max_gap_ns) {
     const std::optional<Eigen::Vector3d> ref = interpolate(reference, t_ns, max_gap_ns);
     if (!ref) {

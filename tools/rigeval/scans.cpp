@@ -46,8 +46,11 @@ bool write_scan(std::FILE* f, const pipeline::RawScan& s) {
     std::vector<double> rows;
     rows.reserve(4 * s.points.size());
     for (const pipeline::TimedPoint& p : s.points) {
-        rows.insert(rows.end(), {p.p_lidar_m.x(), p.p_lidar_m.y(), p.p_lidar_m.z(),
-                                 static_cast<double>(p.t_ns) * 1e-9});
+        rows.insert(rows.end(),
+                    {p.p_lidar_m.x(),
+                     p.p_lidar_m.y(),
+                     p.p_lidar_m.z(),
+                     static_cast<double>(p.t_ns) * 1e-9});
     }
     return rows.empty() || std::fwrite(rows.data(), sizeof(double), rows.size(), f) == rows.size();
 }
@@ -85,8 +88,11 @@ int main(int argc, char** argv) {
     while (ok && reader.next(ev)) {
         if (ev.channel != channels::kRs16Msop || !decode(ev.data, m)) continue;
         bool completed = false;
-        assembler.add(std::span<const uint8_t>(m.data.data(), m.data.size()), m.t_ns, m.recv_ns,
-                      done, completed);
+        assembler.add(std::span<const uint8_t>(m.data.data(), m.data.size()),
+                      m.t_ns,
+                      m.recv_ns,
+                      done,
+                      completed);
         if (completed) {
             ok = write_scan(out, done);
             ++scans;

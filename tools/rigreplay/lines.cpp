@@ -1,8 +1,8 @@
 #include "lines.hpp"
 
 #include <fcntl.h>
-#include <sys/ioctl.h>
 #include <stdlib.h>
+#include <sys/ioctl.h>
 #include <termios.h>
 #include <unistd.h>
 
@@ -17,9 +17,23 @@ using drivers::IoResult;
 using drivers::IoStatus;
 
 uint32_t speed_to_bps(speed_t speed) {
-    static constexpr uint32_t kRates[] = {1200,   2400,    4800,    9600,    19200,  38400,
-                                          57600,  115200,  230400,  460800,  500000, 576000,
-                                          921600, 1000000, 1152000, 1500000, 2000000};
+    static constexpr uint32_t kRates[] = {1200,
+                                          2400,
+                                          4800,
+                                          9600,
+                                          19200,
+                                          38400,
+                                          57600,
+                                          115200,
+                                          230400,
+                                          460800,
+                                          500000,
+                                          576000,
+                                          921600,
+                                          1000000,
+                                          1152000,
+                                          1500000,
+                                          2000000};
     for (uint32_t bps : kRates) {
         speed_t s{};
         if (drivers::baud_to_speed(bps, &s) && s == speed) return bps;
@@ -51,7 +65,8 @@ bool PtyLine::plug(std::string* error) {
     // half-made device, and a stale link from a killed run is replaced.
     const std::string tmp = link_ + ".rigreplay-tmp";
     ::unlink(tmp.c_str());
-    if (::symlink(slave_path_.c_str(), tmp.c_str()) != 0 || ::rename(tmp.c_str(), link_.c_str()) != 0) {
+    if (::symlink(slave_path_.c_str(), tmp.c_str()) != 0 ||
+        ::rename(tmp.c_str(), link_.c_str()) != 0) {
         *error = "symlink " + link_ + ": " + std::strerror(errno);
         ::unlink(tmp.c_str());
         return false;
@@ -113,8 +128,8 @@ bool PortLine::plug(std::string* error) {
 
 void PortLine::set_device_baud(uint32_t bps) {
     if (port_.set_baud(bps) != IoStatus::kOk) {
-        std::fprintf(stderr, "rigreplay: %s: cannot switch to %u baud\n",
-                     port_.config().path.c_str(), bps);
+        std::fprintf(
+            stderr, "rigreplay: %s: cannot switch to %u baud\n", port_.config().path.c_str(), bps);
     }
 }
 

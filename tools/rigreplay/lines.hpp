@@ -15,7 +15,7 @@
 namespace tumble::rigreplay {
 
 class Line {
-public:
+  public:
     virtual ~Line() = default;
     virtual bool plug(std::string* error) = 0;
     virtual void unplug() = 0;
@@ -38,7 +38,7 @@ public:
 // raw at the device's rate, so nothing echoes before the host opens it and the master never
 // sees a hang-up while no host is there); `link` is a symlink to the slave.
 class PtyLine final : public Line {
-public:
+  public:
     PtyLine(std::string link, uint32_t baud_bps) : link_(std::move(link)), baud_(baud_bps) {}
     ~PtyLine() override { unplug(); }
     bool plug(std::string* error) override;
@@ -53,7 +53,7 @@ public:
     const std::string& slave_path() const { return slave_path_; }
     size_t unread_bytes() const override;
 
-private:
+  private:
     std::string link_;
     uint32_t baud_;
     drivers::FdHandle master_;
@@ -62,7 +62,7 @@ private:
 };
 
 class PortLine final : public Line {
-public:
+  public:
     PortLine(std::string path, uint32_t baud_bps);
     bool plug(std::string* error) override;
     void unplug() override { port_.close(); }
@@ -74,7 +74,7 @@ public:
     void set_device_baud(uint32_t bps) override;
     std::string describe() const override { return port_.config().path; }
 
-private:
+  private:
     drivers::SerialPort port_;
 };
 

@@ -22,7 +22,8 @@ namespace {
 using namespace tumble;
 using rigreplay::Options;
 
-constexpr const char* kUsage = R"(rigreplay: packet-replay fakes of the RS-16, MTi-30 and VN-100 (docs/rigreplay.md)
+constexpr const char* kUsage =
+    R"(rigreplay: packet-replay fakes of the RS-16, MTi-30 and VN-100 (docs/rigreplay.md)
 
 usage:
   rigreplay RUNDIR [options]          play RUNDIR/rs16.pcap, mti30.cap, vn100.cap
@@ -110,36 +111,69 @@ int main(int argc, char** argv) {
         }
         const char* v = nullptr;
         bool ok = true;
-        if (a == "--fast") opt.rate = 0;
-        else if (a == "--bench") opt.bench = true;
-        else if (a == "--quiet") opt.quiet = true;
-        else if (a == "--no-rs16") no_rs16 = true;
-        else if (a == "--rate") ok = need(v = value(a)) && parse_num(std::string_view(v), &opt.rate) && opt.rate >= 0;
-        else if (a == "--start-delay") ok = need(v = value(a)) && parse_num(std::string_view(v), &opt.start_delay_s) && opt.start_delay_s >= 0;
-        else if (a == "--linger") ok = need(v = value(a)) && parse_num(std::string_view(v), &opt.linger_s) && opt.linger_s >= 0;
-        else if (a == "--rs16-dest") ok = need(v = value(a)) && (opt.rs16.dest_address = v, true);
-        else if (a == "--rs16-src") ok = need(v = value(a)) && (opt.rs16.source_address = v, true);
-        else if (a == "--msop-port") ok = need(v = value(a)) && parse_num(std::string_view(v), &opt.rs16.msop_port);
-        else if (a == "--difop-port") ok = need(v = value(a)) && parse_num(std::string_view(v), &opt.rs16.difop_port);
-        else if (a == "--ucwp-port") ok = need(v = value(a)) && parse_num(std::string_view(v), &opt.rs16.ucwp_port);
-        else if (a == "--rs16-rpm") ok = need(v = value(a)) && parse_num(std::string_view(v), &opt.rs16.rpm);
-        else if (a == "--mti30-link") ok = need(v = value(a)) && (opt.mti30.link = v, true);
-        else if (a == "--vn100-link") ok = need(v = value(a)) && (opt.vn100.link = v, true);
-        else if (a == "--mti30-port") ok = need(v = value(a)) && (opt.mti30.port = v, true);
-        else if (a == "--vn100-port") ok = need(v = value(a)) && (opt.vn100.port = v, true);
-        else if (a == "--mti30-baud") ok = need(v = value(a)) && parse_num(std::string_view(v), &opt.mti30.baud_bps);
-        else if (a == "--vn100-baud") ok = need(v = value(a)) && parse_num(std::string_view(v), &opt.vn100.baud_bps);
-        else if (a == "--mti30-raw") ok = need(v = value(a)) && (mti_raw.path = v, true);
-        else if (a == "--vn100-raw") ok = need(v = value(a)) && (vn_raw.path = v, true);
-        else if (a == "--mti30-hz") ok = need(v = value(a)) && parse_num(std::string_view(v), &mti_raw.hz) && mti_raw.hz > 0;
-        else if (a == "--vn100-hz") ok = need(v = value(a)) && parse_num(std::string_view(v), &vn_raw.hz) && vn_raw.hz > 0;
-        else if (a == "--mti30-id") ok = need(v = value(a)) && parse_num(std::string_view(v), &opt.mti30.device_id, 16);
-        else if (a == "--fault") ok = need(v = value(a)) && (fault_texts.emplace_back(v), true);
-        else if (a == "--fault-log") ok = need(v = value(a)) && (opt.fault_log = v, true);
-        else if (a == "--out") ok = need(v = value(a)) && (opt.out_dir = v, true);
-        else if (!a.empty() && a[0] == '-') return usage_error("unknown option " + a);
-        else if (run_dir.empty()) run_dir = a;
-        else return usage_error("more than one RUNDIR: " + a);
+        if (a == "--fast")
+            opt.rate = 0;
+        else if (a == "--bench")
+            opt.bench = true;
+        else if (a == "--quiet")
+            opt.quiet = true;
+        else if (a == "--no-rs16")
+            no_rs16 = true;
+        else if (a == "--rate")
+            ok = need(v = value(a)) && parse_num(std::string_view(v), &opt.rate) && opt.rate >= 0;
+        else if (a == "--start-delay")
+            ok = need(v = value(a)) && parse_num(std::string_view(v), &opt.start_delay_s) &&
+                 opt.start_delay_s >= 0;
+        else if (a == "--linger")
+            ok = need(v = value(a)) && parse_num(std::string_view(v), &opt.linger_s) &&
+                 opt.linger_s >= 0;
+        else if (a == "--rs16-dest")
+            ok = need(v = value(a)) && (opt.rs16.dest_address = v, true);
+        else if (a == "--rs16-src")
+            ok = need(v = value(a)) && (opt.rs16.source_address = v, true);
+        else if (a == "--msop-port")
+            ok = need(v = value(a)) && parse_num(std::string_view(v), &opt.rs16.msop_port);
+        else if (a == "--difop-port")
+            ok = need(v = value(a)) && parse_num(std::string_view(v), &opt.rs16.difop_port);
+        else if (a == "--ucwp-port")
+            ok = need(v = value(a)) && parse_num(std::string_view(v), &opt.rs16.ucwp_port);
+        else if (a == "--rs16-rpm")
+            ok = need(v = value(a)) && parse_num(std::string_view(v), &opt.rs16.rpm);
+        else if (a == "--mti30-link")
+            ok = need(v = value(a)) && (opt.mti30.link = v, true);
+        else if (a == "--vn100-link")
+            ok = need(v = value(a)) && (opt.vn100.link = v, true);
+        else if (a == "--mti30-port")
+            ok = need(v = value(a)) && (opt.mti30.port = v, true);
+        else if (a == "--vn100-port")
+            ok = need(v = value(a)) && (opt.vn100.port = v, true);
+        else if (a == "--mti30-baud")
+            ok = need(v = value(a)) && parse_num(std::string_view(v), &opt.mti30.baud_bps);
+        else if (a == "--vn100-baud")
+            ok = need(v = value(a)) && parse_num(std::string_view(v), &opt.vn100.baud_bps);
+        else if (a == "--mti30-raw")
+            ok = need(v = value(a)) && (mti_raw.path = v, true);
+        else if (a == "--vn100-raw")
+            ok = need(v = value(a)) && (vn_raw.path = v, true);
+        else if (a == "--mti30-hz")
+            ok =
+                need(v = value(a)) && parse_num(std::string_view(v), &mti_raw.hz) && mti_raw.hz > 0;
+        else if (a == "--vn100-hz")
+            ok = need(v = value(a)) && parse_num(std::string_view(v), &vn_raw.hz) && vn_raw.hz > 0;
+        else if (a == "--mti30-id")
+            ok = need(v = value(a)) && parse_num(std::string_view(v), &opt.mti30.device_id, 16);
+        else if (a == "--fault")
+            ok = need(v = value(a)) && (fault_texts.emplace_back(v), true);
+        else if (a == "--fault-log")
+            ok = need(v = value(a)) && (opt.fault_log = v, true);
+        else if (a == "--out")
+            ok = need(v = value(a)) && (opt.out_dir = v, true);
+        else if (!a.empty() && a[0] == '-')
+            return usage_error("unknown option " + a);
+        else if (run_dir.empty())
+            run_dir = a;
+        else
+            return usage_error("more than one RUNDIR: " + a);
         if (!ok) return usage_error(v ? "bad value for " + a + ": " + v : a + " needs a value");
     }
     for (size_t k = 0; k < fault_texts.size(); ++k) {
@@ -162,8 +196,11 @@ int main(int argc, char** argv) {
         in.files.push_back(buf);
         return buf;
     };
-    const auto load_serial = [&](const char* name, const RawInput& raw, emulate::RawStream kind,
-                                 double default_hz, rigreplay::SerialOptions* so,
+    const auto load_serial = [&](const char* name,
+                                 const RawInput& raw,
+                                 emulate::RawStream kind,
+                                 double default_hz,
+                                 rigreplay::SerialOptions* so,
                                  std::vector<emulate::TimedBytes>* out) -> int {
         std::string path = raw.path;
         if (path.empty()) {
@@ -172,22 +209,33 @@ int main(int argc, char** argv) {
             if (!std::filesystem::exists(path)) return 0;  // a run without this device
         }
         auto buf = load(path);
-        if (!buf) return usage_error(std::string("cannot read ") + path + ": " + std::strerror(errno));
+        if (!buf)
+            return usage_error(std::string("cannot read ") + path + ": " + std::strerror(errno));
         if (!raw.path.empty()) {
             const double hz = raw.hz > 0 ? raw.hz : default_hz;
             so->source_rate_hz = hz;
             *out = emulate::split_raw_stream(*buf, kind, hz);
         } else {
             std::string err;
-            if (!emulate::load_serial_capture(*buf, out, &err)) return usage_error(path + ": " + err);
-            if (!err.empty()) std::fprintf(stderr, "rigreplay: warning: %s: %s\n", path.c_str(), err.c_str());
+            if (!emulate::load_serial_capture(*buf, out, &err))
+                return usage_error(path + ": " + err);
+            if (!err.empty())
+                std::fprintf(stderr, "rigreplay: warning: %s: %s\n", path.c_str(), err.c_str());
         }
         if (!so->enabled() && !opt.bench)
-            std::fprintf(stderr, "rigreplay: %s: no --%s-link or --%s-port: not played\n", path.c_str(), name, name);
+            std::fprintf(stderr,
+                         "rigreplay: %s: no --%s-link or --%s-port: not played\n",
+                         path.c_str(),
+                         name,
+                         name);
         return 0;
     };
-    if (int rc = load_serial("mti30", mti_raw, emulate::RawStream::kXbus, 100.0, &opt.mti30, &in.mti30)) return rc;
-    if (int rc = load_serial("vn100", vn_raw, emulate::RawStream::kVn100, 10.0, &opt.vn100, &in.vn100)) return rc;
+    if (int rc =
+            load_serial("mti30", mti_raw, emulate::RawStream::kXbus, 100.0, &opt.mti30, &in.mti30))
+        return rc;
+    if (int rc =
+            load_serial("vn100", vn_raw, emulate::RawStream::kVn100, 10.0, &opt.vn100, &in.vn100))
+        return rc;
     if (!run_dir.empty() && !no_rs16) {
         const std::string path = run_dir + "/rs16.pcap";
         if (std::filesystem::exists(path)) {
@@ -195,11 +243,15 @@ int main(int argc, char** argv) {
             if (!buf) return usage_error("cannot read " + path);
             std::string err;
             emulate::Rs16LoadCounters c;
-            if (!emulate::load_rs16_pcap(*buf, &in.rs16, &c, &err)) return usage_error(path + ": " + err);
-            if (!err.empty()) std::fprintf(stderr, "rigreplay: warning: %s: %s\n", path.c_str(), err.c_str());
+            if (!emulate::load_rs16_pcap(*buf, &in.rs16, &c, &err))
+                return usage_error(path + ": " + err);
+            if (!err.empty())
+                std::fprintf(stderr, "rigreplay: warning: %s: %s\n", path.c_str(), err.c_str());
             if (!opt.quiet)
-                std::fprintf(stderr, "rigreplay: %s: %llu MSOP, %llu DIFOP, %llu other skipped\n",
-                             path.c_str(), static_cast<unsigned long long>(c.msop),
+                std::fprintf(stderr,
+                             "rigreplay: %s: %llu MSOP, %llu DIFOP, %llu other skipped\n",
+                             path.c_str(),
+                             static_cast<unsigned long long>(c.msop),
                              static_cast<unsigned long long>(c.difop),
                              static_cast<unsigned long long>(c.skipped));
         }

@@ -41,20 +41,26 @@ void on_signal(int) { g_stop = 1; }
 
 // Fault events: one JSON line each, on stderr and in the fault log.
 class FaultLog {
-public:
+  public:
     explicit FaultLog(const std::string& path, bool quiet) : quiet_(quiet) {
         if (!path.empty()) file_ = std::fopen(path.c_str(), "w");
-        if (!path.empty() && !file_) std::fprintf(stderr, "rigreplay: cannot write %s\n", path.c_str());
+        if (!path.empty() && !file_)
+            std::fprintf(stderr, "rigreplay: cannot write %s\n", path.c_str());
     }
     ~FaultLog() {
         if (file_) std::fclose(file_);
     }
     FaultLog(const FaultLog&) = delete;
     FaultLog& operator=(const FaultLog&) = delete;
-    void event(int64_t r_ns, const char* fault, const char* device, const char* what,
+    void event(int64_t r_ns,
+               const char* fault,
+               const char* device,
+               const char* what,
                int64_t detail = -1) {
         JsonLine j;
-        j.num("t_s", static_cast<double>(r_ns) * 1e-9).str("fault", fault).str("device", device)
+        j.num("t_s", static_cast<double>(r_ns) * 1e-9)
+            .str("fault", fault)
+            .str("device", device)
             .str("event", what);
         if (detail >= 0) j.num("detail", detail);
         const std::string& s = j.finish();
@@ -64,7 +70,7 @@ public:
     }
     uint64_t events() const { return events_; }
 
-private:
+  private:
     std::FILE* file_ = nullptr;
     bool quiet_;
     uint64_t events_ = 0;
@@ -72,7 +78,7 @@ private:
 
 // The two IMU emulators behind one face.
 class SerialEmu {
-public:
+  public:
     virtual ~SerialEmu() = default;
     virtual void host(std::span<const uint8_t> b) = 0;
     virtual void recorded(std::span<const uint8_t> b, int64_t t_ns) = 0;
@@ -86,7 +92,7 @@ public:
 };
 
 class XsensAdapter final : public SerialEmu {
-public:
+  public:
     explicit XsensAdapter(const emulate::XsensEmulatorParams& p) : e_(p) {}
     void host(std::span<const uint8_t> b) override { e_.on_host_bytes(b); }
     void recorded(std::span<const uint8_t> b, int64_t) override { e_.on_recorded_bytes(b); }
@@ -98,12 +104,12 @@ public:
     uint64_t ignored() const override { return e_.counters().ignored; }
     uint64_t frames() const override { return e_.counters().sent_frames; }
 
-private:
+  private:
     emulate::XsensEmulator e_;
 };
 
 class VnAdapter final : public SerialEmu {
-public:
+  public:
     explicit VnAdapter(const emulate::Vn100EmulatorParams& p) : e_(p) {}
     void host(std::span<const uint8_t> b) override { e_.on_host_bytes(b); }
     void recorded(std::span<const uint8_t> b, int64_t t) override { e_.on_recorded_bytes(b, t); }
@@ -115,17 +121,17 @@ public:
     uint64_t ignored() const override { return e_.counters().ignored; }
     uint64_t frames() const override { return e_.counters().sent_packets; }
 
-private:
+  private:
     emulate::Vn100Emulator e_;
 };
 
 struct SerialStats {
     uint64_t writes = 0, bytes = 0, dropped = 0, duplicated = 0, corrupted = 0;
-    uint64_t stalled = 0;         // recorded pieces not played in a stall
-    uint64_t stalled_bytes = 0;   // host bytes ignored in a stall
-    uint64_t unplugged_lost = 0;  // recorded pieces while unplugged
+    uint64_t stalled = 0;                      // recorded pieces not played in a stall
+    uint64_t stalled_bytes = 0;                // host bytes ignored in a stall
+    uint64_t unplugged_lost = 0;               // recorded pieces while unplugged
     uint64_t garbled_in = 0, garbled_out = 0;  // bytes across a baud mismatch
-    uint64_t overflow_bytes = 0;  // not taken by the line (nobody reading)
+    uint64_t overflow_bytes = 0;               // not taken by the line (nobody reading)
     uint64_t unplugs = 0, replugs = 0, baud_switches = 0;
     // Totals of emulators that were power-cycled away by an unplug.
     uint64_t answered = 0, ignored = 0, frames = 0;
@@ -181,11 +187,12 @@ struct BenchReaders {
 };
 
 class Replay {
-public:
-    Replay(const Options& opt, const Inputs& in) : opt_(opt), in_(in), log_(fault_log_path(opt), opt.quiet) {}
+  public:
+    Replay(const Options& opt, const Inputs& in)
+        : opt_(opt), in_(in), log_(fault_log_path(opt), opt.quiet) {}
     int run();
 
-private:
+  private:
     static std::string fault_log_path(const Options& o) {
         if (!o.fault_log.empty()) return o.fault_log;
         if (!o.out_dir.empty()) return o.out_dir + "/faults.jsonl";
@@ -242,8 +249,10 @@ bool Replay::setup(std::string* error) {
         rec_t1_ = std::max(rec_t1_, last);
     };
     if (!in_.rs16.empty()) span_of(in_.rs16.front().t_ns, in_.rs16.back().t_ns);
-    if (opt_.mti30.enabled() && !in_.mti30.empty()) span_of(in_.mti30.front().t_ns, in_.mti30.back().t_ns);
-    if (opt_.vn100.enabled() && !in_.vn100.empty()) span_of(in_.vn100.front().t_ns, in_.vn100.back().t_ns);
+    if (opt_.mti30.enabled() && !in_.mti30.empty())
+        span_of(in_.mti30.front().t_ns, in_.mti30.back().t_ns);
+    if (opt_.vn100.enabled() && !in_.vn100.empty())
+        span_of(in_.vn100.front().t_ns, in_.vn100.back().t_ns);
     if (rec_t0_ == kNoTime) rec_t0_ = rec_t1_ = 0;
 
     if (opt_.bench) {
@@ -254,7 +263,9 @@ bool Replay::setup(std::string* error) {
         }
         bench_.dir = tmpl;
     }
-    const auto add_serial = [&](FaultDevice id, const char* name, const SerialOptions& so,
+    const auto add_serial = [&](FaultDevice id,
+                                const char* name,
+                                const SerialOptions& so,
                                 const std::vector<emulate::TimedBytes>& stream) -> bool {
         SerialOptions o = so;
         if (opt_.bench && !o.enabled()) o.link = bench_.dir + "/" + name;
@@ -264,14 +275,17 @@ bool Replay::setup(std::string* error) {
         d->name = name;
         d->opt = o;
         d->stream = &stream;
-        if (!o.port.empty()) d->line = std::make_unique<PortLine>(o.port, o.baud_bps);
-        else d->line = std::make_unique<PtyLine>(o.link, o.baud_bps);
+        if (!o.port.empty())
+            d->line = std::make_unique<PortLine>(o.port, o.baud_bps);
+        else
+            d->line = std::make_unique<PtyLine>(o.link, o.baud_bps);
         if (!d->line->plug(error)) return false;
         d->emu = make_emu(*d);
         d->line_baud = o.baud_bps;
         for (const auto& f : opt_.faults)
             if (f.device == id) d->faults.add(f);
-        if (!opt_.quiet) std::fprintf(stderr, "rigreplay: %s on %s\n", name, d->line->describe().c_str());
+        if (!opt_.quiet)
+            std::fprintf(stderr, "rigreplay: %s on %s\n", name, d->line->describe().c_str());
         if (opt_.bench) {
             drivers::SerialConfig sc;
             sc.path = o.link;
@@ -316,14 +330,19 @@ bool Replay::setup(std::string* error) {
         rs16_ = std::make_unique<Rs16Device>(ep);
         rs16_->opt = ro;
         rs16_->stream = &in_.rs16;
-        rs16_->synth_difop = std::none_of(in_.rs16.begin(), in_.rs16.end(),
+        rs16_->synth_difop = std::none_of(in_.rs16.begin(),
+                                          in_.rs16.end(),
                                           [](const emulate::Rs16Datagram& d) { return d.difop; });
-        rs16_->msop = std::make_unique<drivers::UdpSender>(drivers::UdpSenderConfig{
-            .bind_address = ro.source_address, .bind_port = 0, .dest_address = ro.dest_address,
-            .dest_port = ro.msop_port});
-        rs16_->difop = std::make_unique<drivers::UdpSender>(drivers::UdpSenderConfig{
-            .bind_address = ro.source_address, .bind_port = 0, .dest_address = ro.dest_address,
-            .dest_port = ro.difop_port});
+        rs16_->msop = std::make_unique<drivers::UdpSender>(
+            drivers::UdpSenderConfig{.bind_address = ro.source_address,
+                                     .bind_port = 0,
+                                     .dest_address = ro.dest_address,
+                                     .dest_port = ro.msop_port});
+        rs16_->difop = std::make_unique<drivers::UdpSender>(
+            drivers::UdpSenderConfig{.bind_address = ro.source_address,
+                                     .bind_port = 0,
+                                     .dest_address = ro.dest_address,
+                                     .dest_port = ro.difop_port});
         if (rs16_->msop->open() != IoStatus::kOk || rs16_->difop->open() != IoStatus::kOk) {
             *error = "rs16: cannot open the UDP senders (source " +
                      (ro.source_address.empty() ? std::string("any") : ro.source_address) +
@@ -349,15 +368,20 @@ bool Replay::setup(std::string* error) {
         for (const auto& f : opt_.faults)
             if (f.device == FaultDevice::kRs16) rs16_->faults.add(f);
         if (!opt_.quiet)
-            std::fprintf(stderr, "rigreplay: rs16 to %s:%u/%u, UCWP on port %u%s\n",
-                         ro.dest_address.c_str(), ro.msop_port, ro.difop_port, ro.ucwp_port,
+            std::fprintf(stderr,
+                         "rigreplay: rs16 to %s:%u/%u, UCWP on port %u%s\n",
+                         ro.dest_address.c_str(),
+                         ro.msop_port,
+                         ro.difop_port,
+                         ro.ucwp_port,
                          rs16_->synth_difop ? " (no recorded DIFOP: synthesised at 1 Hz)" : "");
     }
     for (const auto& f : opt_.faults) {
         const bool present = f.device == FaultDevice::kRs16
                                  ? rs16_ != nullptr
-                                 : std::any_of(serial_.begin(), serial_.end(),
-                                               [&](const auto& d) { return d->id == f.device; });
+                                 : std::any_of(serial_.begin(), serial_.end(), [&](const auto& d) {
+                                       return d->id == f.device;
+                                   });
         if (!present) {
             *error = "--fault " + f.text + ": device " + emulate::fault_device_name(f.device) +
                      " is not being replayed";
@@ -527,10 +551,13 @@ void Replay::ucwp_input(int64_t r) {
         for (size_t i = 0; i < count; ++i) {
             const auto res = rs16_->emu.on_ucwp({got[i].data, got[i].size});
             if (!opt_.quiet) {
-                static constexpr const char* kNames[] = {"applied", "bad packet", "illegal rpm", "ignored (mute)"};
-                std::fprintf(stderr, "rigreplay: rs16 UCWP at %.3f s: %s, rpm now %u\n",
+                static constexpr const char* kNames[] = {
+                    "applied", "bad packet", "illegal rpm", "ignored (mute)"};
+                std::fprintf(stderr,
+                             "rigreplay: rs16 UCWP at %.3f s: %s, rpm now %u\n",
                              static_cast<double>(std::max<int64_t>(r, 0)) * 1e-9,
-                             kNames[static_cast<int>(res)], rs16_->emu.rpm());
+                             kNames[static_cast<int>(res)],
+                             rs16_->emu.rpm());
             }
         }
     }
@@ -666,19 +693,32 @@ std::string Replay::summary(int64_t wall_ns, int64_t r_ns) const {
     JsonLine j;
     const double wall_s = static_cast<double>(wall_ns) * 1e-9;
     const double replay_s = static_cast<double>(std::max<int64_t>(r_ns, 0)) * 1e-9;
-    j.str("summary", "rigreplay").num("rate_requested", opt_.rate).num("wall_s", wall_s)
-        .num("replay_s", replay_s).num("achieved_rate", wall_s > 0 ? replay_s / wall_s : 0.0)
-        .boolean("interrupted", g_stop != 0).num("fault_events", log_.events());
+    j.str("summary", "rigreplay")
+        .num("rate_requested", opt_.rate)
+        .num("wall_s", wall_s)
+        .num("replay_s", replay_s)
+        .num("achieved_rate", wall_s > 0 ? replay_s / wall_s : 0.0)
+        .boolean("interrupted", g_stop != 0)
+        .num("fault_events", log_.events());
     if (rs16_) {
         const Rs16Stats& s = rs16_->st;
         const auto& c = rs16_->emu.counters();
         JsonLine r;
-        r.num("datagrams", s.msop + s.difop).num("msop", s.msop).num("difop", s.difop)
-            .num("bytes", s.bytes).num("dropped", s.dropped).num("duplicated", s.duplicated)
-            .num("reordered", s.reordered).num("corrupted", s.corrupted).num("stalled", s.stalled)
-            .num("send_errors", s.send_errors).num("ucwp_received", c.ucwp_received)
-            .num("ucwp_applied", c.ucwp_applied).num("ucwp_rejected", c.ucwp_rejected)
-            .num("ucwp_ignored", c.ucwp_ignored).num("config_answered", c.ucwp_applied)
+        r.num("datagrams", s.msop + s.difop)
+            .num("msop", s.msop)
+            .num("difop", s.difop)
+            .num("bytes", s.bytes)
+            .num("dropped", s.dropped)
+            .num("duplicated", s.duplicated)
+            .num("reordered", s.reordered)
+            .num("corrupted", s.corrupted)
+            .num("stalled", s.stalled)
+            .num("send_errors", s.send_errors)
+            .num("ucwp_received", c.ucwp_received)
+            .num("ucwp_applied", c.ucwp_applied)
+            .num("ucwp_rejected", c.ucwp_rejected)
+            .num("ucwp_ignored", c.ucwp_ignored)
+            .num("config_answered", c.ucwp_applied)
             .num("rpm", uint64_t{rs16_->emu.rpm()})
             .num("recorded_left", static_cast<uint64_t>(rs16_->stream->size() - rs16_->next));
         j.raw("rs16", r.finish());
@@ -686,15 +726,24 @@ std::string Replay::summary(int64_t wall_ns, int64_t r_ns) const {
     for (const auto& d : serial_) {
         const SerialStats& s = d->st;
         JsonLine r;
-        r.num("frames", s.frames + d->emu->frames()).num("writes", s.writes).num("bytes", s.bytes)
-            .num("dropped", s.dropped).num("duplicated", s.duplicated).num("corrupted", s.corrupted)
-            .num("stalled", s.stalled).num("stalled_bytes", s.stalled_bytes)
-            .num("unplugged_lost", s.unplugged_lost).num("unplugs", s.unplugs)
-            .num("replugs", s.replugs).num("garbled_in_bytes", s.garbled_in)
-            .num("garbled_out_bytes", s.garbled_out).num("overflow_bytes", s.overflow_bytes)
+        r.num("frames", s.frames + d->emu->frames())
+            .num("writes", s.writes)
+            .num("bytes", s.bytes)
+            .num("dropped", s.dropped)
+            .num("duplicated", s.duplicated)
+            .num("corrupted", s.corrupted)
+            .num("stalled", s.stalled)
+            .num("stalled_bytes", s.stalled_bytes)
+            .num("unplugged_lost", s.unplugged_lost)
+            .num("unplugs", s.unplugs)
+            .num("replugs", s.replugs)
+            .num("garbled_in_bytes", s.garbled_in)
+            .num("garbled_out_bytes", s.garbled_out)
+            .num("overflow_bytes", s.overflow_bytes)
             .num("config_answered", s.answered + d->emu->answered())
             .num("config_ignored", s.ignored + d->emu->ignored())
-            .num("baud_switches", s.baud_switches).num("line_baud", d->line_baud)
+            .num("baud_switches", s.baud_switches)
+            .num("line_baud", d->line_baud)
             .num("recorded_left", static_cast<uint64_t>(d->stream->size() - d->next));
         j.raw(d->name, r.finish());
     }
@@ -706,8 +755,10 @@ std::string Replay::summary(int64_t wall_ns, int64_t r_ns) const {
             serial_got += bench_.serial_bytes[d->id == FaultDevice::kMti30 ? 0 : 1];
         }
         const uint64_t udp_sent = rs16_ ? rs16_->st.msop + rs16_->st.difop : 0;
-        b.num("udp_sent", udp_sent).num("udp_received", bench_.udp_datagrams)
-            .num("serial_bytes_sent", serial_sent).num("serial_bytes_received", serial_got)
+        b.num("udp_sent", udp_sent)
+            .num("udp_received", bench_.udp_datagrams)
+            .num("serial_bytes_sent", serial_sent)
+            .num("serial_bytes_received", serial_got)
             .boolean("lossless", udp_sent == bench_.udp_datagrams && serial_sent == serial_got);
         j.raw("bench", b.finish());
     }
@@ -736,7 +787,8 @@ int Replay::run() {
             if (now >= wall0 && nxt != kNoTime) r_fast = std::max(r_fast, nxt);
             r = now >= wall0 ? r_fast : -1;
         } else {
-            r = now >= wall0 ? static_cast<int64_t>(static_cast<double>(now - wall0) * opt_.rate) : -1;
+            r = now >= wall0 ? static_cast<int64_t>(static_cast<double>(now - wall0) * opt_.rate)
+                             : -1;
         }
         for (auto& d : serial_) update_windows(*d, r);
         if (rs16_) update_windows(*rs16_, r);
@@ -747,8 +799,9 @@ int Replay::run() {
         play_rs16(r, budget);
         if (opt_.bench) bench_drain();
 
-        const bool done = std::all_of(serial_.begin(), serial_.end(), [](const auto& d) { return d->done(); }) &&
-                          (!rs16_ || rs16_->done());
+        const bool done =
+            std::all_of(serial_.begin(), serial_.end(), [](const auto& d) { return d->done(); }) &&
+            (!rs16_ || rs16_->done());
         if (done) {
             if (end_wall == 0) end_wall = now;
             if (now - end_wall >= static_cast<int64_t>(opt_.linger_s * 1e9)) break;
@@ -760,9 +813,11 @@ int Replay::run() {
             wait_ns = 0;
         } else if (nxt != kNoTime && !fast_) {
             int64_t edge = nxt;
-            for (const auto& d : serial_) edge = std::min(edge, d->faults.next_edge_ns(std::max<int64_t>(r, 0)));
+            for (const auto& d : serial_)
+                edge = std::min(edge, d->faults.next_edge_ns(std::max<int64_t>(r, 0)));
             if (rs16_) edge = std::min(edge, rs16_->faults.next_edge_ns(std::max<int64_t>(r, 0)));
-            const int64_t due_wall = wall0 + static_cast<int64_t>(static_cast<double>(edge) / opt_.rate);
+            const int64_t due_wall =
+                wall0 + static_cast<int64_t>(static_cast<double>(edge) / opt_.rate);
             wait_ns = std::clamp<int64_t>(due_wall - now, 0, wait_ns);
         } else if (now < wall0) {
             wait_ns = std::min(wait_ns, wall0 - now);
@@ -778,7 +833,8 @@ int Replay::run() {
             for (const auto& s : bench_.serial)
                 if (s) fds[n++] = {s->fd(), POLLIN, 0};
         }
-        const timespec ts{static_cast<time_t>(wait_ns / 1'000'000'000), static_cast<long>(wait_ns % 1'000'000'000)};
+        const timespec ts{static_cast<time_t>(wait_ns / 1'000'000'000),
+                          static_cast<long>(wait_ns % 1'000'000'000)};
         ::ppoll(fds.data(), n, &ts, nullptr);
     }
     if (opt_.bench) {
@@ -807,7 +863,8 @@ int Replay::run() {
     while (drivers::mono_now_ns() < drain_until &&
            drivers::mono_now_ns() - quiet_since < 60'000'000) {
         for (auto& d : serial_)
-            if (d->line->plugged() && d->line->unread_bytes() > 0) quiet_since = drivers::mono_now_ns();
+            if (d->line->plugged() && d->line->unread_bytes() > 0)
+                quiet_since = drivers::mono_now_ns();
         ::usleep(2000);
     }
     for (auto& d : serial_) d->line->unplug();  // removes the symlinks

@@ -15,9 +15,9 @@
 namespace tumble::rigreplay {
 
 struct SerialOptions {
-    std::string link;  // pty symlink the host opens
-    std::string port;  // or a real serial port (bench)
-    uint32_t baud_bps = 115200;  // the device's rate at power-up
+    std::string link;                 // pty symlink the host opens
+    std::string port;                 // or a real serial port (bench)
+    uint32_t baud_bps = 115200;       // the device's rate at power-up
     uint32_t device_id = 0x03680042;  // MTi only
     double source_rate_hz = 100.0;    // rate of the recorded samples (for decimation)
     bool enabled() const { return !link.empty() || !port.empty(); }

@@ -1,9 +1,10 @@
 // LCM log reading and writing for rigsaave (docs/lcm.md): the edge where files are touched.
+#include <sys/stat.h>
+
 #include <cstdio>
 #include <lcm/lcm-cpp.hpp>
 #include <map>
 #include <stdexcept>
-#include <sys/stat.h>
 
 #include "lcm/channels.hpp"
 #include "rig/saave_state_t.hpp"
@@ -55,8 +56,10 @@ LogData read_log(const std::string& path) {
             (e->channel == mti ? d.mti30 : d.vn100).push_back(std::move(s));
         } else if (e->channel == cal && !d.calibration) {
             rig::calibration_t c{};
-            if (decode(*e, c)) d.calibration = std::move(c);
-            else ++d.decode_errors;
+            if (decode(*e, c))
+                d.calibration = std::move(c);
+            else
+                ++d.decode_errors;
         }
     }
     if (d.events == 0) throw std::runtime_error(path + ": not an LCM log (no complete event)");
@@ -64,8 +67,10 @@ LogData read_log(const std::string& path) {
     return d;
 }
 
-WriteCounts write_lcm(const std::string& in_path, const std::string& out_path,
-                      const SmoothResult& result, std::uint64_t bytes_limit) {
+WriteCounts write_lcm(const std::string& in_path,
+                      const std::string& out_path,
+                      const SmoothResult& result,
+                      std::uint64_t bytes_limit) {
     WriteCounts n;
     lcm::LogFile in(in_path, "r");
     if (!in.good()) throw std::runtime_error(in_path + ": cannot open as an LCM log");

@@ -96,20 +96,27 @@ int run(const Args& a) {
         std::fprintf(stderr,
                      "rigsaave: warning: %s: truncated after byte %" PRIu64 " of %" PRIu64
                      " (%zu complete events): using what was read\n",
-                     a.log.c_str(), log.bytes_read, log.file_bytes, log.events);
+                     a.log.c_str(),
+                     log.bytes_read,
+                     log.file_bytes,
+                     log.events);
     if (log.decode_errors > 0)
-        std::fprintf(stderr, "rigsaave: warning: %s: %zu events did not decode (skipped)\n",
-                     a.log.c_str(), log.decode_errors);
+        std::fprintf(stderr,
+                     "rigsaave: warning: %s: %zu events did not decode (skipped)\n",
+                     a.log.c_str(),
+                     log.decode_errors);
     if (log.mti30.empty())
-        return fail(1, a.log + ": no MTi-30 samples on channel " +
-                           std::string(channels::kImuMti30));
+        return fail(1,
+                    a.log + ": no MTi-30 samples on channel " + std::string(channels::kImuMti30));
 
     rigsaave::Setup setup;
     try {
-        setup = rigsaave::make_setup(log.calibration ? &*log.calibration : nullptr, config_text,
+        setup = rigsaave::make_setup(log.calibration ? &*log.calibration : nullptr,
+                                     config_text,
                                      a.config.empty() ? "(no config)" : a.config);
     } catch (const rigsaave::ConfigError& e) {
-        for (const std::string& line : e.lines) std::fprintf(stderr, "rigsaave: %s\n", line.c_str());
+        for (const std::string& line : e.lines)
+            std::fprintf(stderr, "rigsaave: %s\n", line.c_str());
         return 2;
     }
     for (const std::string& w : setup.warnings)
@@ -121,7 +128,9 @@ int run(const Args& a) {
         std::fprintf(stderr,
                      "rigsaave: warning: %zu MTi-30 samples dropped (%zu out of time order, %zu "
                      "non-finite)\n",
-                     n.dropped_time + n.dropped_nonfinite, n.dropped_time, n.dropped_nonfinite);
+                     n.dropped_time + n.dropped_nonfinite,
+                     n.dropped_time,
+                     n.dropped_nonfinite);
     if (n.recv_time_used > 0)
         std::fprintf(stderr,
                      "rigsaave: warning: %zu MTi-30 samples have no t_ns: recv_ns used instead\n",
@@ -144,16 +153,27 @@ int run(const Args& a) {
         return fail(1, e.what());
     }
     if (w.replaced > 0)
-        std::fprintf(stderr, "rigsaave: warning: %zu old %s events replaced\n", w.replaced,
+        std::fprintf(stderr,
+                     "rigsaave: warning: %zu old %s events replaced\n",
+                     w.replaced,
                      channels::kSaaveSmoothed);
     const auto& t = setup.params.imu.lever_arm_imu_m;
     std::fprintf(stderr,
                  "rigsaave: %zu MTi-30 samples, %zu saturated, %zu estimated; lever arm "
                  "[%.4f, %.4f, %.4f] m from %s; wrote %s (%zu rows) and %s (%zu events + %zu "
                  "smoothed)\n",
-                 n.samples, n.saturated, n.estimated, t[0], t[1], t[2],
-                 rigsaave::lever_arm_source_name(setup.lever_arm_source), csv_path.c_str(),
-                 res.samples.size(), lcm_path.c_str(), w.copied, w.smoothed);
+                 n.samples,
+                 n.saturated,
+                 n.estimated,
+                 t[0],
+                 t[1],
+                 t[2],
+                 rigsaave::lever_arm_source_name(setup.lever_arm_source),
+                 csv_path.c_str(),
+                 res.samples.size(),
+                 lcm_path.c_str(),
+                 w.copied,
+                 w.smoothed);
     return 0;
 }
 

@@ -24,10 +24,10 @@ struct LogData {
     std::optional<rig::calibration_t> calibration;
     std::vector<rig::imu_sample_t> mti30;
     std::vector<rig::imu_sample_t> vn100;
-    std::size_t events = 0;          // events read
-    std::size_t decode_errors = 0;   // events on a known channel that did not decode
-    bool truncated = false;          // bytes after the last complete event
-    std::uint64_t bytes_read = 0;    // end of the last complete event
+    std::size_t events = 0;         // events read
+    std::size_t decode_errors = 0;  // events on a known channel that did not decode
+    bool truncated = false;         // bytes after the last complete event
+    std::uint64_t bytes_read = 0;   // end of the last complete event
     std::uint64_t file_bytes = 0;
 };
 
@@ -59,22 +59,23 @@ saave::PipelineParams params_from_rig(const rigspec::Rig& rig);
 struct ConfigError {
     std::vector<std::string> lines;
 };
-Setup make_setup(const rig::calibration_t* calibration, const std::string& config_text,
+Setup make_setup(const rig::calibration_t* calibration,
+                 const std::string& config_text,
                  const std::string& file);
 
 /// One smoothed MTi-30 sample (the content of one CSV row and one saave_state_t).
 struct SmoothedSample {
-    std::int64_t t_ns = 0;     // measurement instant on the log's clock
+    std::int64_t t_ns = 0;  // measurement instant on the log's clock
     std::int64_t recv_ns = 0;
     std::int32_t packet_counter = -1;
-    std::size_t input_index = 0;  // index into LogData::mti30
-    std::array<double, 3> omega_radps{};       // RTS smoothed, IMU frame
-    std::array<double, 9> cov_rad2ps2{};       // row-major, diagonal
-    std::array<double, 3> raw_radps{};         // gyro reading, or the estimate (Eq. 6)
-    std::array<double, 3> gyro_radps{};        // the reading as logged (clipped)
+    std::size_t input_index = 0;          // index into LogData::mti30
+    std::array<double, 3> omega_radps{};  // RTS smoothed, IMU frame
+    std::array<double, 9> cov_rad2ps2{};  // row-major, diagonal
+    std::array<double, 3> raw_radps{};    // gyro reading, or the estimate (Eq. 6)
+    std::array<double, 3> gyro_radps{};   // the reading as logged (clipped)
     std::array<bool, 3> saturated{false, false, false};
-    std::array<saave::AxisSource, 3> source{saave::AxisSource::kGyro, saave::AxisSource::kGyro,
-                                            saave::AxisSource::kGyro};
+    std::array<saave::AxisSource, 3> source{
+        saave::AxisSource::kGyro, saave::AxisSource::kGyro, saave::AxisSource::kGyro};
     saave::RejectReason reason = saave::RejectReason::kNone;
 };
 
@@ -112,7 +113,9 @@ struct WriteCounts {
     std::size_t smoothed = 0;
     std::size_t replaced = 0;
 };
-WriteCounts write_lcm(const std::string& in_path, const std::string& out_path,
-                      const SmoothResult& result, std::uint64_t bytes_limit);
+WriteCounts write_lcm(const std::string& in_path,
+                      const std::string& out_path,
+                      const SmoothResult& result,
+                      std::uint64_t bytes_limit);
 
 }  // namespace tumble::rigsaave

@@ -11,9 +11,12 @@ namespace tumble::rigsaave {
 
 const char* lever_arm_source_name(LeverArmSource s) {
     switch (s) {
-        case LeverArmSource::kCalibration: return "calibration";
-        case LeverArmSource::kConfigCom: return "config com_rig_m";
-        case LeverArmSource::kConfigLeverArm: return "config lever_arm_imu_m";
+        case LeverArmSource::kCalibration:
+            return "calibration";
+        case LeverArmSource::kConfigCom:
+            return "config com_rig_m";
+        case LeverArmSource::kConfigLeverArm:
+            return "config lever_arm_imu_m";
     }
     return "?";
 }
@@ -21,8 +24,8 @@ const char* lever_arm_source_name(LeverArmSource s) {
 saave::PipelineParams params_from_rig(const rigspec::Rig& rig) {
     saave::PipelineParams p;
     if (const rigspec::ImuCalib* imu = rig.imu("mti30")) {
-        p.imu.gyro_saturation_radps = {imu->gyro_saturation_radps, imu->gyro_saturation_radps,
-                                       imu->gyro_saturation_radps};
+        p.imu.gyro_saturation_radps = {
+            imu->gyro_saturation_radps, imu->gyro_saturation_radps, imu->gyro_saturation_radps};
         p.imu.accel_range_mps2 = imu->accel_saturation_mps2;
         p.smoother.gyro_var_rad2ps2 =
             saave::discrete_variance_from_density(imu->gyro_noise_density, imu->rate_hz);
@@ -54,12 +57,14 @@ void read_rig(Reader& r, std::optional<rigspec::Rig>& rig, Setup& s) {
         if (const auto* c = rig->imu("mti30")) cal = *c;
     }
     const bool pose_set = read_vec3(r, "mti30.p_rig_m", pose.p_rig_sensor_m);
-    double q[4] = {pose.q_rig_sensor.w(), pose.q_rig_sensor.x(), pose.q_rig_sensor.y(),
-                   pose.q_rig_sensor.z()};
+    double q[4] = {
+        pose.q_rig_sensor.w(), pose.q_rig_sensor.x(), pose.q_rig_sensor.y(), pose.q_rig_sensor.z()};
     if (r.get_vec("mti30.q_rig_wxyz", q, 4)) {
         const double n = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
-        if (std::abs(n - 1.0) > 1e-6) r.error("mti30.q_rig_wxyz", "quaternion is not unit");
-        else pose.q_rig_sensor = Eigen::Quaterniond(q[0], q[1], q[2], q[3]);
+        if (std::abs(n - 1.0) > 1e-6)
+            r.error("mti30.q_rig_wxyz", "quaternion is not unit");
+        else
+            pose.q_rig_sensor = Eigen::Quaterniond(q[0], q[1], q[2], q[3]);
     }
     r.get("mti30.gyro_saturation_radps", cal.gyro_saturation_radps, 0.1, 100.0);
     r.get("mti30.accel_saturation_mps2", cal.accel_saturation_mps2, 1.0, 2000.0);
@@ -81,8 +86,8 @@ void read_rig(Reader& r, std::optional<rigspec::Rig>& rig, Setup& s) {
     s.params = rig ? params_from_rig(*rig) : saave::PipelineParams{};
     if (!rig) {
         // No rig: the IMU's own values still count.
-        s.params.imu.gyro_saturation_radps = {cal.gyro_saturation_radps, cal.gyro_saturation_radps,
-                                              cal.gyro_saturation_radps};
+        s.params.imu.gyro_saturation_radps = {
+            cal.gyro_saturation_radps, cal.gyro_saturation_radps, cal.gyro_saturation_radps};
         s.params.imu.accel_range_mps2 = cal.accel_saturation_mps2;
         s.params.smoother.gyro_var_rad2ps2 =
             saave::discrete_variance_from_density(cal.gyro_noise_density, cal.rate_hz);
@@ -115,7 +120,8 @@ void read_saave(Reader& r, saave::PipelineParams& p) {
 
 }  // namespace
 
-Setup make_setup(const rig::calibration_t* calibration, const std::string& config_text,
+Setup make_setup(const rig::calibration_t* calibration,
+                 const std::string& config_text,
                  const std::string& file) {
     Setup s;
     std::optional<rigspec::Rig> rig;
@@ -143,8 +149,9 @@ Setup make_setup(const rig::calibration_t* calibration, const std::string& confi
                                ") in the log and no MTi-30 lever arm in a config file: give "
                                "--config with [mti30] lever_arm_imu_m, or [rig] com_rig_m and "
                                "[mti30] p_rig_m"}};
-        throw ConfigError{{"the calibration message has no 'mti30' sensor pose: give --config "
-                           "with [mti30] lever_arm_imu_m"}};
+        throw ConfigError{
+            {"the calibration message has no 'mti30' sensor pose: give --config "
+             "with [mti30] lever_arm_imu_m"}};
     }
     s.rig = std::move(rig);
     return s;

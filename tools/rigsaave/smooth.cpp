@@ -104,8 +104,8 @@ std::string csv_header() {
 std::string csv_row(const SmoothedSample& s) {
     // %.17g: every double round-trips (the evaluation reads these back).
     char buf[640];
-    int n = std::snprintf(buf, sizeof buf, "%" PRId64 ",%" PRId64 ",%" PRId32, s.t_ns, s.recv_ns,
-                          s.packet_counter);
+    int n = std::snprintf(
+        buf, sizeof buf, "%" PRId64 ",%" PRId64 ",%" PRId32, s.t_ns, s.recv_ns, s.packet_counter);
     std::string out(buf, static_cast<std::size_t>(n));
     for (double w : s.omega_radps) {
         n = std::snprintf(buf, sizeof buf, ",%.17g", w);

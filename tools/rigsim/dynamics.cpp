@@ -4,7 +4,9 @@
 
 namespace tumble::rigsim {
 
-RigidBody::RigidBody(const RigParams& rig, const World* world, const ContactParams& contact,
+RigidBody::RigidBody(const RigParams& rig,
+                     const World* world,
+                     const ContactParams& contact,
                      double dt_s)
     : rig_(rig), world_(world), cp_(contact), dt_(dt_s) {
     I_ = rig.inertia_com_kgm2;

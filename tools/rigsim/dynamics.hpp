@@ -15,10 +15,10 @@
 namespace tumble::rigsim {
 
 struct BodyState {
-    Vec3 p_m = Vec3::Zero();        // centre of mass in the world
-    Vec3 v_mps = Vec3::Zero();      // its velocity, world frame
-    Quat q = Quat::Identity();      // orientation of the rig frame in the world (R_world_rig)
-    Vec3 w_radps = Vec3::Zero();    // angular velocity, rig frame
+    Vec3 p_m = Vec3::Zero();      // centre of mass in the world
+    Vec3 v_mps = Vec3::Zero();    // its velocity, world frame
+    Quat q = Quat::Identity();    // orientation of the rig frame in the world (R_world_rig)
+    Vec3 w_radps = Vec3::Zero();  // angular velocity, rig frame
 };
 
 // The state at one physics instant with the accelerations the IMUs need.
@@ -57,9 +57,9 @@ struct ContactParams {
 };
 
 struct SleepParams {
-    double v_mps = 0.03;        // below this speed ...
-    double w_radps = 0.08;      // ... and this angular speed ...
-    double hold_s = 0.25;       // ... for this long while touching: asleep
+    double v_mps = 0.03;    // below this speed ...
+    double w_radps = 0.08;  // ... and this angular speed ...
+    double hold_s = 0.25;   // ... for this long while touching: asleep
 };
 
 // A force applied by a hand: world force at a rig-frame point during [t0, t1].
@@ -73,15 +73,17 @@ inline constexpr double kGravity = 9.81;  // [m/s^2], world z up
 inline Vec3 gravity_world() { return {0.0, 0.0, -kGravity}; }
 
 class RigidBody {
-public:
-    RigidBody(const RigParams& rig, const World* world, const ContactParams& contact,
-              double dt_s);
+  public:
+    RigidBody(const RigParams& rig, const World* world, const ContactParams& contact, double dt_s);
 
     // asleep: the body stays exactly at rest until a push wakes it (a settled start).
     void set_state(const BodyState& s, double t_s, bool asleep = false);
     void add_push(const Push& p) { pushes_.push_back(p); }
     void set_gravity(bool on) { gravity_on_ = on; }
-    void set_sleep(const SleepParams& p, bool enabled) { sleep_ = p; sleep_enabled_ = enabled; }
+    void set_sleep(const SleepParams& p, bool enabled) {
+        sleep_ = p;
+        sleep_enabled_ = enabled;
+    }
 
     // Advances one step and returns the kinematics at the new instant.
     Kinematics step();
@@ -93,7 +95,7 @@ public:
     double rotational_energy() const;
     Vec3 angular_momentum_world() const;
 
-private:
+  private:
     struct Deriv {
         Vec3 dp, dv;
         Eigen::Vector4d dq;

@@ -27,8 +27,8 @@ ImuSpec ImuSpec::vn100() {
     return s;
 }
 
-void imu_truth(const Kinematics& k, const RigParams& rig, const Pose& T_rig_imu, Vec3* w_imu,
-               Vec3* f_imu) {
+void imu_truth(
+    const Kinematics& k, const RigParams& rig, const Pose& T_rig_imu, Vec3* w_imu, Vec3* f_imu) {
     const Vec3 r = T_rig_imu.t - rig.com_rig_m;  // COM -> IMU, rig frame
     const Vec3& w = k.s.w_radps;
     const Vec3 a_rig_frame = k.dw_radps2.cross(r) + w.cross(w.cross(r));
@@ -55,8 +55,8 @@ void Biquad::reset(double x) {
     z2_ = x * (b2_ - a2_);
 }
 
-ImuModel::ImuModel(const ImuSpec& spec, const Pose& T_rig_imu, double physics_hz, uint64_t seed,
-                   uint64_t stream)
+ImuModel::ImuModel(
+    const ImuSpec& spec, const Pose& T_rig_imu, double physics_hz, uint64_t seed, uint64_t stream)
     : spec_(spec), T_rig_imu_(T_rig_imu), dt_(1.0 / physics_hz), rng_(seed, stream) {
     drift_ = spec.clock_drift_ppm_sigma * 1e-6 * rng_.normal();
     boot_s_ = rng_.uniform(20.0, 60.0);  // the device booted this long before t = 0
@@ -76,7 +76,9 @@ ImuModel::ImuModel(const ImuSpec& spec, const Pose& T_rig_imu, double physics_hz
     index_ = static_cast<int64_t>(std::llround(first_dev / period));
 }
 
-void ImuModel::push(double t_s, const Vec3& w_true, const Vec3& f_true,
+void ImuModel::push(double t_s,
+                    const Vec3& w_true,
+                    const Vec3& f_true,
                     std::vector<ImuOutput>* out) {
     if (t_s > next_out_s_ && n_ > 0) {
         ImuOutput o;

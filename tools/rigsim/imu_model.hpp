@@ -29,9 +29,9 @@ struct ImuSpec {
     double accel_bias_walk = 1.5e-5;        // [m/s^2/sqrt(s)]
     double gyro_bw_hz = 415.0;
     double accel_bw_hz = 375.0;
-    double gyro_lsb_radps = 0.0;            // 0: derived as 2 * clip / 65536
+    double gyro_lsb_radps = 0.0;  // 0: derived as 2 * clip / 65536
     double accel_lsb_mps2 = 0.0;
-    double clock_drift_ppm_sigma = 20.0;    // device oscillator vs CLOCK_MONOTONIC
+    double clock_drift_ppm_sigma = 20.0;  // device oscillator vs CLOCK_MONOTONIC
 
     static ImuSpec mti30(double gyro_clip_radps = 10.5);
     static ImuSpec vn100();
@@ -39,8 +39,8 @@ struct ImuSpec {
 
 struct ImuOutput {
     int64_t index = 0;
-    double t_center_s = 0.0;   // simulation time of the averaging window's centre
-    double t_end_s = 0.0;      // end of the window: the device starts sending after this
+    double t_center_s = 0.0;     // simulation time of the averaging window's centre
+    double t_end_s = 0.0;        // end of the window: the device starts sending after this
     double device_time_s = 0.0;  // device clock at the centre [s since device boot]
     Vec3 gyro_radps = Vec3::Zero();
     Vec3 accel_mps2 = Vec3::Zero();
@@ -50,11 +50,11 @@ struct ImuOutput {
 
 // True angular velocity (IMU frame) and specific force (IMU frame, R_w_imu^T (a - g)) at an
 // IMU mounted at T_rig_imu, with the lever-arm terms of its offset from the COM.
-void imu_truth(const Kinematics& k, const RigParams& rig, const Pose& T_rig_imu, Vec3* w_imu,
-               Vec3* f_imu);
+void imu_truth(
+    const Kinematics& k, const RigParams& rig, const Pose& T_rig_imu, Vec3* w_imu, Vec3* f_imu);
 
 class Biquad {
-public:
+  public:
     void design(double fc_hz, double fs_hz);
     void reset(double x);
     double step(double x) {
@@ -65,13 +65,16 @@ public:
     }
     double group_delay_s() const { return gd_; }
 
-private:
+  private:
     double b0_ = 1, b1_ = 0, b2_ = 0, a1_ = 0, a2_ = 0, z1_ = 0, z2_ = 0, gd_ = 0;
 };
 
 class ImuModel {
-public:
-    ImuModel(const ImuSpec& spec, const Pose& T_rig_imu, double physics_hz, uint64_t seed,
+  public:
+    ImuModel(const ImuSpec& spec,
+             const Pose& T_rig_imu,
+             double physics_hz,
+             uint64_t seed,
              uint64_t stream);
     // Feeds one physics-rate truth sample; appends an output when a period completes.
     void push(double t_s, const Vec3& w_true, const Vec3& f_true, std::vector<ImuOutput>* out);
@@ -82,7 +85,7 @@ public:
     double drift() const { return drift_; }
     double device_time(double t_s) const { return (t_s + boot_s_) * (1.0 + drift_); }
 
-private:
+  private:
     ImuSpec spec_;
     Pose T_rig_imu_;
     double dt_;

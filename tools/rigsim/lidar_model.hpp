@@ -17,33 +17,33 @@ namespace tumble::rigsim {
 
 struct LidarParams {
     double rpm = 600.0;
-    double max_range_m = 150.0;    // no return beyond (paper §5: up to 150 m)
-    double min_range_m = 0.2;      // closer surfaces give no return
-    double noise_halfwidth_m = 0.02;  // uniform range noise in +-2 cm (paper §5: "+-2 cm")
-    double dropout = 0.002;        // probability that a return is lost
+    double max_range_m = 150.0;         // no return beyond (paper §5: up to 150 m)
+    double min_range_m = 0.2;           // closer surfaces give no return
+    double noise_halfwidth_m = 0.02;    // uniform range noise in +-2 cm (paper §5: "+-2 cm")
+    double dropout = 0.002;             // probability that a return is lost
     double range_resolution_m = 0.005;  // 0.5 cm firmware (rs16.md §1.3)
     double clock_drift_ppm_sigma = 30.0;
-    double optical_rx_m = 0.03825;      // rs16.md §1.5
-    std::array<double, 16> elevation_deg{-15, -13, -11, -9, -7, -5, -3, -1,
-                                         15,  13,  11,  9,  7,  5,  3,  1};  // rs16.md §3
+    double optical_rx_m = 0.03825;  // rs16.md §1.5
+    std::array<double, 16> elevation_deg{
+        -15, -13, -11, -9, -7, -5, -3, -1, 15, 13, 11, 9, 7, 5, 3, 1};  // rs16.md §3
 };
 
-inline constexpr double kSeqS = 55.5e-6;    // firing sequence (rs16.md §2.1)
-inline constexpr double kLaserS = 2.8e-6;   // between lasers
+inline constexpr double kSeqS = 55.5e-6;        // firing sequence (rs16.md §2.1)
+inline constexpr double kLaserS = 2.8e-6;       // between lasers
 inline constexpr double kPacketS = 24 * kSeqS;  // 1.332 ms
 
 // One MSOP packet's worth of firings, in physical units.
 struct LidarPacket {
     int64_t index = 0;
-    double t_first_s = 0.0;         // simulation time of the first firing
-    double azimuth0_deg = 0.0;      // azimuth of the first firing, [0, 360)
-    int64_t header_utc_ns = 0;      // sensor clock at the first firing
+    double t_first_s = 0.0;                            // simulation time of the first firing
+    double azimuth0_deg = 0.0;                         // azimuth of the first firing, [0, 360)
+    int64_t header_utc_ns = 0;                         // sensor clock at the first firing
     std::array<std::array<double, 16>, 24> range_m{};  // 0: no return
     std::array<std::array<uint8_t, 16>, 24> intensity{};
 };
 
 class LidarModel {
-public:
+  public:
     LidarModel(const LidarParams& p, const Scenario& sc, uint64_t seed);
     // Firing instant of laser l in sequence s of packet n (simulation time).
     double firing_time(int64_t n, int s, int l) const {
@@ -59,7 +59,7 @@ public:
     void ray_lidar(int l, double az_deg, Vec3* o, Vec3* d) const;
     int64_t rays_cast() const { return rays_; }
 
-private:
+  private:
     LidarParams p_;
     const Scenario& sc_;
     Rng rng_;

@@ -165,8 +165,15 @@ int stats(const Args& a) {
         double axis_max = 0, axis_min = 1e9, disp_max = 0, disp_min = 1e9;
     };
     std::map<std::string, Agg> by_suite;
-    std::printf("%-40s %-5s %9s %9s %9s %6s %8s %7s\n", "run", "suite", "max|a|", "true|a|",
-                "max|w|", "sat_ep", "sat_s", "dur_s");
+    std::printf("%-40s %-5s %9s %9s %9s %6s %8s %7s\n",
+                "run",
+                "suite",
+                "max|a|",
+                "true|a|",
+                "max|w|",
+                "sat_ep",
+                "sat_s",
+                "dur_s");
     for (const auto& r : runs) {
         std::ifstream f(r / "run.yaml");
         std::stringstream ss;
@@ -195,34 +202,50 @@ int stats(const Args& a) {
         A.sat_time += g("mti30_sat_time_s");
         A.sat_runs += g("mti30_sat_episodes") > 0 ? 1 : 0;
         A.dur += g("duration_s");
-        std::printf("%-40s %-5s %9.1f %9.1f %9.2f %6d %8.2f %7.2f\n", r.string().c_str(),
-                    suite.c_str(), g("max_accel_mps2"), g("max_accel_true_mps2"),
-                    g("max_omega_radps"), static_cast<int>(g("mti30_sat_episodes")),
-                    g("mti30_sat_time_s"), g("duration_s"));
+        std::printf("%-40s %-5s %9.1f %9.1f %9.2f %6d %8.2f %7.2f\n",
+                    r.string().c_str(),
+                    suite.c_str(),
+                    g("max_accel_mps2"),
+                    g("max_accel_true_mps2"),
+                    g("max_omega_radps"),
+                    static_cast<int>(g("mti30_sat_episodes")),
+                    g("mti30_sat_time_s"),
+                    g("duration_s"));
     }
     std::printf("\n%-34s %-22s %-22s\n", "", "simulated", "paper Table 1");
     for (const auto& [suite, A] : by_suite) {
         const bool tigs = suite == "tigs";
         std::printf("suite %s (%d runs)\n", suite.c_str(), A.n);
         std::printf("  %-32s %-22d %-22s\n", "runs", A.n, "32");
-        std::printf("  %-32s %-22s %-22s\n", "max acceleration [m/s^2] (VN-100)",
+        std::printf("  %-32s %-22s %-22s\n",
+                    "max acceleration [m/s^2] (VN-100)",
                     (std::to_string(static_cast<int>(std::lround(A.amax))) + " (runs " +
-                     std::to_string(static_cast<int>(std::lround(A.amin))) + "-)").c_str(),
+                     std::to_string(static_cast<int>(std::lround(A.amin))) + "-)")
+                        .c_str(),
                     tigs ? "157.8" : "66.6");
         char ax[64];
         std::snprintf(ax, sizeof ax, "%.0f (runs %.0f-)", A.axis_max, A.axis_min);
-        std::printf("  %-32s %-22s %-22s\n", "largest VN-100 axis [m/s^2]", ax,
+        std::printf("  %-32s %-22s %-22s\n",
+                    "largest VN-100 axis [m/s^2]",
+                    ax,
                     tigs ? "157.8 (16 g range)" : "66.6");
         std::printf("  %-32s %-22.1f %-22s\n", "max true specific force [m/s^2]", A.atrue, "-");
         std::snprintf(ax, sizeof ax, "%.1f-%.1f", A.disp_min, A.disp_max);
-        std::printf("  %-32s %-22s %-22s\n", "start-to-end displacement [m]", ax, tigs ? "5-10" : "-");
+        std::printf(
+            "  %-32s %-22s %-22s\n", "start-to-end displacement [m]", ax, tigs ? "5-10" : "-");
         char w[64];
         std::snprintf(w, sizeof w, "%.1f (runs %.1f-)", A.wmax, A.wmin);
         std::printf("  %-32s %-22s %-22s\n", "max angular speed [rad/s]", w, tigs ? "18.6" : "6.0");
         std::snprintf(w, sizeof w, "%d in %d runs", A.episodes, A.sat_runs);
-        std::printf("  %-32s %-22s %-22s\n", "MTi-30 gyro saturation episodes", w,
+        std::printf("  %-32s %-22s %-22s\n",
+                    "MTi-30 gyro saturation episodes",
+                    w,
                     tigs ? "gyro, accel saturated" : "none");
-        std::snprintf(w, sizeof w, "%.2f s (%.1f %%)", A.sat_time, 100.0 * A.sat_time / std::max(A.dur, 1e-9));
+        std::snprintf(w,
+                      sizeof w,
+                      "%.2f s (%.1f %%)",
+                      A.sat_time,
+                      100.0 * A.sat_time / std::max(A.dur, 1e-9));
         std::printf("  %-32s %-22s %-22s\n", "time MTi-30 gyro saturated", w, "-");
     }
     return 0;
@@ -246,8 +269,18 @@ int survey(const Args& a) {
     const Range r_t = tigs ? Range{"dur", 10.0, 16.0} : Range{"dur", 10.0, 20.0};
     RunOptions opt = a.opt;
     opt.lidar = false;
-    std::printf("%5s %5s %7s %7s %7s %8s %8s %8s %9s %6s  %s\n", "seed", "draws", "dur_s", "rest_s",
-                "disp_m", "max|w|", "axis|a|", "max|a|", "true|a|", "sat_ep", "outside the target");
+    std::printf("%5s %5s %7s %7s %7s %8s %8s %8s %9s %6s  %s\n",
+                "seed",
+                "draws",
+                "dur_s",
+                "rest_s",
+                "disp_m",
+                "max|w|",
+                "axis|a|",
+                "max|a|",
+                "true|a|",
+                "sat_ep",
+                "outside the target");
     int n_out = 0, n_sat = 0;
     double lo_w = 1e9, hi_w = 0, lo_a = 1e9, hi_a = 0, lo_d = 1e9, hi_d = 0;
     for (int i = 0; i < a.runs; ++i) {
@@ -262,28 +295,53 @@ int survey(const Args& a) {
         check(r_a, st.max_accel_axis_mps2);
         check(r_d, st.displacement_m);
         check(r_t, st.duration_s);
-        if (tigs && st.mti30_sat_episodes == 0) flags += std::string(flags.empty() ? "" : ", ") + "no saturation";
+        if (tigs && st.mti30_sat_episodes == 0)
+            flags += std::string(flags.empty() ? "" : ", ") + "no saturation";
         // The start must be static (SLAM takes gravity and the gyro bias from it).
         double w_before = 0.0;
         for (const Kinematics& k : sc.traj)
             if (k.t_s < sc.t_push_s) w_before = std::max(w_before, k.s.w_radps.norm());
-        if (w_before > 1e-6) flags += std::string(flags.empty() ? "" : ", ") + "moves before the push";
+        if (w_before > 1e-6)
+            flags += std::string(flags.empty() ? "" : ", ") + "moves before the push";
         n_out += flags.empty() ? 0 : 1;
         n_sat += st.mti30_sat_episodes > 0 ? 1 : 0;
         lo_w = std::min(lo_w, st.max_omega_radps), hi_w = std::max(hi_w, st.max_omega_radps);
-        lo_a = std::min(lo_a, st.max_accel_axis_mps2), hi_a = std::max(hi_a, st.max_accel_axis_mps2);
+        lo_a = std::min(lo_a, st.max_accel_axis_mps2),
+        hi_a = std::max(hi_a, st.max_accel_axis_mps2);
         lo_d = std::min(lo_d, st.displacement_m), hi_d = std::max(hi_d, st.displacement_m);
         std::printf("%5llu %5d %7.2f %7.2f %7.2f %8.2f %8.1f %8.1f %9.1f %6d  %s\n",
-                    static_cast<unsigned long long>(seed), sc.draws, st.duration_s, st.rest_s,
-                    st.displacement_m, st.max_omega_radps, st.max_accel_axis_mps2, st.max_accel_mps2,
-                    st.max_accel_true_mps2, st.mti30_sat_episodes, flags.c_str());
+                    static_cast<unsigned long long>(seed),
+                    sc.draws,
+                    st.duration_s,
+                    st.rest_s,
+                    st.displacement_m,
+                    st.max_omega_radps,
+                    st.max_accel_axis_mps2,
+                    st.max_accel_mps2,
+                    st.max_accel_true_mps2,
+                    st.mti30_sat_episodes,
+                    flags.c_str());
         std::fflush(stdout);
     }
-    std::printf("\n%s, %d runs: max|w| %.1f-%.1f rad/s (target %.0f-%.0f), VN-100 largest axis |a| %.0f-%.0f "
-                "m/s^2 (%.0f-%.0f), displacement %.1f-%.1f m, MTi-30 saturated in %d; %d runs "
-                "outside a target\n",
-                a.suite.c_str(), a.runs, lo_w, hi_w, r_w.lo, r_w.hi, lo_a, hi_a, r_a.lo, r_a.hi,
-                lo_d, hi_d, n_sat, n_out);
+    std::printf(
+        "\n%s, %d runs: max|w| %.1f-%.1f rad/s (target %.0f-%.0f), VN-100 largest axis |a| "
+        "%.0f-%.0f "
+        "m/s^2 (%.0f-%.0f), displacement %.1f-%.1f m, MTi-30 saturated in %d; %d runs "
+        "outside a target\n",
+        a.suite.c_str(),
+        a.runs,
+        lo_w,
+        hi_w,
+        r_w.lo,
+        r_w.hi,
+        lo_a,
+        hi_a,
+        r_a.lo,
+        r_a.hi,
+        lo_d,
+        hi_d,
+        n_sat,
+        n_out);
     return 0;
 }
 
@@ -296,11 +354,19 @@ int bench(const Args& a) {
     const double sim_s = sc.traj.back().t_s;
     const double total = t_phys + out.seconds_imu + out.seconds_lidar;
     std::printf("rigsim bench: %s, %.2f s simulated, one core\n", a.suite.c_str(), sim_s);
-    std::printf("  physics (%.0f Hz)      %7.3f s wall  %8.1f x real time\n", 1.0 / sc.dt_s, t_phys, sim_s / t_phys);
-    std::printf("  IMUs + truth           %7.3f s wall  %8.1f x real time\n", out.seconds_imu, sim_s / out.seconds_imu);
-    std::printf("  RS-16 (%lld rays)  %7.3f s wall  %8.1f x real time  (%.0f ns/ray)\n",
-                static_cast<long long>(out.stats.rays), out.seconds_lidar, sim_s / out.seconds_lidar,
-                out.seconds_lidar / static_cast<double>(std::max<int64_t>(1, out.stats.rays)) * 1e9);
+    std::printf("  physics (%.0f Hz)      %7.3f s wall  %8.1f x real time\n",
+                1.0 / sc.dt_s,
+                t_phys,
+                sim_s / t_phys);
+    std::printf("  IMUs + truth           %7.3f s wall  %8.1f x real time\n",
+                out.seconds_imu,
+                sim_s / out.seconds_imu);
+    std::printf(
+        "  RS-16 (%lld rays)  %7.3f s wall  %8.1f x real time  (%.0f ns/ray)\n",
+        static_cast<long long>(out.stats.rays),
+        out.seconds_lidar,
+        sim_s / out.seconds_lidar,
+        out.seconds_lidar / static_cast<double>(std::max<int64_t>(1, out.stats.rays)) * 1e9);
     std::printf("  total (without disk)   %7.3f s wall  %8.2f x real time\n", total, sim_s / total);
     return 0;
 }
@@ -320,17 +386,33 @@ int main(int argc, char** argv) {
                 std::snprintf(name, sizeof name, "run_%03d", i);
                 const uint64_t seed = a.first_seed + static_cast<uint64_t>(i);
                 const RunStats s = one_run(a, seed, a.out + "/" + name);
-                std::fprintf(stderr, "[%2d/%d] %s seed %llu: %.1f s, max|w| %.1f rad/s, max|a| %.0f m/s^2, %d sat. episodes (%.1f s wall)\n",
-                             i + 1, a.runs, name, static_cast<unsigned long long>(seed), s.duration_s,
-                             s.max_omega_radps, s.max_accel_mps2, s.mti30_sat_episodes,
-                             std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+                std::fprintf(
+                    stderr,
+                    "[%2d/%d] %s seed %llu: %.1f s, max|w| %.1f rad/s, max|a| %.0f m/s^2, %d sat. "
+                    "episodes (%.1f s wall)\n",
+                    i + 1,
+                    a.runs,
+                    name,
+                    static_cast<unsigned long long>(seed),
+                    s.duration_s,
+                    s.max_omega_radps,
+                    s.max_accel_mps2,
+                    s.mti30_sat_episodes,
+                    std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
             }
             return 0;
         }
         const RunStats s = one_run(a, a.seed, a.out);
-        std::fprintf(stderr, "rigsim %s seed %llu -> %s: %.2f s, max|w| %.2f rad/s, max|a| %.1f m/s^2, %d MTi-30 saturation episodes\n",
-                     a.suite.c_str(), static_cast<unsigned long long>(a.seed), a.out.c_str(), s.duration_s,
-                     s.max_omega_radps, s.max_accel_mps2, s.mti30_sat_episodes);
+        std::fprintf(stderr,
+                     "rigsim %s seed %llu -> %s: %.2f s, max|w| %.2f rad/s, max|a| %.1f m/s^2, %d "
+                     "MTi-30 saturation episodes\n",
+                     a.suite.c_str(),
+                     static_cast<unsigned long long>(a.seed),
+                     a.out.c_str(),
+                     s.duration_s,
+                     s.max_omega_radps,
+                     s.max_accel_mps2,
+                     s.mti30_sat_episodes);
         return 0;
     } catch (const std::exception& e) {
         std::fprintf(stderr, "rigsim: %s\n", e.what());

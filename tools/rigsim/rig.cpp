@@ -88,7 +88,8 @@ std::vector<Bar> cage_bars(const RigParams& rig) {
     // each as 16 straight segments; no equator, which would hide the horizon.
     const int n = 16;
     const auto ring = [&](auto point) {
-        for (int i = 0; i < n; ++i) bars.push_back({point(2 * M_PI * i / n), point(2 * M_PI * (i + 1) / n), r});
+        for (int i = 0; i < n; ++i)
+            bars.push_back({point(2 * M_PI * i / n), point(2 * M_PI * (i + 1) / n), r});
     };
     ring([&](double a) { return Vec3(h * std::cos(a), 0.0, h * std::sin(a)); });
     ring([&](double a) { return Vec3(0.0, h * std::cos(a), h * std::sin(a)); });
@@ -112,8 +113,7 @@ void cage_box_lidar(const RigParams& rig, Vec3* min_m, Vec3* max_m) {
         }
 }
 
-bool ray_bars(const std::vector<Bar>& bars, const Vec3& o, const Vec3& d, double t_max,
-              double* t) {
+bool ray_bars(const std::vector<Bar>& bars, const Vec3& o, const Vec3& d, double t_max, double* t) {
     double best = t_max;
     bool hit = false;
     for (const Bar& b : bars) {

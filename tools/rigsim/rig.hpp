@@ -35,14 +35,20 @@ struct RigParams {
     double mass_kg = 7.0;
     Vec3 com_rig_m = Vec3(0.012, -0.008, -0.035);  // battery and Pi sit low
     // Inertia about the COM in the rig frame [kg m^2] (a 0.6 m cage of tubes plus payload).
-    Mat3 inertia_com_kgm2 = (Mat3() << 0.42, 0.012, -0.008,  //
-                             0.012, 0.45, 0.006,             //
-                             -0.008, 0.006, 0.38)
+    Mat3 inertia_com_kgm2 = (Mat3() << 0.42,
+                             0.012,
+                             -0.008,  //
+                             0.012,
+                             0.45,
+                             0.006,  //
+                             -0.008,
+                             0.006,
+                             0.38)
                                 .finished();
     CageShape cage = CageShape::kBox;
-    double cage_half_m = 0.30;     // envelope: centre to face centre (the sphere's radius)
-    double cage_bow = 0.15;        // s: face bowing (face radius of curvature ~ a / s)
-    double cage_round_m = 0.06;    // rho: the rounding sphere's radius (= radius for a sphere)
+    double cage_half_m = 0.30;   // envelope: centre to face centre (the sphere's radius)
+    double cage_bow = 0.15;      // s: face bowing (face radius of curvature ~ a / s)
+    double cage_round_m = 0.06;  // rho: the rounding sphere's radius (= radius for a sphere)
     double bar_radius_m = 0.012;
     Pose T_rig_lidar{Quat::Identity(), Vec3(0.0, 0.0, 0.05)};
     // MTi-30 and VN-100 off-centre so the centripetal term is measurable (SAAVE, paper Eq. 3).
@@ -68,7 +74,6 @@ std::vector<Bar> cage_bars(const RigParams& rig);
 void cage_box_lidar(const RigParams& rig, Vec3* min_m, Vec3* max_m);
 
 // Ray against the bars (all in the same frame): nearest hit distance below t_max.
-bool ray_bars(const std::vector<Bar>& bars, const Vec3& o, const Vec3& d, double t_max,
-              double* t);
+bool ray_bars(const std::vector<Bar>& bars, const Vec3& o, const Vec3& d, double t_max, double* t);
 
 }  // namespace tumble::rigsim

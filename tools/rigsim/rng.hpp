@@ -9,7 +9,7 @@
 namespace tumble::rigsim {
 
 class Rng {
-public:
+  public:
     explicit Rng(uint64_t seed, uint64_t stream = 0) {
         uint64_t x = seed * 0x9E3779B97F4A7C15ull + stream * 0xD1B54A32D192ED03ull + 1u;
         for (auto& s : s_) s = splitmix(x);
@@ -48,7 +48,7 @@ public:
         return -mean * std::log(u);
     }
 
-private:
+  private:
     static uint64_t rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
     static uint64_t splitmix(uint64_t& x) {
         uint64_t z = (x += 0x9E3779B97F4A7C15ull);

@@ -53,7 +53,8 @@ struct SerialFrame {
     int64_t recv_ns = 0;  // filled: the chunk that completed the frame
 };
 
-std::vector<SerialChunkOut> deliver_serial(const SerialLink& L, std::vector<SerialFrame>* frames,
+std::vector<SerialChunkOut> deliver_serial(const SerialLink& L,
+                                           std::vector<SerialFrame>* frames,
                                            Rng* rng) {
     struct B {
         double t;
@@ -68,7 +69,9 @@ std::vector<SerialChunkOut> deliver_serial(const SerialLink& L, std::vector<Seri
         SerialFrame& fr = (*frames)[f];
         const double start = std::max(fr.t_depart_s, line_free);
         for (size_t i = 0; i < fr.bytes.size(); ++i)
-            bytes.push_back({start + static_cast<double>(i + 1) * byte_s, fr.bytes[i], f,
+            bytes.push_back({start + static_cast<double>(i + 1) * byte_s,
+                             fr.bytes[i],
+                             f,
                              i + 1 == fr.bytes.size()});
         line_free = start + static_cast<double>(fr.bytes.size()) * byte_s;
     }
@@ -107,8 +110,10 @@ uint32_t xsens_status(const ImuOutput& o) {
         if (o.gyro_clip[a]) w |= 1u << (11 + a);
         any = any || o.accel_clip[a] || o.gyro_clip[a];
     }
-    if (any) w |= 1u << 19;
-    else w |= 0x2u;
+    if (any)
+        w |= 1u << 19;
+    else
+        w |= 0x2u;
     return w;
 }
 
@@ -140,15 +145,16 @@ std::vector<uint8_t> mti30_frame(const ImuOutput& o) {
     uint8_t payload[256];
     const size_t n = xbus::encode_mtdata2(m, payload);
     std::vector<uint8_t> frame(xbus::frame_bytes_for(n));
-    const size_t k = xbus::encode_frame(xbus::mid::kMtData2, std::span<const uint8_t>(payload, n), frame);
+    const size_t k =
+        xbus::encode_frame(xbus::mid::kMtData2, std::span<const uint8_t>(payload, n), frame);
     frame.resize(k);
     return frame;
 }
 
 std::vector<uint8_t> vn100_frame(const ImuOutput& o) {
     vn100::Packet p;
-    p.sel.add(vn100::kCommon, vn100::common::kTimeStartup | vn100::common::kAngularRate |
-                                  vn100::common::kAccel);
+    p.sel.add(vn100::kCommon,
+              vn100::common::kTimeStartup | vn100::common::kAngularRate | vn100::common::kAccel);
     p.sel.add(vn100::kImu, vn100::imu::kSensSat);
     p.common.time_startup_ns = static_cast<uint64_t>(std::llround(o.device_time_s * 1e9));
     for (int a = 0; a < 3; ++a) {
@@ -173,16 +179,18 @@ void append(std::vector<uint8_t>* out, const std::string& s) {
 
 std::vector<uint8_t> pcd_binary(const std::vector<Eigen::Vector3f>& pts) {
     std::vector<uint8_t> out;
-    append(&out, "# .PCD v0.7 - Point Cloud Data file format\nVERSION 0.7\nFIELDS x y z\n"
-                 "SIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH " + std::to_string(pts.size()) +
-                     "\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " + std::to_string(pts.size()) +
-                     "\nDATA binary\n");
+    append(&out,
+           "# .PCD v0.7 - Point Cloud Data file format\nVERSION 0.7\nFIELDS x y z\n"
+           "SIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH " +
+               std::to_string(pts.size()) + "\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " +
+               std::to_string(pts.size()) + "\nDATA binary\n");
     const size_t h = out.size();
     out.resize(h + pts.size() * 12);
     for (size_t i = 0; i < pts.size(); ++i)
         for (int a = 0; a < 3; ++a) {
             const float v = pts[i][a];
-            std::memcpy(&out[h + i * 12 + static_cast<size_t>(a) * 4], &v, 4);  // little-endian host
+            std::memcpy(
+                &out[h + i * 12 + static_cast<size_t>(a) * 4], &v, 4);  // little-endian host
         }
     return out;
 }
@@ -207,7 +215,8 @@ rigspec::Rig rig_spec(const RigParams& rig, const ImuSpec& mti, const ImuSpec& v
     const auto pose = [](const char* name, const Pose& T) {
         return rigspec::SensorPose{name, T.t, T.q};
     };
-    r.sensors = {pose("rs16", rig.T_rig_lidar), pose("mti30", rig.T_rig_mti30),
+    r.sensors = {pose("rs16", rig.T_rig_lidar),
+                 pose("mti30", rig.T_rig_mti30),
                  pose("vn100", rig.T_rig_vn100)};
     r.imus.clear();
     for (const ImuSpec* s : {&mti, &vn}) {
@@ -268,8 +277,10 @@ std::string rigd_toml(const rigspec::Rig& r, uint64_t seed, const std::string& s
     const rigspec::SensorPose* lidar = r.sensor("rs16");
     t << "[rs16]\nenabled = true\nlidar_address = \"127.0.0.1\"  # rigreplay sends from here\n"
          "msop_port = 6699\ndifop_port = 7788\nucwp_port = 7789  # where rigreplay's fake listens\n"
-         "rpm = " << static_cast<int>(r.lidar_rpm) << "\nrange_resolution_m = "
-      << num(r.lidar_range_resolution_m) << "\np_rig_m = " << toml_vec(lidar->p_rig_sensor_m)
+         "rpm = "
+      << static_cast<int>(r.lidar_rpm)
+      << "\nrange_resolution_m = " << num(r.lidar_range_resolution_m)
+      << "\np_rig_m = " << toml_vec(lidar->p_rig_sensor_m)
       << "\nq_rig_wxyz = " << toml_q(lidar->q_rig_sensor) << "\n";
     for (const rigspec::ImuCalib& c : r.imus) {
         const rigspec::SensorPose* p = r.sensor(c.name);
@@ -283,8 +294,9 @@ std::string rigd_toml(const rigspec::Rig& r, uint64_t seed, const std::string& s
           << "\ngyro_noise_density = " << num(c.gyro_noise_density)
           << "\naccel_noise_density = " << num(c.accel_noise_density)
           << "\ngyro_bias_walk = " << num(c.gyro_bias_walk)
-          << "\naccel_bias_walk = " << num(c.accel_bias_walk) << "\np_rig_m = "
-          << toml_vec(p->p_rig_sensor_m) << "\nq_rig_wxyz = " << toml_q(p->q_rig_sensor) << "\n";
+          << "\naccel_bias_walk = " << num(c.accel_bias_walk)
+          << "\np_rig_m = " << toml_vec(p->p_rig_sensor_m)
+          << "\nq_rig_wxyz = " << toml_q(p->q_rig_sensor) << "\n";
     }
     t << "\n[lcm]\nurl = \"udpm://239.255.76.67:7667?ttl=0\"  # set by the caller\n"
          "\n[log]\nenabled = true\ndir = \"/tmp/rigd-logs\"  # set by the caller\n"
@@ -312,12 +324,14 @@ RunOutput simulate_run(const Scenario& sc, const RunOptions& opt) {
     // ---- IMUs and truth streams at the physics rate --------------------------------------
     ImuSpec s_mti = ImuSpec::mti30(opt.mti30_gyro_clip_radps), s_vn = ImuSpec::vn100();
     s_mti.rate_hz = s_vn.rate_hz = opt.imu_rate_hz;
-    ImuModel mti(s_mti, rig.T_rig_mti30, fs, sc.seed, 11), vn(s_vn, rig.T_rig_vn100, fs, sc.seed, 12);
+    ImuModel mti(s_mti, rig.T_rig_mti30, fs, sc.seed, 11),
+        vn(s_vn, rig.T_rig_vn100, fs, sc.seed, 12);
     std::vector<ImuOutput> o_mti, o_vn;
     std::string tum, csv;
     tum.reserve(sc.traj.size() * 12);
-    csv = "t_s,w_mti30_x,w_mti30_y,w_mti30_z,w_vn100_x,w_vn100_y,w_vn100_z,w_lidar_x,w_lidar_y,"
-          "w_lidar_z,f_mti30_x,f_mti30_y,f_mti30_z,f_vn100_x,f_vn100_y,f_vn100_z\n";
+    csv =
+        "t_s,w_mti30_x,w_mti30_y,w_mti30_z,w_vn100_x,w_vn100_y,w_vn100_z,w_lidar_x,w_lidar_y,"
+        "w_lidar_z,f_mti30_x,f_mti30_y,f_mti30_z,f_vn100_x,f_vn100_y,f_vn100_z\n";
     const size_t truth_every = std::max<size_t>(1, static_cast<size_t>(std::llround(fs / 1000.0)));
     char line[512];
     for (size_t k = 0; k < sc.traj.size(); ++k) {
@@ -333,15 +347,39 @@ RunOutput simulate_run(const Scenario& sc, const RunOptions& opt) {
         const double tm = static_cast<double>(mono_ns(K.t_s)) * 1e-9;
         const Pose T_w_rig{K.s.q, K.s.p_m - K.s.q * rig.com_rig_m};
         const Pose T_w_l = T_w_rig * rig.T_rig_lidar;
-        std::snprintf(line, sizeof line, "%.6f %.6f %.6f %.6f %.9f %.9f %.9f %.9f\n", tm,
-                      T_w_l.t.x(), T_w_l.t.y(), T_w_l.t.z(), T_w_l.q.x(), T_w_l.q.y(),
-                      T_w_l.q.z(), T_w_l.q.w());
+        std::snprintf(line,
+                      sizeof line,
+                      "%.6f %.6f %.6f %.6f %.9f %.9f %.9f %.9f\n",
+                      tm,
+                      T_w_l.t.x(),
+                      T_w_l.t.y(),
+                      T_w_l.t.z(),
+                      T_w_l.q.x(),
+                      T_w_l.q.y(),
+                      T_w_l.q.z(),
+                      T_w_l.q.w());
         tum += line;
         const Vec3 wl = rig.T_rig_lidar.q.conjugate() * K.s.w_radps;
-        std::snprintf(line, sizeof line,
-                      "%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f\n",
-                      tm, wm.x(), wm.y(), wm.z(), wv.x(), wv.y(), wv.z(), wl.x(), wl.y(), wl.z(),
-                      fm.x(), fm.y(), fm.z(), fv.x(), fv.y(), fv.z());
+        std::snprintf(
+            line,
+            sizeof line,
+            "%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f\n",
+            tm,
+            wm.x(),
+            wm.y(),
+            wm.z(),
+            wv.x(),
+            wv.y(),
+            wv.z(),
+            wl.x(),
+            wl.y(),
+            wl.z(),
+            fm.x(),
+            fm.y(),
+            fm.z(),
+            fv.x(),
+            fv.y(),
+            fv.z());
         csv += line;
     }
     out.files["truth.tum"].assign(tum.begin(), tum.end());
@@ -358,7 +396,8 @@ RunOutput simulate_run(const Scenario& sc, const RunOptions& opt) {
     }
     for (const ImuOutput& o : o_vn) {
         st.max_accel_mps2 = std::max(st.max_accel_mps2, o.accel_mps2.norm());
-        st.max_accel_axis_mps2 = std::max(st.max_accel_axis_mps2, o.accel_mps2.cwiseAbs().maxCoeff());
+        st.max_accel_axis_mps2 =
+            std::max(st.max_accel_axis_mps2, o.accel_mps2.cwiseAbs().maxCoeff());
         if (o.accel_clip[0] || o.accel_clip[1] || o.accel_clip[2]) ++st.vn100_accel_clip_samples;
     }
     out.seconds_imu = since(t0);
@@ -366,8 +405,11 @@ RunOutput simulate_run(const Scenario& sc, const RunOptions& opt) {
     // ---- serial streams: frames leave after the window and the device's processing ---------
     Rng lat(sc.seed, 21);
     std::vector<LcmEvent>& ev = out.lcm_events;
-    const auto serial = [&](const std::vector<ImuOutput>& outs, bool xsens, double proc_s,
-                            const char* file, const char* channel) {
+    const auto serial = [&](const std::vector<ImuOutput>& outs,
+                            bool xsens,
+                            double proc_s,
+                            const char* file,
+                            const char* channel) {
         std::vector<SerialFrame> frames;
         for (const ImuOutput& o : outs) {
             if (o.t_end_s < 0.0) continue;
@@ -388,14 +430,18 @@ RunOutput simulate_run(const Scenario& sc, const RunOptions& opt) {
             rig::imu_sample_t m;
             m.device = xsens ? rig::imu_sample_t::DEVICE_MTI30 : rig::imu_sample_t::DEVICE_VN100;
             m.recv_ns = fr.recv_ns;
-            m.device_time_ns = xsens ? static_cast<int64_t>(std::floor(o.device_time_s * 1e4)) * 100000
-                                     : static_cast<int64_t>(std::llround(o.device_time_s * 1e9));
+            m.device_time_ns =
+                xsens ? static_cast<int64_t>(std::floor(o.device_time_s * 1e4)) * 100000
+                      : static_cast<int64_t>(std::llround(o.device_time_s * 1e9));
             m.t_ns = mono_ns(o.t_center_s);
             m.seq = static_cast<int64_t>(fi);
-            m.packet_counter = static_cast<int32_t>(xsens ? (o.index & 0xFFFF) : (static_cast<int64_t>(fi) & 0xFFFF));
+            m.packet_counter = static_cast<int32_t>(xsens ? (o.index & 0xFFFF)
+                                                          : (static_cast<int64_t>(fi) & 0xFFFF));
             for (int a = 0; a < 3; ++a) {
-                m.gyro_radps[a] = xsens ? o.gyro_radps[a] : static_cast<double>(static_cast<float>(o.gyro_radps[a]));
-                m.accel_mps2[a] = xsens ? o.accel_mps2[a] : static_cast<double>(static_cast<float>(o.accel_mps2[a]));
+                m.gyro_radps[a] = xsens ? o.gyro_radps[a]
+                                        : static_cast<double>(static_cast<float>(o.gyro_radps[a]));
+                m.accel_mps2[a] = xsens ? o.accel_mps2[a]
+                                        : static_cast<double>(static_cast<float>(o.accel_mps2[a]));
                 m.gyro_clip[a] = o.gyro_clip[a];
                 m.accel_clip[a] = o.accel_clip[a];
             }
@@ -461,7 +507,8 @@ RunOutput simulate_run(const Scenario& sc, const RunOptions& opt) {
                 rs16::Difop d;
                 d.mot_spd_rpm = 600;
                 d.cur_rpm = 600;
-                d.eth_raw = rs16::build_eth({{192, 168, 1, 200}, {192, 168, 1, 102},
+                d.eth_raw = rs16::build_eth({{192, 168, 1, 200},
+                                             {192, 168, 1, 102},
                                              {0x40, 0x2C, 0x76, 0x08, 0x4A, 0xCC},
                                              {6699, 6699, 7788, 7788}});
                 d.top_frm = {0x06, 0x23, 0x06, 0x06, 0xA0};  // not a 1 cm code: 0.5 cm
@@ -495,7 +542,8 @@ RunOutput simulate_run(const Scenario& sc, const RunOptions& opt) {
     std::vector<Eigen::Vector2d> keep;
     for (size_t k = 0; k < sc.traj.size(); k += 2000) keep.push_back(sc.traj[k].s.p_m.head<2>());
     keep.push_back(sc.traj.back().s.p_m.head<2>());
-    out.files["scene.pcd"] = pcd_binary(sc.world.sample_surfaces(0.1, keep, sc.suite == "tigs" ? 30.0 : 25.0));
+    out.files["scene.pcd"] =
+        pcd_binary(sc.world.sample_surfaces(0.1, keep, sc.suite == "tigs" ? 30.0 : 25.0));
 
     Vec3 cmin, cmax;
     cage_box_lidar(rig, &cmin, &cmax);
@@ -504,32 +552,39 @@ RunOutput simulate_run(const Scenario& sc, const RunOptions& opt) {
       << "\nclock_monotonic_start_s: " << kMonoStartNs / 1000000000LL
       << "\nrig:\n  name: " << rig.name << "\n  mass_kg: " << rig.mass_kg
       << "\n  com_rig_m: " << yaml_vec(rig.com_rig_m) << "\n  inertia_com_kgm2: ["
-      << fmt("%.4f", rig.inertia_com_kgm2(0, 0)) << ", " << fmt("%.4f", rig.inertia_com_kgm2(0, 1)) << ", "
-      << fmt("%.4f", rig.inertia_com_kgm2(0, 2)) << ", " << fmt("%.4f", rig.inertia_com_kgm2(1, 1)) << ", "
-      << fmt("%.4f", rig.inertia_com_kgm2(1, 2)) << ", " << fmt("%.4f", rig.inertia_com_kgm2(2, 2))
+      << fmt("%.4f", rig.inertia_com_kgm2(0, 0)) << ", " << fmt("%.4f", rig.inertia_com_kgm2(0, 1))
+      << ", " << fmt("%.4f", rig.inertia_com_kgm2(0, 2)) << ", "
+      << fmt("%.4f", rig.inertia_com_kgm2(1, 1)) << ", " << fmt("%.4f", rig.inertia_com_kgm2(1, 2))
+      << ", " << fmt("%.4f", rig.inertia_com_kgm2(2, 2))
       << "]  # xx xy xz yy yz zz\n  cage: " << (rig.cage == CageShape::kBox ? "box" : "sphere")
       << "\n  cage_half_m: " << rig.cage_half_m << "\n  cage_box_lidar_m: {min: " << yaml_vec(cmin)
-      << ", max: " << yaml_vec(cmax) << "}\nextrinsics:  # T_rig_sensor\n  rs16: "
-      << yaml_pose(rig.T_rig_lidar) << "\n  mti30: " << yaml_pose(rig.T_rig_mti30)
-      << "\n  vn100: " << yaml_pose(rig.T_rig_vn100) << "\nsensors:\n";
+      << ", max: " << yaml_vec(cmax)
+      << "}\nextrinsics:  # T_rig_sensor\n  rs16: " << yaml_pose(rig.T_rig_lidar)
+      << "\n  mti30: " << yaml_pose(rig.T_rig_mti30) << "\n  vn100: " << yaml_pose(rig.T_rig_vn100)
+      << "\nsensors:\n";
     for (const ImuModel* m : {&mti, &vn}) {
         const ImuSpec& s = m->spec();
-        y << "  " << s.name << ": {rate_hz: " << s.rate_hz << ", gyro_clip_radps: " << s.gyro_clip_radps
-          << ", accel_clip_mps2: " << fmt("%.3f", s.accel_clip_mps2) << ", gyro_noise_density: " << s.gyro_noise_density
+        y << "  " << s.name << ": {rate_hz: " << s.rate_hz
+          << ", gyro_clip_radps: " << s.gyro_clip_radps
+          << ", accel_clip_mps2: " << fmt("%.3f", s.accel_clip_mps2)
+          << ", gyro_noise_density: " << s.gyro_noise_density
           << ", accel_noise_density: " << s.accel_noise_density << ", gyro_bw_hz: " << s.gyro_bw_hz
-          << ", accel_bw_hz: " << s.accel_bw_hz << ", clock_drift_ppm: " << fmt("%.3f", m->drift() * 1e6) << "}\n";
+          << ", accel_bw_hz: " << s.accel_bw_hz
+          << ", clock_drift_ppm: " << fmt("%.3f", m->drift() * 1e6) << "}\n";
     }
     y << "  rs16: {rpm: 600, range_resolution_m: 0.005, max_range_m: 150, noise: uniform +-0.02 m, "
          "ip: 192.168.1.200 -> 192.168.1.102, ports: [6699, 7788]}\nscene:\n"
       << sc.description << "statistics:\n"
-      << "  duration_s: " << fmt("%.4f", st.duration_s) << "\n  max_accel_mps2: " << fmt("%.3f", st.max_accel_mps2)
+      << "  duration_s: " << fmt("%.4f", st.duration_s)
+      << "\n  max_accel_mps2: " << fmt("%.3f", st.max_accel_mps2)
       << "\n  max_accel_axis_mps2: " << fmt("%.3f", st.max_accel_axis_mps2)
       << "\n  max_accel_true_mps2: " << fmt("%.3f", st.max_accel_true_mps2)
       << "\n  max_omega_radps: " << fmt("%.4f", st.max_omega_radps)
       << "\n  mti30_sat_episodes: " << st.mti30_sat_episodes
       << "\n  mti30_sat_time_s: " << fmt("%.3f", st.mti30_sat_time_s)
       << "\n  vn100_accel_clip_samples: " << st.vn100_accel_clip_samples
-      << "\n  rest_s: " << fmt("%.4f", st.rest_s) << "\n  displacement_m: " << fmt("%.3f", st.displacement_m)
+      << "\n  rest_s: " << fmt("%.4f", st.rest_s)
+      << "\n  displacement_m: " << fmt("%.3f", st.displacement_m)
       << "\n  msop_packets: " << st.msop_packets << "\n";
     const std::string ys = y.str();
     out.files["run.yaml"].assign(ys.begin(), ys.end());
@@ -539,8 +594,9 @@ RunOutput simulate_run(const Scenario& sc, const RunOptions& opt) {
 
     if (opt.lcm) {  // calibration first, then everything by receive stamp
         const rig::calibration_t c = rigspec::to_message(spec, kMonoStartNs);
-        std::stable_sort(ev.begin(), ev.end(),
-                         [](const LcmEvent& a, const LcmEvent& b) { return a.ts_us < b.ts_us; });
+        std::stable_sort(ev.begin(), ev.end(), [](const LcmEvent& a, const LcmEvent& b) {
+            return a.ts_us < b.ts_us;
+        });
         std::vector<LcmEvent> first;
         add_event(&first, kMonoStartNs, channels::kCalibration, c);
         ev.insert(ev.begin(), first.begin(), first.end());
@@ -548,13 +604,16 @@ RunOutput simulate_run(const Scenario& sc, const RunOptions& opt) {
     return out;
 }
 
-void write_run_folder(const std::string& dir, const Scenario&, const RunOptions& opt,
+void write_run_folder(const std::string& dir,
+                      const Scenario&,
+                      const RunOptions& opt,
                       RunOutput& out) {
     const auto t0 = Clock::now();
     std::filesystem::create_directories(dir);
     for (const auto& [name, bytes] : out.files) {
         std::ofstream f(dir + "/" + name, std::ios::binary | std::ios::trunc);
-        f.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+        f.write(reinterpret_cast<const char*>(bytes.data()),
+                static_cast<std::streamsize>(bytes.size()));
         if (!f) throw std::runtime_error("cannot write " + dir + "/" + name);
     }
     if (opt.lcm) {

@@ -49,7 +49,7 @@ struct LcmEvent {  // one event of run.lcm, already encoded
 
 struct RunOutput {
     std::map<std::string, std::vector<uint8_t>> files;  // run-folder name -> bytes
-    std::vector<LcmEvent> lcm_events;  // with RunOptions::lcm
+    std::vector<LcmEvent> lcm_events;                   // with RunOptions::lcm
     RunStats stats;
     double seconds_physics = 0, seconds_imu = 0, seconds_lidar = 0, seconds_write = 0;
 };
@@ -59,7 +59,9 @@ struct RunOutput {
 RunOutput simulate_run(const Scenario& sc, const RunOptions& opt);
 
 // Writes the files into dir (created); with opt.lcm also dir/run.lcm.
-void write_run_folder(const std::string& dir, const Scenario& sc, const RunOptions& opt,
+void write_run_folder(const std::string& dir,
+                      const Scenario& sc,
+                      const RunOptions& opt,
                       RunOutput& out);
 
 // Parses the statistics block of a run.yaml (key -> value).

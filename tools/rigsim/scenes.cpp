@@ -33,7 +33,8 @@ World build_tigs_world(const TigsParams& P, uint64_t seed, std::ostringstream& d
     for (int i = 0; i < 14; ++i) {
         const double lam = rng.uniform(0.7, 5.0), dir = rng.uniform(0.0, 2.0 * M_PI);
         const double k = 2.0 * M_PI / lam;
-        waves.push_back({k * std::cos(dir), k * std::sin(dir),
+        waves.push_back({k * std::cos(dir),
+                         k * std::sin(dir),
                          P.rough_amp_m * rng.uniform(0.4, 1.0) * std::sqrt(lam / 5.0) / 1.6,
                          rng.uniform(0.0, 2.0 * M_PI)});
     }
@@ -71,12 +72,13 @@ World build_tigs_world(const TigsParams& P, uint64_t seed, std::ostringstream& d
     const double yaw = rng.uniform(-0.4, 0.4);
     const double hz = rng.uniform(3.0, 4.5);
     const double gz = T.height(bx, by);
-    w.boxes.push_back({Vec3(bx, by, gz - 0.5 + hz), Vec3(rng.uniform(4.0, 7.0), rng.uniform(3.0, 5.0), hz + 0.5), yaw});
+    w.boxes.push_back({Vec3(bx, by, gz - 0.5 + hz),
+                       Vec3(rng.uniform(4.0, 7.0), rng.uniform(3.0, 5.0), hz + 0.5),
+                       yaw});
     w.boxes.push_back({Vec3(bx - 2.0, by + 6.0, gz - 0.5 + 1.5), Vec3(2.5, 1.5, 2.0), yaw});
     w.finalize(2.0);
-    desc << "  hill_top_height_m: " << H << "\n  hill_foot_x_m: " << Lh
-         << "\n  trees: " << ntrees << "\n  building_centre_m: [" << bx << ", " << by << ", "
-         << gz << "]\n";
+    desc << "  hill_top_height_m: " << H << "\n  hill_foot_x_m: " << Lh << "\n  trees: " << ntrees
+         << "\n  building_centre_m: [" << bx << ", " << by << ", " << gz << "]\n";
     return w;
 }
 
@@ -390,16 +392,32 @@ Scenario make_hrmc(uint64_t seed, double duration_s) {
     for (int i = 0; i < njerk; ++i) {
         const double tj = rng.uniform(t0 + 0.3, t1 - 0.4);
         const Vec3 dir = Vec3(rng.normal(), rng.normal(), rng.normal()).normalized();
-        add_pos(dir, {false, tj, tj + rng.uniform(0.15, 0.3), 0.07, rng.uniform(0.02, 0.05),
-                      rng.uniform(4.0, 8.0), 0});
+        add_pos(dir,
+                {false,
+                 tj,
+                 tj + rng.uniform(0.15, 0.3),
+                 0.07,
+                 rng.uniform(0.02, 0.05),
+                 rng.uniform(4.0, 8.0),
+                 0});
         for (int a = 0; a < 3; ++a)
-            rot.terms[a].push_back({false, tj, tj + 0.35, 0.1, rng.normal() * 1.0,
-                                    rng.uniform(1.5, 3.5), rng.uniform(0, 2 * M_PI)});
+            rot.terms[a].push_back({false,
+                                    tj,
+                                    tj + 0.35,
+                                    0.1,
+                                    rng.normal() * 1.0,
+                                    rng.uniform(1.5, 3.5),
+                                    rng.uniform(0, 2 * M_PI)});
     }
     // Slow tumbling of the rig on its ropes.
     for (int a = 0; a < 3; ++a)
         for (int j = 0; j < 3; ++j)
-            rot.terms[a].push_back({false, t0, t1, 0.5, rng.normal(), rng.uniform(0.3, 1.4),
+            rot.terms[a].push_back({false,
+                                    t0,
+                                    t1,
+                                    0.5,
+                                    rng.normal(),
+                                    rng.uniform(0.3, 1.4),
                                     rng.uniform(0, 2 * M_PI)});
     // Scale to the run's peaks (evaluated at 1 kHz).
     double wmax = 0, amax = 0;
@@ -469,7 +487,11 @@ Scenario make_hrmc(uint64_t seed, double duration_s) {
     sc.t_rest_s = t1;
     std::ostringstream desc;
     desc << "  room_m: [" << P.room_x_m << ", " << P.room_y_m << ", " << P.room_z_m
-         << "]\n  pattern: " << (pat == 0 ? "figure-eight" : pat == 1 ? "zig-zag" : pat == 2 ? "straight-pulls" : "mixed")
+         << "]\n  pattern: "
+         << (pat == 0   ? "figure-eight"
+             : pat == 1 ? "zig-zag"
+             : pat == 2 ? "straight-pulls"
+                        : "mixed")
          << "\n  target_peak_w_radps: " << P.peak_w_radps
          << "\n  target_peak_a_mps2: " << P.peak_a_mps2 << "\n  rope_jerks: " << njerk
          << "\n  physics_hz: " << P.physics_hz << "\n";

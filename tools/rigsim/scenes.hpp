@@ -34,9 +34,9 @@ struct HrmcParams {
     double start_static_s = 2.0;
     double end_static_s = 1.5;
     double duration_s = 15.0;
-    double peak_w_radps = 5.0;      // the run's target peak angular speed
-    double peak_a_mps2 = 40.0;      // the run's target peak kinematic acceleration
-    int pattern = 0;                // 0 figure-eights, 1 zig-zags, 2 straight pulls, 3 mixed
+    double peak_w_radps = 5.0;  // the run's target peak angular speed
+    double peak_a_mps2 = 40.0;  // the run's target peak kinematic acceleration
+    int pattern = 0;            // 0 figure-eights, 1 zig-zags, 2 straight pulls, 3 mixed
     double physics_hz = 10000.0;
 };
 
@@ -49,7 +49,7 @@ struct TigsEnvelope {
     double min_peak_w_radps = 12.0, max_peak_w_radps = 19.0;
     double mti30_clip_radps = 10.5;  // some axis of the MTi-30 must pass it (saturation)
     double min_displacement_m = 5.0, max_displacement_m = 10.0;
-    int max_draws = 8;               // then the last draw is kept, whatever it did
+    int max_draws = 8;  // then the last draw is kept, whatever it did
 };
 HrmcParams hrmc_params(uint64_t seed);
 

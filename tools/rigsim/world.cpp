@@ -11,8 +11,14 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kEps = 1e-9;
 
 // Clips the ray's parameter range [t0, t1] to the axis-aligned rectangle; false when empty.
-bool clip_rect(double xa, double ya, double xb, double yb, const Vec3& o, const Vec3& d,
-               double* t0, double* t1) {
+bool clip_rect(double xa,
+               double ya,
+               double xb,
+               double yb,
+               const Vec3& o,
+               const Vec3& d,
+               double* t0,
+               double* t1) {
     const double lo[2] = {xa, ya}, hi[2] = {xb, yb};
     for (int a = 0; a < 2; ++a) {
         if (std::abs(d[a]) < 1e-15) {
@@ -30,8 +36,16 @@ bool clip_rect(double xa, double ya, double xb, double yb, const Vec3& o, const 
 // Walks the cells of a 2-D grid that the ray crosses for t in [t0, t1], in order, calling
 // f(ix, iy, t_enter, t_exit); f returns true to stop. Amanatides-Woo traversal.
 template <class F>
-void dda2d(double gx0, double gy0, double cell, int nx, int ny, const Vec3& o, const Vec3& d,
-           double t0, double t1, F&& f) {
+void dda2d(double gx0,
+           double gy0,
+           double cell,
+           int nx,
+           int ny,
+           const Vec3& o,
+           const Vec3& d,
+           double t0,
+           double t1,
+           F&& f) {
     if (!clip_rect(gx0, gy0, gx0 + nx * cell, gy0 + ny * cell, o, d, &t0, &t1)) return;
     const double px = o.x() + d.x() * t0, py = o.y() + d.y() * t0;
     int ix = std::clamp(static_cast<int>(std::floor((px - gx0) / cell)), 0, nx - 1);
@@ -146,7 +160,8 @@ void World::finalize(double grid_cell_m) {
                 for (int by = std::max(0, (iy - 1) / kBlock); by <= std::min(by_ - 1, iy / kBlock);
                      ++by)
                     for (int bx = std::max(0, (ix - 1) / kBlock);
-                         bx <= std::min(bx_ - 1, ix / kBlock); ++bx) {
+                         bx <= std::min(bx_ - 1, ix / kBlock);
+                         ++bx) {
                         float& m = block_max_m_[static_cast<size_t>(by * bx_ + bx)];
                         m = std::max(m, h);
                     }
@@ -231,14 +246,31 @@ bool World::ray_terrain(const Vec3& o, const Vec3& d, double t_max, double* t_hi
     if (t1 <= 0.0) return false;
     const double c = T.cell_m;
     bool found = false;
-    dda2d(T.x0_m, T.y0_m, c * kBlock, bx_, by_, o, d, 0.0, t1,
+    dda2d(T.x0_m,
+          T.y0_m,
+          c * kBlock,
+          bx_,
+          by_,
+          o,
+          d,
+          0.0,
+          t1,
           [&](int bx, int by, double ta, double tb) {
               const double zmin = o.z() + d.z() * (d.z() < 0.0 ? tb : ta);
-              if (zmin > static_cast<double>(block_max_m_[static_cast<size_t>(by * bx_ + bx)])) return false;
+              if (zmin > static_cast<double>(block_max_m_[static_cast<size_t>(by * bx_ + bx)]))
+                  return false;
               const int cx0 = bx * kBlock, cy0 = by * kBlock;
               const int ncx = std::min(kBlock, T.nx - 1 - cx0);
               const int ncy = std::min(kBlock, T.ny - 1 - cy0);
-              dda2d(T.x0_m + cx0 * c, T.y0_m + cy0 * c, c, ncx, ncy, o, d, ta, tb,
+              dda2d(T.x0_m + cx0 * c,
+                    T.y0_m + cy0 * c,
+                    c,
+                    ncx,
+                    ncy,
+                    o,
+                    d,
+                    ta,
+                    tb,
                     [&](int lx, int ly, double ca, double cb) {
                         const int ix = cx0 + lx, iy = cy0 + ly;
                         const double h00 = T.at(ix, iy), h10 = T.at(ix + 1, iy),
@@ -326,18 +358,17 @@ bool World::ray_prims(const Vec3& o, const Vec3& d, double t_max, double* t_hit)
     if (d.z() > 0.0) t1 = std::min(t1, (prim_zmax_ - o.z()) / d.z() + 1e-6);
     double best = t1;
     bool found = false;
-    dda2d(gx0_, gy0_, gcell_, gnx_, gny_, o, d, 0.0, t1,
-          [&](int ix, int iy, double, double tb) {
-              const size_t cell = static_cast<size_t>(iy * gnx_ + ix);
-              for (uint32_t k = cell_start_[cell]; k < cell_start_[cell + 1]; ++k) {
-                  double t = 0.0;
-                  if (ray_prim(cell_ids_[k], o, d, best, &t)) {
-                      best = t;
-                      found = true;
-                  }
-              }
-              return found && best <= tb;
-          });
+    dda2d(gx0_, gy0_, gcell_, gnx_, gny_, o, d, 0.0, t1, [&](int ix, int iy, double, double tb) {
+        const size_t cell = static_cast<size_t>(iy * gnx_ + ix);
+        for (uint32_t k = cell_start_[cell]; k < cell_start_[cell + 1]; ++k) {
+            double t = 0.0;
+            if (ray_prim(cell_ids_[k], o, d, best, &t)) {
+                best = t;
+                found = true;
+            }
+        }
+        return found && best <= tb;
+    });
     if (found) *t_hit = best;
     return found;
 }
@@ -451,7 +482,8 @@ int World::convex_contacts(const ConvexBody& b, ContactPoint* out, int max) cons
                         continue;
                     const Vec3 n(dx / rho, dy / rho, 0.0);
                     const Vec3 s = b.support(-n);
-                    const double depth = C.r_m - ((s.x() - C.cx_m) * n.x() + (s.y() - C.cy_m) * n.y());
+                    const double depth =
+                        C.r_m - ((s.x() - C.cx_m) * n.x() + (s.y() - C.cy_m) * n.y());
                     if (depth > 0.0 && s.z() >= C.z0_m && s.z() <= C.z1_m)
                         out[n_out++] = {s, n, depth};
                     continue;
@@ -501,7 +533,8 @@ std::vector<Eigen::Vector3f> World::sample_surfaces(double spacing_m,
     std::vector<uint8_t> mask(static_cast<size_t>(mx * my), 0);
     const int rr = static_cast<int>(keep_radius_m / mc) + 1;
     for (const auto& k : keep_xy) {
-        const int cx = static_cast<int>((k.x() - x0) / mc), cy = static_cast<int>((k.y() - y0) / mc);
+        const int cx = static_cast<int>((k.x() - x0) / mc),
+                  cy = static_cast<int>((k.y() - y0) / mc);
         for (int j = std::max(0, cy - rr); j <= std::min(my - 1, cy + rr); ++j)
             for (int i = std::max(0, cx - rr); i <= std::min(mx - 1, cx + rr); ++i) {
                 const double ex = x0 + (i + 0.5) * mc - k.x(), ey = y0 + (j + 0.5) * mc - k.y();
@@ -521,9 +554,10 @@ std::vector<Eigen::Vector3f> World::sample_surfaces(double spacing_m,
         const Heightfield& T = terrain;
         for (double y = T.y0_m; y <= T.y1_m(); y += spacing_m)
             for (double x = T.x0_m; x <= T.x1_m(); x += spacing_m)
-                if (keep(x, y)) out.emplace_back(Eigen::Vector3f(
-                                    static_cast<float>(x), static_cast<float>(y),
-                                    static_cast<float>(T.height(x, y))));
+                if (keep(x, y))
+                    out.emplace_back(Eigen::Vector3f(static_cast<float>(x),
+                                                     static_cast<float>(y),
+                                                     static_cast<float>(T.height(x, y))));
     }
     for (const Cylinder& C : cylinders) {
         const int na = std::max(8, static_cast<int>(2.0 * M_PI * C.r_m / spacing_m));

@@ -42,7 +42,7 @@ struct Box {  // centre, half extents in its own frame, rotated by yaw about wor
 };
 
 struct Contact {
-    double depth_m = 0.0;  // penetration along normal (> 0 when touching)
+    double depth_m = 0.0;    // penetration along normal (> 0 when touching)
     Vec3 n = Vec3::UnitZ();  // unit normal pointing out of the surface
 };
 
@@ -61,7 +61,7 @@ struct ContactPoint {
 };
 
 class World {
-public:
+  public:
     Heightfield terrain;
     bool has_terrain = false;
     // The soil under the grass, what the cage rests on (same grid as terrain); empty: the
@@ -94,7 +94,7 @@ public:
                                                  const std::vector<Eigen::Vector2d>& keep_xy,
                                                  double keep_radius_m) const;
 
-private:
+  private:
     bool ray_terrain(const Vec3& o, const Vec3& d, double t_max, double* t_hit) const;
     bool ray_prims(const Vec3& o, const Vec3& d, double t_max, double* t_hit) const;
     bool ray_prim(uint32_t id, const Vec3& o, const Vec3& d, double t_max, double* t) const;

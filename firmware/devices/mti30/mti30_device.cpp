@@ -41,17 +41,28 @@ bool is_mti10_id(uint64_t id) {
 
 const char* to_string(Mti30State s) {
     switch (s) {
-        case Mti30State::kClosed: return "closed";
-        case Mti30State::kGoToConfig: return "go-to-config";
-        case Mti30State::kReqDid: return "req-did";
-        case Mti30State::kSetBaud: return "set-baud";
-        case Mti30State::kReset: return "reset";
-        case Mti30State::kSetOutput: return "set-output";
-        case Mti30State::kReqOutput: return "read-back-output";
-        case Mti30State::kGoToMeasurement: return "go-to-measurement";
-        case Mti30State::kStreaming: return "streaming";
-        case Mti30State::kBackoff: return "no-answer-backoff";
-        case Mti30State::kWrongDevice: return "wrong-device";
+        case Mti30State::kClosed:
+            return "closed";
+        case Mti30State::kGoToConfig:
+            return "go-to-config";
+        case Mti30State::kReqDid:
+            return "req-did";
+        case Mti30State::kSetBaud:
+            return "set-baud";
+        case Mti30State::kReset:
+            return "reset";
+        case Mti30State::kSetOutput:
+            return "set-output";
+        case Mti30State::kReqOutput:
+            return "read-back-output";
+        case Mti30State::kGoToMeasurement:
+            return "go-to-measurement";
+        case Mti30State::kStreaming:
+            return "streaming";
+        case Mti30State::kBackoff:
+            return "no-answer-backoff";
+        case Mti30State::kWrongDevice:
+            return "wrong-device";
     }
     return "?";
 }
@@ -108,14 +119,29 @@ void Mti30Device::enter(Mti30State s, int64_t now_ns) {
 void Mti30Device::send_for_state() {
     size_t n = 0;
     switch (state_) {
-        case Mti30State::kGoToConfig: n = xbus::encode_go_to_config(tx_); break;
-        case Mti30State::kReqDid: n = xbus::encode_req_did(tx_); break;
-        case Mti30State::kSetBaud: n = xbus::encode_set_baudrate(p_.baud_bps, tx_); break;
-        case Mti30State::kReset: n = xbus::encode_reset(tx_); break;
-        case Mti30State::kSetOutput: n = xbus::encode_set_output_configuration(requested_, tx_); break;
-        case Mti30State::kReqOutput: n = xbus::encode_req_output_configuration(tx_); break;
-        case Mti30State::kGoToMeasurement: n = xbus::encode_go_to_measurement(tx_); break;
-        default: return;
+        case Mti30State::kGoToConfig:
+            n = xbus::encode_go_to_config(tx_);
+            break;
+        case Mti30State::kReqDid:
+            n = xbus::encode_req_did(tx_);
+            break;
+        case Mti30State::kSetBaud:
+            n = xbus::encode_set_baudrate(p_.baud_bps, tx_);
+            break;
+        case Mti30State::kReset:
+            n = xbus::encode_reset(tx_);
+            break;
+        case Mti30State::kSetOutput:
+            n = xbus::encode_set_output_configuration(requested_, tx_);
+            break;
+        case Mti30State::kReqOutput:
+            n = xbus::encode_req_output_configuration(tx_);
+            break;
+        case Mti30State::kGoToMeasurement:
+            n = xbus::encode_go_to_measurement(tx_);
+            break;
+        default:
+            return;
     }
     ++counters_.config_attempts;
     if (n > 0 && !io_.write(std::span<const uint8_t>(tx_.data(), n))) ++counters_.write_failures;
@@ -130,8 +156,10 @@ void Mti30Device::tick(int64_t now_ns) {
     release_partial(now_ns);
     if (is_command_state(state_)) {
         if (!timer_.expired(now_ns)) return;
-        if (timer_.retry(now_ns)) send_for_state();
-        else step_failed(now_ns);
+        if (timer_.retry(now_ns))
+            send_for_state();
+        else
+            step_failed(now_ns);
     } else if (state_ == Mti30State::kBackoff || state_ == Mti30State::kWrongDevice) {
         if (!timer_.expired(now_ns)) return;
         // A device that reset to its factory rate answers at initial_baud_bps, one that kept
@@ -249,8 +277,10 @@ void Mti30Device::handle_frame(const xbus::FrameView& f, int64_t recv_ns, int64_
     if (f.mid == xbus::mid::kError) {
         ++counters_.device_errors;
         if (is_command_state(state_)) {
-            if (timer_.retry(now_ns)) send_for_state();
-            else step_failed(now_ns);
+            if (timer_.retry(now_ns))
+                send_for_state();
+            else
+                step_failed(now_ns);
         }
         return;
     }
@@ -273,10 +303,14 @@ void Mti30Device::handle_mtdata2(const xbus::FrameView& f, int64_t recv_ns) {
             // A few counts back is a late frame; far back is the device restarting its count
             // (a reset): take the new count as the reference, or every later frame would look
             // late and hide the real gaps.
-            if (d == 0) ++counters_.duplicates;
-            else if (d < 0x8000) counters_.gaps += d - 1u;
-            else if (d >= 0x10000 - kMaxReorder) ++counters_.reorders;
-            else ++counters_.counter_restarts;
+            if (d == 0)
+                ++counters_.duplicates;
+            else if (d < 0x8000)
+                counters_.gaps += d - 1u;
+            else if (d >= 0x10000 - kMaxReorder)
+                ++counters_.reorders;
+            else
+                ++counters_.counter_restarts;
             if (d != 0 && (d < 0x8000 || d < 0x10000 - kMaxReorder))
                 last_counter_ = s.sample.packet_counter;
         } else {

@@ -21,25 +21,25 @@
 namespace tumble::devices {
 
 enum class Mti30State : uint8_t {
-    kClosed = 0,         // no port
-    kGoToConfig = 1,     // sending GoToConfig until acked
-    kReqDid = 2,         // asking the device id
-    kSetBaud = 3,        // SetBaudrate to the streaming rate
-    kReset = 4,          // Reset so the new baud takes effect; then GoToConfig again
-    kSetOutput = 5,      // SetOutputConfiguration, ack compared with the request
-    kReqOutput = 6,      // ReqOutputConfiguration: read back and compare
+    kClosed = 0,      // no port
+    kGoToConfig = 1,  // sending GoToConfig until acked
+    kReqDid = 2,      // asking the device id
+    kSetBaud = 3,     // SetBaudrate to the streaming rate
+    kReset = 4,       // Reset so the new baud takes effect; then GoToConfig again
+    kSetOutput = 5,   // SetOutputConfiguration, ack compared with the request
+    kReqOutput = 6,   // ReqOutputConfiguration: read back and compare
     kGoToMeasurement = 7,
     kStreaming = 8,
-    kBackoff = 9,        // a step ran out of tries: wait, then start over
-    kWrongDevice = 10,   // the device id is not an MTi 10-series: wait, then start over
+    kBackoff = 9,       // a step ran out of tries: wait, then start over
+    kWrongDevice = 10,  // the device id is not an MTi 10-series: wait, then start over
 };
 const char* to_string(Mti30State s);
 
 struct Mti30Params {
-    double rate_hz = 100.0;            // rate of turn and acceleration output rate
-    uint32_t baud_bps = 115200;        // streaming line rate
-    uint32_t initial_baud_bps = 115200;// rate the device answers at (factory default)
-    int64_t stale_ns = 200'000'000;    // no MTData2 for this long while streaming: reconfigure
+    double rate_hz = 100.0;              // rate of turn and acceleration output rate
+    uint32_t baud_bps = 115200;          // streaming line rate
+    uint32_t initial_baud_bps = 115200;  // rate the device answers at (factory default)
+    int64_t stale_ns = 200'000'000;      // no MTData2 for this long while streaming: reconfigure
     // A candidate frame still waiting for bytes after the line has been quiet this long is
     // given up (its bytes rescanned one by one): a false start in the last bytes of a burst
     // would otherwise hold the valid frames behind it until the device sends again, which
@@ -66,8 +66,8 @@ struct Mti30Counters {
     uint64_t reconnects = 0;        // reconfigurations after the first (loss of port or data)
     uint64_t stale = 0;             // data stopped while streaming
     uint64_t wrong_device = 0;
-    uint64_t readback_mismatch = 0; // applied output configuration differs from the request
-    uint64_t partial_timeouts = 0;  // partial candidates given up after a quiet line
+    uint64_t readback_mismatch = 0;  // applied output configuration differs from the request
+    uint64_t partial_timeouts = 0;   // partial candidates given up after a quiet line
 };
 
 // One decoded MTData2 message as the daemon publishes it.
@@ -78,7 +78,7 @@ struct Mti30Sample {
 };
 
 class Mti30Io {
-public:
+  public:
     virtual ~Mti30Io() = default;
     // Send a whole frame now; false when it could not be written (counted by the caller).
     virtual bool write(std::span<const uint8_t> frame) = 0;
@@ -90,13 +90,13 @@ public:
 };
 
 class Mti30Device {
-public:
+  public:
     Mti30Device(const Mti30Params& p, Mti30Io& io);
 
     void on_open(int64_t now_ns);  // the port is open at initial_baud_bps: configure
     void on_lost(int64_t now_ns);  // the port went away
     void on_bytes(std::span<const uint8_t> bytes, int64_t recv_ns, int64_t now_ns);
-    void tick(int64_t now_ns);     // timeouts, retries, staleness
+    void tick(int64_t now_ns);  // timeouts, retries, staleness
 
     Mti30State state() const { return state_; }
     const Mti30Counters& counters() const { return counters_; }
@@ -108,7 +108,7 @@ public:
     // The configuration asked of the device (for tests and the fake).
     const xbus::OutputConfiguration& requested_output() const { return requested_; }
 
-private:
+  private:
     void enter(Mti30State s, int64_t now_ns);
     void send_for_state();
     void handle_frame(const xbus::FrameView& f, int64_t recv_ns, int64_t now_ns);

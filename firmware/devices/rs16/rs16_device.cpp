@@ -14,11 +14,16 @@ constexpr int64_t kSecondNs = 1'000'000'000;
 
 const char* to_string(Rs16State s) {
     switch (s) {
-        case Rs16State::kWaitDifop: return "wait-difop";
-        case Rs16State::kSetRpm: return "set-rpm";
-        case Rs16State::kStreaming: return "streaming";
-        case Rs16State::kStale: return "stale";
-        case Rs16State::kRpmFailed: return "rpm-not-applied";
+        case Rs16State::kWaitDifop:
+            return "wait-difop";
+        case Rs16State::kSetRpm:
+            return "set-rpm";
+        case Rs16State::kStreaming:
+            return "streaming";
+        case Rs16State::kStale:
+            return "stale";
+        case Rs16State::kRpmFailed:
+            return "rpm-not-applied";
     }
     return "?";
 }

@@ -28,7 +28,7 @@ enum class Rs16State : uint8_t {
 const char* to_string(Rs16State s);
 
 struct Rs16Params {
-    uint16_t rpm = 600;             // 0: keep the lidar's
+    uint16_t rpm = 600;  // 0: keep the lidar's
     int64_t stale_ns = 500'000'000;
     RetryParams retry{.tries_per_step = 5, .retry_period_ns = 2'500'000'000};  // DIFOP ~1 Hz
     double range_resolution_override_m = 0.0;  // 0: the DIFOP rule (rs16.md §1.3)
@@ -37,14 +37,14 @@ struct Rs16Params {
 struct Rs16Counters {
     uint64_t msop = 0;
     uint64_t difop = 0;
-    uint64_t bad_msop = 0;       // failed decode (magic, block flag, tail, azimuth)
+    uint64_t bad_msop = 0;  // failed decode (magic, block flag, tail, azimuth)
     uint64_t bad_difop = 0;
-    uint64_t gaps = 0;           // gap events (header time jumped by more than a packet)
-    uint64_t missing = 0;        // packets missing, summed over the gaps
-    uint64_t duplicates = 0;     // same header time twice
-    uint64_t reorders = 0;       // header time went back
-    uint64_t stale = 0;          // times the stream stopped
-    uint64_t time_jumps = 0;     // header time moved by more than 1 s (clock set or restarted)
+    uint64_t gaps = 0;        // gap events (header time jumped by more than a packet)
+    uint64_t missing = 0;     // packets missing, summed over the gaps
+    uint64_t duplicates = 0;  // same header time twice
+    uint64_t reorders = 0;    // header time went back
+    uint64_t stale = 0;       // times the stream stopped
+    uint64_t time_jumps = 0;  // header time moved by more than 1 s (clock set or restarted)
     uint64_t ucwp_sent = 0;
     uint64_t ucwp_send_failures = 0;
     uint64_t rpm_failures = 0;
@@ -56,13 +56,13 @@ struct Rs16MsopInfo {
 };
 
 class Rs16Io {
-public:
+  public:
     virtual ~Rs16Io() = default;
     virtual bool send_ucwp(std::span<const uint8_t> packet) = 0;
 };
 
 class Rs16Device {
-public:
+  public:
     Rs16Device(const Rs16Params& p, Rs16Io& io);
 
     Rs16MsopInfo on_msop(std::span<const uint8_t> datagram, int64_t now_ns);
@@ -76,7 +76,7 @@ public:
     rs16::ReturnMode return_mode() const;
     int64_t last_msop_ns() const { return last_msop_ns_; }
 
-private:
+  private:
     void send_ucwp(int64_t now_ns);
     void check_continuity(int64_t t_ns);
 

@@ -20,12 +20,12 @@ namespace tumble::devices {
 
 enum class Vn100State : uint8_t {
     kClosed = 0,
-    kPause = 1,       // $VNASY,0
-    kSetBaud = 2,     // $VNWRG,05,<baud>
-    kAdorOff = 3,     // $VNWRG,06,0
-    kSetBinary = 4,   // $VNWRG,75,...
-    kReadBack = 5,    // $VNRRG,75 compared with the request
-    kResume = 6,      // $VNASY,1
+    kPause = 1,      // $VNASY,0
+    kSetBaud = 2,    // $VNWRG,05,<baud>
+    kAdorOff = 3,    // $VNWRG,06,0
+    kSetBinary = 4,  // $VNWRG,75,...
+    kReadBack = 5,   // $VNRRG,75 compared with the request
+    kResume = 6,     // $VNASY,1
     kStreaming = 7,
     kBackoff = 8,
 };
@@ -45,14 +45,14 @@ struct Vn100Params {
 struct Vn100Counters {
     uint64_t samples = 0;
     uint64_t decode_errors = 0;
-    uint64_t gaps = 0;         // TimeStartup jumped by more than 1.5 periods
-    uint64_t missing = 0;      // samples missing, summed
-    uint64_t duplicates = 0;   // the same TimeStartup twice
+    uint64_t gaps = 0;        // TimeStartup jumped by more than 1.5 periods
+    uint64_t missing = 0;     // samples missing, summed
+    uint64_t duplicates = 0;  // the same TimeStartup twice
     uint64_t reorders = 0;
     uint64_t time_restarts = 0;   // TimeStartup went back by more than 1 s (device restart)
     uint64_t write_failures = 0;  // commands that could not be written
-    uint64_t vn_errors = 0;    // $VNERR replies
-    uint64_t ascii_other = 0;  // other sentences (async ASCII output, unmatched replies)
+    uint64_t vn_errors = 0;       // $VNERR replies
+    uint64_t ascii_other = 0;     // other sentences (async ASCII output, unmatched replies)
     uint64_t config_attempts = 0;
     uint64_t config_failures = 0;
     uint64_t configured = 0;
@@ -70,7 +70,7 @@ struct Vn100Sample {
 };
 
 class Vn100Io {
-public:
+  public:
     virtual ~Vn100Io() = default;
     virtual bool write(std::span<const uint8_t> bytes) = 0;
     virtual bool set_baud(uint32_t bps) = 0;
@@ -79,7 +79,7 @@ public:
 };
 
 class Vn100Device {
-public:
+  public:
     Vn100Device(const Vn100Params& p, Vn100Io& io);
 
     void on_open(int64_t now_ns);
@@ -95,7 +95,7 @@ public:
     int64_t last_sample_ns() const { return last_sample_ns_; }
     uint32_t line_baud_bps() const { return line_baud_; }
 
-private:
+  private:
     void enter(Vn100State s, int64_t now_ns);
     void send_for_state();
     void handle_frame(const vn100::Frame& f, int64_t recv_ns, int64_t now_ns);
