@@ -24,6 +24,9 @@ include(Dependencies)
 enable_testing()
 
 add_subdirectory(common)
+add_subdirectory(io)
+# The command-line edge of every program, rigd's included (tools/cli/cli.hpp).
+add_subdirectory(tools/cli)
 if(TUMBLE_BUILD_FIRMWARE)
   add_subdirectory(firmware)
 endif()

@@ -1,6 +1,6 @@
 // RS-16 MSOP decode to points (XYZ + time) and pcap reading, on one core. Reports points/s,
-// MB/s, the ratio to the sensor's 288 k points/s (rs16.md §2.3) and heap allocations per
-// packet (test/support/alloc_counter.hpp counts operator new).
+// MB/s, the ratio to the sensor's 288 k points/s (docs/protocols/rs16.md §2.3) and heap allocations
+// per packet (test/support/alloc_counter.hpp counts operator new).
 //   build/bench/rs16_bench --benchmark_min_time=2
 #include <benchmark/benchmark.h>
 

@@ -1,6 +1,6 @@
-// VN-100 framer + decoder throughput (imu.md §2.3): the real SD-card log looped, and a stream
-// of the rig's own packet, against the need of a 400 Hz VN-100. Allocations per frame are
-// counted with a replaced operator new (the real-time path must make none).
+// VN-100 framer + decoder throughput (docs/protocols/vn100.md §2.3): the real SD-card log looped,
+// and a stream of the rig's own packet, against the need of a 400 Hz VN-100. Allocations per frame
+// are counted with a replaced operator new (the real-time path must make none).
 //
 //   build/bench/vn100_bench --benchmark_min_time=2
 #include <benchmark/benchmark.h>
@@ -66,7 +66,7 @@ uint64_t run_once(Framer& f, const std::vector<uint8_t>& data, size_t read_bytes
     };
     for (size_t at = 0; at < data.size(); at += read_bytes) {
         const size_t n = std::min(read_bytes, data.size() - at);
-        f.feed(std::span<const uint8_t>(data).subspan(at, n), on);
+        tumble::feed_all(f, std::span<const uint8_t>(data).subspan(at, n), on);
     }
     return packets;
 }

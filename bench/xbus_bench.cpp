@@ -1,6 +1,6 @@
 // Xbus framer + MTData2 decoder throughput on the real MTi-G-710 capture, looped, and
 // allocations per frame (operator new is counted). Figures are compared with what the rig
-// needs: a 400 Hz MTi-30 stream of 54-byte frames (DESIGN.md "Rates").
+// needs: a 400 Hz MTi-30 stream of 54-byte frames (docs/design.md "Rates").
 #include <benchmark/benchmark.h>
 
 #include <atomic>

@@ -26,7 +26,39 @@ tumble_require(LCM_GEN liblcm-bin)
 find_program(LCM_LOGGER lcm-logger)
 tumble_require(LCM_LOGGER liblcm-bin)
 
+# toml++ is used header-only (common/config/reader.cpp): Debian's CMake package points at its
+# shared library, which is built with exceptions; the header is architecture-independent, so
+# the arm64 cross build finds it too.
+find_path(TOMLPP_INCLUDE_DIR toml++/toml.h)
+tumble_require(TOMLPP_INCLUDE_DIR libtomlplusplus-dev)
+
 find_package(Threads REQUIRED)
+
+# JSON output of rigd and the tools (header-only, architecture-independent: the arm64 cross
+# build finds the same /usr/share/cmake package, see cmake/toolchain-aarch64.cmake).
+find_package(nlohmann_json 3 QUIET)
+tumble_require(nlohmann_json_FOUND nlohmann-json3-dev)
+
+# rigsim's run.yaml. Debian's 0.7 package exports the target `yaml-cpp` (no namespace).
+if(TUMBLE_BUILD_TOOLS)
+  find_package(yaml-cpp QUIET)
+  tumble_require(yaml-cpp_FOUND libyaml-cpp-dev)
+endif()
+
+# CLI11 (header-only): every program's command line (tools/cli/cli.hpp).
+find_package(CLI11 2.1 CONFIG QUIET)
+tumble_require(CLI11_FOUND libcli11-dev)
+# Cross builds find the host's package (architecture-independent headers), whose include
+# folder is the host's /usr/include: given to the cross compiler, that would put the host's C
+# headers before its own. Expose only CLI/ there, through a folder of its own.
+get_target_property(_tumble_cli11_inc CLI11::CLI11 INTERFACE_INCLUDE_DIRECTORIES)
+if(CMAKE_CROSSCOMPILING AND _tumble_cli11_inc STREQUAL "/usr/include")
+  set(_tumble_cli11_only ${CMAKE_BINARY_DIR}/cli11-include)
+  file(MAKE_DIRECTORY ${_tumble_cli11_only})
+  file(CREATE_LINK ${_tumble_cli11_inc}/CLI ${_tumble_cli11_only}/CLI SYMBOLIC)
+  set_target_properties(CLI11::CLI11 PROPERTIES INTERFACE_INCLUDE_DIRECTORIES
+                                                ${_tumble_cli11_only})
+endif()
 
 if(TUMBLE_BUILD_TESTS)
   find_package(GTest QUIET)

@@ -22,13 +22,23 @@ target_include_directories(tumble_lcmtypes SYSTEM INTERFACE ${TUMBLE_LCM_OUT})
 target_link_libraries(tumble_lcmtypes INTERFACE lcm::lcm)
 
 # The no-I/O core: codecs, time, SAAVE, geometry. One folder per module; every .cpp below
-# common/ (except generated code) is part of the library.
+# common/ (except generated code and the sensor emulators) is part of the library.
 file(GLOB_RECURSE TUMBLE_COMMON_SRC CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/*.cpp)
+list(FILTER TUMBLE_COMMON_SRC EXCLUDE REGEX ".*/emulate/.*")
 add_library(tumble_common STATIC ${TUMBLE_COMMON_SRC})
 target_include_directories(tumble_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(tumble_common PUBLIC Eigen3::Eigen tumble_lcmtypes)
+# nlohmann-json: util/json.hpp, the JSON output of rigd and the tools.
+target_link_libraries(tumble_common PUBLIC Eigen3::Eigen tumble_lcmtypes nlohmann_json::nlohmann_json)
 tumble_set_warnings(tumble_common)
 tumble_apply_sanitizers(tumble_common)
 if(TUMBLE_FUZZ)
   target_compile_options(tumble_common PRIVATE -fsanitize=fuzzer-no-link)
 endif()
+
+# The sensors' emulators (no I/O either): rigreplay's fakes and the tests' benches. Their own
+# library, so that what rigd ships with does not carry them.
+file(GLOB TUMBLE_EMULATE_SRC CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/emulate/*.cpp)
+add_library(tumble_emulate STATIC ${TUMBLE_EMULATE_SRC})
+target_link_libraries(tumble_emulate PUBLIC tumble_common)
+tumble_set_warnings(tumble_emulate)
+tumble_apply_sanitizers(tumble_emulate)

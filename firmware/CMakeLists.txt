@@ -8,11 +8,11 @@ file(GLOB RIGD_CORE_SRC CONFIGURE_DEPENDS
 add_library(rigd_core STATIC ${RIGD_CORE_SRC})
 # Include root is firmware/, so "drivers/serial_port.hpp" and "devices/...".
 target_include_directories(rigd_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(rigd_core PUBLIC tumble_common tumble_lcmtypes Threads::Threads)
+target_link_libraries(rigd_core PUBLIC tumble_common tumble_io tumble_lcmtypes Threads::Threads)
 tumble_set_warnings(rigd_core)
 tumble_apply_sanitizers(rigd_core)
 
 add_executable(rigd app/rigd_main.cpp)
-target_link_libraries(rigd PRIVATE rigd_core)
+target_link_libraries(rigd PRIVATE rigd_core tumble_cli)
 tumble_set_warnings(rigd)
 tumble_apply_sanitizers(rigd)

@@ -30,7 +30,7 @@ endforeach()
 file(GLOB TUMBLE_TOOL_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tools/*_test.cpp)
 if(TUMBLE_BUILD_TOOLS)
   foreach(t ${TUMBLE_TOOL_TESTS})
-    tumble_add_test(${t} tools tumble_common)
+    tumble_add_test(${t} tools tumble_common tumble_emulate)
   endforeach()
 endif()
 
@@ -46,7 +46,7 @@ endif()
 file(GLOB TUMBLE_FIRMWARE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/firmware/*_test.cpp)
 if(TARGET rigd_core)
   foreach(t ${TUMBLE_FIRMWARE_TESTS})
-    tumble_add_test(${t} firmware rigd_core)
+    tumble_add_test(${t} firmware rigd_core tumble_emulate)
   endforeach()
 endif()
 
@@ -60,7 +60,7 @@ endif()
 
 # Tests that run the programs as a user does need them built first, also when only the
 # test target is asked for.
-foreach(exe rigdecode rigsim rigreplay rigsaave rigd rigmap rigeval_saave rigeval_scans)
+foreach(exe rigdecode rigsim rigreplay rigsaave rigd rigmap rigmap_bench rigeval_saave rigeval_scans)
   if(TARGET ${exe})
     foreach(t ${TUMBLE_TOOL_TESTS} ${TUMBLE_FIRMWARE_TESTS} ${TUMBLE_HOST_TESTS} ${TUMBLE_SIM_TESTS})
       get_filename_component(name ${t} NAME_WE)
@@ -70,6 +70,27 @@ foreach(exe rigdecode rigsim rigreplay rigsaave rigd rigmap rigeval_saave rigeva
     endforeach()
   endif()
 endforeach()
+
+# Every file a document, comment or string cites is in the repository (label "docs"): a Python
+# script on the source tree, nothing to build.
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME doc_refs
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tools/doc_refs_test.py)
+  set_tests_properties(doc_refs PROPERTIES LABELS docs WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+endif()
+
+# The tree is formatted as .clang-format says (label "format"). Required where warnings are
+# errors (tools/test, CI); elsewhere only when clang-format is installed.
+find_program(TUMBLE_CLANG_FORMAT NAMES clang-format-14 clang-format)
+if(TUMBLE_WERROR)
+  tumble_require(TUMBLE_CLANG_FORMAT clang-format-14)
+endif()
+if(TUMBLE_CLANG_FORMAT)
+  add_test(NAME clang_format COMMAND ${PROJECT_SOURCE_DIR}/tools/check-format)
+  set_tests_properties(clang_format PROPERTIES LABELS format
+                       ENVIRONMENT CLANG_FORMAT=${TUMBLE_CLANG_FORMAT})
+endif()
 
 if(TUMBLE_FUZZ)
   add_subdirectory(fuzz)

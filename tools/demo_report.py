@@ -85,17 +85,10 @@ def shifted_truth_dir(run, out, offset_s):
 
 
 def run_stats(run):
-    stats, section = {}, None
-    for line in open(os.path.join(run, "run.yaml")):
-        if not line.startswith(" "):
-            section = line.split(":")[0]
-        elif section == "statistics" and ":" in line:
-            k, v = line.split(":", 1)
-            try:
-                stats[k.strip()] = float(v)
-            except ValueError:
-                pass
-    return stats
+    """The numbers of run.yaml's statistics block, as floats."""
+    stats = slam.read_run_yaml(run).get("statistics") or {}
+    return {k: float(v) for k, v in stats.items()
+            if isinstance(v, (int, float)) and not isinstance(v, bool)}
 
 
 def world_poses(est, truth):
@@ -181,7 +174,8 @@ def fmt(v, f="%.3f"):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0],
+                                 epilog="Exit status: 0 ok, 1 failure, 2 usage or bad input.")
     ap.add_argument("--run", required=True)
     ap.add_argument("--bench", required=True)
     ap.add_argument("--map", action="append", required=True, metavar="LABEL=DIR")
@@ -190,8 +184,8 @@ def main(argv=None):
     os.makedirs(a.out, exist_ok=True)
     for f in ("truth.tum", "scene.pcd", "run.yaml", "run.lcm"):
         if not os.path.exists(os.path.join(a.run, f)):
-            print(f"demo_report: {a.run}/{f} is missing", file=sys.stderr)
-            return 1
+            print(f"demo_report.py: {a.run}/{f} is missing", file=sys.stderr)
+            return 2  # bad input (util/exit_codes.hpp)
     offset_s, match = replay_offset_s(os.path.join(a.run, "run.lcm"),
                                       os.path.join(a.bench, "rigd.lcm"))
     view = shifted_truth_dir(a.run, a.out, offset_s)

@@ -12,7 +12,8 @@ from collections import defaultdict
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0],
+                                 epilog="Exit status: 0 ok, 1 failure, 2 usage or bad input.")
     ap.add_argument("frames")
     ap.add_argument("summary")
     ap.add_argument("--title", default="")
@@ -20,8 +21,8 @@ def main() -> int:
     try:
         summary = json.load(open(a.summary))
     except (OSError, ValueError) as e:
-        print(f"summarize_frames: {a.summary}: {e}", file=sys.stderr)
-        return 1
+        print(f"summarize_frames.py: {a.summary}: {e}", file=sys.stderr)
+        return 2  # bad input (util/exit_codes.hpp)
     kinds = defaultdict(int)
     stats = defaultdict(lambda: [math.inf, -math.inf, 0.0, 0])
     with open(a.frames) as f:

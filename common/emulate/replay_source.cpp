@@ -61,7 +61,7 @@ std::vector<size_t> sample_frame_ends(std::span<const uint8_t> file, RawStream k
         }
     } else {
         vn100::Framer f;
-        f.feed(file, [&](const vn100::Frame& fr) {
+        tumble::feed_all(f, file, [&](const vn100::Frame& fr) {
             if (fr.kind == vn100::FrameKind::kBinary) locate(fr.bytes);
         });
     }

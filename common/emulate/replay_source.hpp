@@ -45,9 +45,9 @@ struct Rs16LoadCounters {
     uint64_t skipped = 0;  // not IPv4/UDP, or not an RS-16 datagram (UCWP, other traffic)
 };
 
-// MSOP and DIFOP datagrams of a pcap/pcapng file, told apart by their magic (rs16.md §1, §4)
-// so a capture with non-default ports still plays. False (with *error) when the file is not a
-// capture or is malformed; a truncated last record is dropped with a note in *error.
+// MSOP and DIFOP datagrams of a pcap/pcapng file, told apart by their magic (docs/protocols/rs16.md
+// §1, §4) so a capture with non-default ports still plays. False (with *error) when the file is not
+// a capture or is malformed; a truncated last record is dropped with a note in *error.
 bool load_rs16_pcap(std::span<const uint8_t> file,
                     std::vector<Rs16Datagram>* out,
                     Rs16LoadCounters* counters,

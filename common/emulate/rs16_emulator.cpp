@@ -13,7 +13,8 @@ Rs16Emulator::Rs16Emulator(const Rs16EmulatorParams& p) : p_(p) {
     state_.mot_spd_rpm = p.rpm;
     state_.cur_rpm = p.rpm;
     state_.return_mode_byte = static_cast<uint8_t>(p.return_mode);
-    // BOT_FRM 08.02.09: the first firmware whose return-mode byte is trusted (rs16.md §4.1).
+    // BOT_FRM 08.02.09: the first firmware whose return-mode byte is trusted
+    // (docs/protocols/rs16.md §4.1).
     state_.bot_frm = {0x08, 0x02, 0x09, 0x00, 0x00};
     rs16::EthConfig eth;
     eth.lidar_ip = p.lidar_ip;
@@ -36,7 +37,8 @@ bool Rs16Emulator::on_recorded_difop(std::span<const uint8_t> in,
         seeded_ = true;
         return true;
     }
-    // Only what a UCWP writes is patched, so the rest stays byte-exact (rs16.md §4.1, §4.2).
+    // Only what a UCWP writes is patched, so the rest stays byte-exact (docs/protocols/rs16.md
+    // §4.1, §4.2).
     uint8_t* p = out.data();
     store_be16(p + o::kMotSpd, state_.mot_spd_rpm);
     store_be16(p + o::kCurRpm, state_.cur_rpm);

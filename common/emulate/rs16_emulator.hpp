@@ -1,10 +1,10 @@
 // The RS-16 as a fake (rigreplay, tests, the bench): the device-information state a DIFOP
 // reports (set rpm, measured rpm, return mode, the ETH network bytes, FOV, motor phase) and
-// the answer to a UCWP (rs16.md §4.2): a legal rpm (300/600/1200, §2.3) and the ETH/FOV/phase
-// bytes become what every later DIFOP reports. Recorded DIFOPs are passed on byte-exact
-// except for the fields the host has changed; with no recorded DIFOP one is synthesised from
-// the state. MSOP is not touched (replayed as recorded: the point cloud stays the recorded
-// one whatever rpm the host sets). No I/O: datagrams in, datagrams out.
+// the answer to a UCWP (docs/protocols/rs16.md §4.2): a legal rpm (300/600/1200, §2.3) and the
+// ETH/FOV/phase bytes become what every later DIFOP reports. Recorded DIFOPs are passed on
+// byte-exact except for the fields the host has changed; with no recorded DIFOP one is synthesised
+// from the state. MSOP is not touched (replayed as recorded: the point cloud stays the recorded one
+// whatever rpm the host sets). No I/O: datagrams in, datagrams out.
 #pragma once
 
 #include <array>
@@ -20,7 +20,7 @@ struct Rs16EmulatorParams {
     // The state before a recorded DIFOP has been seen (and of synthesised DIFOPs).
     uint16_t rpm = 600;
     rs16::ReturnMode return_mode = rs16::ReturnMode::kStrongest;
-    std::array<uint8_t, 4> lidar_ip{192, 168, 1, 200};  // rs16.md §4.3 defaults
+    std::array<uint8_t, 4> lidar_ip{192, 168, 1, 200};  // docs/protocols/rs16.md §4.3 defaults
     std::array<uint8_t, 4> dest_ip{192, 168, 1, 102};
     bool answer_ucwp = true;  // false: a mute device (UCWP received and ignored)
 };

@@ -1,6 +1,7 @@
 // A fake serial device's output queue: the bytes waiting to go to the host, and a baud-rate
 // switch that takes effect once the bytes queued before it have left (a device answers a
-// baud change at the old rate, then switches: imu.md §1.1, §2.1). Shared by the emulators.
+// baud change at the old rate, then switches: docs/protocols/xbus.md §1.1, docs/protocols/vn100.md
+// §2.1). Shared by the emulators.
 #pragma once
 
 #include <algorithm>

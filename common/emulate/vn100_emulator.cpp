@@ -19,7 +19,7 @@ void Vn100Emulator::send_error(int code) {
 }
 
 void Vn100Emulator::on_host_bytes(std::span<const uint8_t> bytes) {
-    host_framer_.feed(bytes, [&](const Frame& f) { handle(f); });
+    tumble::feed_all(host_framer_, bytes, [&](const Frame& f) { handle(f); });
 }
 
 void Vn100Emulator::handle(const Frame& f) {
@@ -49,7 +49,7 @@ void Vn100Emulator::handle(const Frame& f) {
                     return send_error(7);
                 send_sentence(echo);
                 out_.switch_baud_after_queued(
-                    baud);  // the reply leaves at the old rate (imu.md §2.1)
+                    baud);  // the reply leaves at the old rate (docs/protocols/vn100.md §2.1)
                 return;
             }
             case kRegAdor:
@@ -124,7 +124,7 @@ size_t Vn100Emulator::on_recorded_bytes(std::span<const uint8_t> bytes, int64_t 
         counters_.passthrough_bytes += bytes.size();
     }
     size_t sent = 0;
-    recorded_framer_.feed(bytes, [&](const Frame& f) {
+    tumble::feed_all(recorded_framer_, bytes, [&](const Frame& f) {
         if (f.kind != FrameKind::kBinary) return;
         if (passthrough) {
             ++counters_.sent_packets;

@@ -1,10 +1,10 @@
 // The VN-100 as a fake (rigreplay, tests, the bench): answers ASCII commands as the device
-// does (imu.md §2.2: the echo of a write or command, RRG replies, $VNERR for a bad command or
-// checksum), switches the line rate after replying to a register-5 write (imu.md §2.1), and
-// in streaming turns each recorded binary packet into the binary output the host configured
-// (register 75: fields, and rate 800/divisor by decimation). Fields the recording lacks are
-// sent as zeros, except TimeStartup, which the emulator keeps from the replay clock as the
-// device's own. No I/O: host bytes in, device bytes out.
+// does (docs/protocols/vn100.md §2.2: the echo of a write or command, RRG replies, $VNERR for a bad
+// command or checksum), switches the line rate after replying to a register-5 write
+// (docs/protocols/vn100.md §2.1), and in streaming turns each recorded binary packet into the
+// binary output the host configured (register 75: fields, and rate 800/divisor by decimation).
+// Fields the recording lacks are sent as zeros, except TimeStartup, which the emulator keeps from
+// the replay clock as the device's own. No I/O: host bytes in, device bytes out.
 #pragma once
 
 #include <algorithm>

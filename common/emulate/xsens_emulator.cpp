@@ -20,8 +20,8 @@ void XsensEmulator::on_host_bytes(std::span<const uint8_t> bytes) {
 }
 
 void XsensEmulator::reset_device() {
-    // The new rate takes effect on reset (imu.md §1.1); the device wakes up and, without a
-    // WakeUpAck within 500 ms, goes to measurement: the host's GoToConfig catches it.
+    // The new rate takes effect on reset (docs/protocols/xbus.md §1.1); the device wakes up and,
+    // without a WakeUpAck within 500 ms, goes to measurement: the host's GoToConfig catches it.
     ++counters_.resets;
     out_.switch_baud_after_queued(stored_baud_);  // the ResetAck before it leaves at the old rate
     measuring_ = true;
@@ -40,7 +40,7 @@ void XsensEmulator::handle(const FrameView& f) {
             reply(encode_go_to_config_ack(tx_));
             break;
         case mid::kGoToMeasurement:
-            if (measuring_) {  // valid in Config state only (imu.md §1.3)
+            if (measuring_) {  // valid in Config state only (docs/protocols/xbus.md §1.3)
                 reply(encode_error(error_code::kInvalidMessage, {}, tx_));
                 break;
             }
@@ -81,7 +81,7 @@ void XsensEmulator::handle(const FrameView& f) {
                 reply(encode_error(error_code::kInvalidParameter, {}, tx_));
                 break;
             }
-            // Timestamp and status ids are sent with every message (imu.md §1.3).
+            // Timestamp and status ids are sent with every message (docs/protocols/xbus.md §1.3).
             for (size_t i = 0; i < c.count; ++i) {
                 auto& e = c.entries[i];
                 const uint16_t group = e.data_id & 0xF000;

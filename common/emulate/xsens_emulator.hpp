@@ -1,6 +1,6 @@
 // The Xsens MTi as a fake (rigreplay, tests, the bench): answers the configuration dialogue
-// as the real device does (imu.md §1.3: GoToConfig/GoToMeasurement/Reset acks, ReqDID,
-// Set/ReqOutputConfiguration with the applied list, Set/ReqBaudrate, WakeUp after a reset)
+// as the real device does (docs/protocols/xbus.md §1.3: GoToConfig/GoToMeasurement/Reset acks,
+// ReqDID, Set/ReqOutputConfiguration with the applied list, Set/ReqBaudrate, WakeUp after a reset)
 // and, in measurement, turns each recorded MTData2 message into what the host asked for:
 // only the requested data ids, in the requested precisions, decimated to the requested rates,
 // with its own packet counter. No I/O: host bytes in, device bytes out.

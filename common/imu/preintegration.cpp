@@ -42,7 +42,8 @@ void Preintegrator::integrate(const Vector3d& omega_radps,
     const Matrix3d R_m = R_k * H;  // midpoint attitude in frame i
     const Matrix3d Rm_fx = R_m * geometry::hat(f);
 
-    // Covariance: Sigma_{k+1} = A Sigma_k A^T + B Sigma_eta B^T (method.md), Sigma_eta = Sigma/dt.
+    // Covariance: Sigma_{k+1} = A Sigma_k A^T + B Sigma_eta B^T (docs/method.md), Sigma_eta =
+    // Sigma/dt.
     Mat9 A = Mat9::Identity();
     A.block<3, 3>(0, 0) = E.transpose();
     A.block<3, 3>(3, 0) = -Rm_fx * H.transpose() * dt;
@@ -61,7 +62,7 @@ void Preintegrator::integrate(const Vector3d& omega_radps,
     pim_.cov.block<3, 3>(6, 6) += Matrix3d::Identity() * (noise_.integration_psd_m2ps * dt);
     pim_.cov = 0.5 * (pim_.cov + pim_.cov.transpose()).eval();
 
-    // Bias Jacobians (method.md recursion, for this scheme).
+    // Bias Jacobians (docs/method.md recursion, for this scheme).
     const Matrix3d JRm = H.transpose() * pim_.dR_dbg - Jr_half * (0.5 * dt);
     pim_.dp_dba += pim_.dv_dba * dt - 0.5 * R_m * dt2;
     pim_.dp_dbg += pim_.dv_dbg * dt - 0.5 * Rm_fx * JRm * dt2;

@@ -1,10 +1,10 @@
-// IMU preintegration on manifold (Forster et al., T-RO 2017; specs/method.md "IMU
+// IMU preintegration on manifold (Forster et al., T-RO 2017; docs/method.md "IMU
 // preintegration on manifold"). Eigen only: no Ceres, no I/O. Used by the Data Stretcher
 // (host/stretch, paper §4.4 S1/S2), by rigsim tests, and usable by the daemon.
 //
-// Measurement model (method.md): omega_meas = omega + b_g + eta_g,
+// Measurement model (docs/method.md): omega_meas = omega + b_g + eta_g,
 //                                accel_meas = R_wb^T (a_w - g_w) + b_a + eta_a.
-// Error ordering everywhere: [dphi, dv, dp] (rotation, velocity, position), as method.md.
+// Error ordering everywhere: [dphi, dv, dp] (rotation, velocity, position), as docs/method.md.
 //
 // Integration between samples (documented choice): a sample is held (zero-order hold) over
 // its step dt. Within the step the rotation is integrated exactly, Exp((omega - b_g) dt), and
@@ -12,7 +12,7 @@
 // dR_ik Exp(theta/2), theta = (omega - b_g) dt. At 15 rad/s and 100 Hz theta = 0.15 rad, where
 // Forster's start-of-step attitude makes a first-order error of theta/2 = 7.5 % of each
 // velocity increment; the midpoint leaves theta^2/24 ~ 0.1 %. A_k, B_k and the bias Jacobians
-// below are the exact linearisation of this scheme; they reduce to method.md's when
+// below are the exact linearisation of this scheme; they reduce to docs/method.md's when
 // theta -> 0.
 #pragma once
 
@@ -24,9 +24,9 @@ namespace tumble::imu {
 using Mat9 = Eigen::Matrix<double, 9, 9>;
 
 // Noise of the IMU as continuous-time densities (what Forster and GTSAM take). Defaults are the
-// MTi-30 datasheet (specs/imu.md §1.6): gyro 0.03 deg/s/sqrt(Hz) -> N^2 = 2.7416e-7 rad^2/s;
-// accel 60 ug/sqrt(Hz) -> (60e-6 * 9.80665)^2 = 3.4621e-7 (m/s^2)^2/s. Discrete variances at
-// rate f_s are N^2 * f_s (method.md; the paper's 2.74e-5 rad^2/s^2 at 100 Hz).
+// MTi-30 datasheet (docs/protocols/xbus.md §1.6): gyro 0.03 deg/s/sqrt(Hz) -> N^2 = 2.7416e-7
+// rad^2/s; accel 60 ug/sqrt(Hz) -> (60e-6 * 9.80665)^2 = 3.4621e-7 (m/s^2)^2/s. Discrete variances
+// at rate f_s are N^2 * f_s (docs/method.md; the paper's 2.74e-5 rad^2/s^2 at 100 Hz).
 struct NoiseParams {
     double gyro_psd_rad2ps = 2.7416e-7;
     double accel_psd_m2ps3 = 3.4621e-7;
@@ -37,7 +37,7 @@ struct NoiseParams {
     double integration_psd_m2ps = 1e-12;
 };
 
-// Discrete variance of one sample at rate f_s from a continuous density (method.md).
+// Discrete variance of one sample at rate f_s from a continuous density (docs/method.md).
 inline double discrete_variance(double psd, double rate_hz) { return psd * rate_hz; }
 
 // Gyro and accel biases, held fixed over a scan (as the authors' prototype did).
@@ -96,10 +96,11 @@ class Preintegrator {
     NoiseParams noise_;
 };
 
-// State at j from the state at i (method.md relations, solved for j). t_s advances by dt.
+// State at j from the state at i (docs/method.md relations, solved for j). t_s advances by dt.
 NavState predict(const NavState& x_i, const Preintegrated& pim, const Eigen::Vector3d& g_w_mps2);
 
-// Preintegrated terms re-evaluated at bias b = b-bar + db to first order (method.md residuals).
+// Preintegrated terms re-evaluated at bias b = b-bar + db to first order (docs/method.md
+// residuals).
 struct CorrectedDelta {
     Eigen::Quaterniond dR;
     Eigen::Vector3d dv_mps;

@@ -39,7 +39,7 @@ std::size_t held_sample(std::span<const ImuSample> samples,
                         SampleHold hold = SampleHold::kForward);
 
 // Continuous gyro density of sample k [rad^2/s]: its discrete covariance times its own sample
-// period (method.md: sigma^2 = N^2 f_s), so a sample split across two factors keeps its total
+// period (docs/method.md: sigma^2 = N^2 f_s), so a sample split across two factors keeps its total
 // variance. The period is t_{k+1} - t_k (the previous spacing for the last sample).
 Eigen::Matrix3d gyro_psd_of(std::span<const ImuSample> samples,
                             std::size_t k,

@@ -48,7 +48,7 @@ uint16_t udp_checksum(uint32_t src_ip, uint32_t dst_ip, std::span<const uint8_t>
 struct UdpFrameSpec {
     std::array<uint8_t, 6> src_mac{0x00, 0x1C, 0x23, 0x17, 0x4A, 0xCC};
     std::array<uint8_t, 6> dst_mac{0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF};
-    uint32_t src_ip = 0xC0A801C8;  // 192.168.1.200, the RS-16 default (rs16.md §4.3)
+    uint32_t src_ip = 0xC0A801C8;  // 192.168.1.200, the RS-16 default (docs/protocols/rs16.md §4.3)
     uint32_t dst_ip = 0xC0A80166;  // 192.168.1.102
     uint16_t src_port = 6699;
     uint16_t dst_port = 6699;

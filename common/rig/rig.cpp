@@ -59,7 +59,7 @@ Rig default_rig() {
     Rig r;
     r.com_rig_m = Eigen::Vector3d(0.0, 0.0, -0.06);
     SensorPose lidar{"rs16", Eigen::Vector3d::Zero(), Eigen::Quaterniond::Identity()};
-    // The authors' lever arm (method.md, SAAVE prototype), with the MTi-30 axes on the rig's.
+    // The authors' lever arm (docs/method.md, SAAVE prototype), with the MTi-30 axes on the rig's.
     SensorPose mti{"mti30",
                    r.com_rig_m + Eigen::Vector3d(-0.022, -0.085, 0.055),
                    Eigen::Quaterniond::Identity()};
@@ -71,9 +71,10 @@ Rig default_rig() {
     mti_cal.name = "mti30";
     ImuCalib vn_cal;
     vn_cal.name = "vn100";
-    vn_cal.gyro_saturation_radps = 34.9;          // 2000 deg/s (imu.md §2.5: not confirmed)
-    vn_cal.accel_saturation_mps2 = 16 * 9.80665;  // 16 g (imu.md §2.5: not confirmed)
-    // Noise densities: typical VN-100 figures, not confirmed from a datasheet (imu.md §2.5).
+    vn_cal.gyro_saturation_radps = 34.9;          // 2000 deg/s (vn100.md §2.5: not confirmed)
+    vn_cal.accel_saturation_mps2 = 16 * 9.80665;  // 16 g (vn100.md §2.5: not confirmed)
+    // Noise densities: typical VN-100 figures, not confirmed from a datasheet
+    // (docs/protocols/vn100.md §2.5).
     vn_cal.gyro_noise_density = 6.11e-5;   // 0.0035 deg/s/sqrt(Hz)
     vn_cal.accel_noise_density = 1.37e-3;  // 0.14 mg/sqrt(Hz)
     r.imus = {mti_cal, vn_cal};

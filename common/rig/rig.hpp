@@ -1,7 +1,7 @@
 // The rig's description: centre of mass, every sensor's pose, the IMUs' calibration and the
 // cage's bounding box. rigd builds it from its configuration and publishes it
 // (rig.calibration_t), rigsim writes it first in its logs, rigmap and rigsaave read it back,
-// so a log describes its own rig (DESIGN.md, "Self-describing logs").
+// so a log describes its own rig (docs/design.md, "Self-describing logs").
 #pragma once
 
 #include <Eigen/Core>
@@ -38,7 +38,7 @@ struct Rig {
     std::vector<SensorPose> sensors;
     std::vector<ImuCalib> imus;
     double lidar_rpm = 600.0;
-    double lidar_range_resolution_m = 0.0;  // 0: from DIFOP (rs16.md §1.3)
+    double lidar_range_resolution_m = 0.0;  // 0: from DIFOP (docs/protocols/rs16.md §1.3)
     Eigen::Vector3d cage_min_lidar_m{-0.5, -0.4, -0.27};
     Eigen::Vector3d cage_max_lidar_m{0.5, 0.4, 0.23};
 

@@ -1,4 +1,4 @@
-// Vertical angles and ring order of the 16 lasers (rs16.md §3).
+// Vertical angles and ring order of the 16 lasers (docs/protocols/rs16.md §3).
 #pragma once
 
 #include <array>

@@ -1,4 +1,4 @@
-// RS-16 wire constants (specs/rs16.md). Every multi-byte field on the wire is big-endian.
+// RS-16 wire constants (docs/protocols/rs16.md). Every multi-byte field on the wire is big-endian.
 #pragma once
 
 #include <array>

@@ -1,4 +1,4 @@
-// DIFOP, the device-information packet (rs16.md §4.1), decoded and encoded.
+// DIFOP, the device-information packet (docs/protocols/rs16.md §4.1), decoded and encoded.
 #pragma once
 
 #include <array>

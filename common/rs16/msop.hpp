@@ -1,5 +1,5 @@
-// MSOP, the point-data packet (rs16.md §1): the raw layout (decode and encode, exact round
-// trip) and an encoder from ranges per firing and laser.
+// MSOP, the point-data packet (docs/protocols/rs16.md §1): the raw layout (decode and encode, exact
+// round trip) and an encoder from ranges per firing and laser.
 #pragma once
 
 #include <array>

@@ -1,5 +1,6 @@
 // MSOP to points: per-point laser, ring, interpolated azimuth, time offset, range and XYZ in
-// the lidar frame (rs16.md §1.3, §1.5, §2.2). No allocation: fixed arrays of 384 points.
+// the lidar frame (docs/protocols/rs16.md §1.3, §1.5, §2.2). No allocation: fixed arrays of 384
+// points.
 #pragma once
 
 #include <array>

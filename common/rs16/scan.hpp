@@ -1,5 +1,5 @@
-// Scan assembly helper (rs16.md §2.2 "Frame split"): tells where a packet stream crosses the
-// split azimuth and counts missing packets. No I/O, no allocation.
+// Scan assembly helper (docs/protocols/rs16.md §2.2 "Frame split"): tells where a packet stream
+// crosses the split azimuth and counts missing packets. No I/O, no allocation.
 #pragma once
 
 #include <cstdint>

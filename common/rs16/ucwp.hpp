@@ -1,5 +1,5 @@
-// UCWP, the host's configuration write (rs16.md §4.2). Built from a decoded DIFOP so the
-// network, FOV and phase bytes go back exactly as the unit reported them: a zero-filled ETH
+// UCWP, the host's configuration write (docs/protocols/rs16.md §4.2). Built from a decoded DIFOP so
+// the network, FOV and phase bytes go back exactly as the unit reported them: a zero-filled ETH
 // block would change the lidar's address.
 #pragma once
 

@@ -1,5 +1,5 @@
-// The 10-byte YMD timestamp of the MSOP header, DIFOP and UCWP (rs16.md §1.1.1), converted as
-// UTC (timegm-style, never local time: the manual calls the field UTC, §1.1.1).
+// The 10-byte YMD timestamp of the MSOP header, DIFOP and UCWP (docs/protocols/rs16.md §1.1.1),
+// converted as UTC (timegm-style, never local time: the manual calls the field UTC, §1.1.1).
 #pragma once
 
 #include <cstdint>

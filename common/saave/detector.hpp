@@ -1,5 +1,5 @@
 #pragma once
-// Saturation detector and episode tracker (DESIGN.md "SAAVE"; paper §3.1: "a saturation is
+// Saturation detector and episode tracker (docs/design.md "SAAVE"; paper §3.1: "a saturation is
 // detected using a threshold on gyroscope measurements"). Real-time safe: no allocation.
 
 #include <array>

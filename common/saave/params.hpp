@@ -1,5 +1,5 @@
 #pragma once
-// SAAVE parameters (paper §3.1, Table 3; specs/method.md "Prototype: SAAVE" and "Using the WNOJ
+// SAAVE parameters (paper §3.1, Table 3; docs/method.md "Prototype: SAAVE" and "Using the WNOJ
 // prior for SAAVE's per-axis smoothing"). Plain structs with defaults; units in the names.
 
 #include <array>
@@ -10,7 +10,7 @@ namespace tumble::saave {
 inline constexpr double kStandardGravity_mps2 = 9.80665;
 
 /// Discrete-time variance of white noise sampled at rate_hz from its density
-/// N [unit/√Hz]: σ² = N²·f_s (method.md last section). The MTi-30 gyro's 0.03 °/s/√Hz
+/// N [unit/√Hz]: σ² = N²·f_s (docs/method.md §3). The MTi-30 gyro's 0.03 °/s/√Hz
 /// (5.236e-4 rad/s/√Hz) gives 2.74e-5 rad²/s² at 100 Hz and 1.1e-4 at 400 Hz.
 constexpr double discrete_variance_from_density(double density_per_sqrthz, double rate_hz) {
     return density_per_sqrthz * density_per_sqrthz * rate_hz;
@@ -34,7 +34,7 @@ struct ImuParams {
     std::array<double, 3> lever_arm_imu_m{0.0, 0.0, 0.0};
 };
 
-/// Saturation detector (DESIGN.md "SAAVE").
+/// Saturation detector (docs/design.md "SAAVE").
 struct DetectorParams {
     /// An axis is saturated when |ω̃| ≥ saturation point − margin [rad/s] (or flagged).
     /// 0.05 rad/s is ~10 σ of the MTi-30 gyro noise at 100 Hz: a clipped reading that
@@ -85,11 +85,11 @@ struct EstimatorParams {
     EstimatorOptions options;
 };
 
-/// The prototype's estimate variance (information 3.648, method.md), a documented alternative
+/// The prototype's estimate variance (information 3.648, docs/method.md), a documented alternative
 /// to the paper's Table 3 value 3.65 rad²/s².
 inline constexpr double kPrototypeEstimateVar_rad2ps2 = 1.0 / 3.648;
 
-/// Per-axis white-noise-on-jerk smoother (method.md last section; paper Table 3).
+/// Per-axis white-noise-on-jerk smoother (docs/method.md §3; paper Table 3).
 struct SmootherParams {
     /// Angular jerk power spectral density q [rad²/s⁵] (Table 3: 1e6).
     double jerk_psd_rad2ps5 = 1e6;

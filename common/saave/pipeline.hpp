@@ -1,5 +1,5 @@
 #pragma once
-// The per-sample SAAVE path that rigd runs (DESIGN.md "SAAVE"): detector, estimator and
+// The per-sample SAAVE path that rigd runs (docs/design.md "SAAVE"): detector, estimator and
 // causal filter. No allocation, no exceptions; every failure class is counted.
 
 #include <array>

@@ -1,6 +1,6 @@
 #pragma once
 // Per-axis white-noise-on-jerk smoothing of the angular rate (paper §3.1, last paragraph;
-// specs/method.md "Using the WNOJ prior for SAAVE's per-axis smoothing").
+// docs/method.md "Using the WNOJ prior for SAAVE's per-axis smoothing").
 //
 // Per axis the state is x = (ω, ω̇) with ω̈ white of PSD q: Φ(Δt) = [[1, Δt], [0, 1]],
 // Q(Δt) = q·[[Δt³/3, Δt²/2], [Δt²/2, Δt]]. A Kalman filter plus RTS smoother on this linear

@@ -1,4 +1,4 @@
-// Passive synchronisation of a device clock to CLOCK_MONOTONIC (DESIGN.md "One clock";
+// Passive synchronisation of a device clock to CLOCK_MONOTONIC (docs/design.md "One clock";
 // Olson, "A passive solution to the sensor synchronization problem", IROS 2010).
 //
 // Every sample gives o = recv_mono - device_time = offset + drift * device_time + latency,
@@ -33,9 +33,9 @@ struct PassiveSyncParams {
 };
 
 // Device time as a continuous count although the device counter wraps (e.g. Xsens
-// SampleTimeFine wraps at 864 000 000 ticks of 100 us, one day; imu.md §1.4). A backwards
-// step of less than half the modulus is not a wrap: the value is returned as it is (the sync
-// filter then sees the device clock go back and re-initialises).
+// SampleTimeFine wraps at 864 000 000 ticks of 100 us, one day; docs/protocols/xbus.md §1.4). A
+// backwards step of less than half the modulus is not a wrap: the value is returned as it is (the
+// sync filter then sees the device clock go back and re-initialises).
 class Unwrapper {
   public:
     explicit Unwrapper(uint64_t modulus) : modulus_(modulus) {}

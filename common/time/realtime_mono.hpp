@@ -1,4 +1,4 @@
-// CLOCK_REALTIME -> CLOCK_MONOTONIC conversion (DESIGN.md "One clock"). Kernel socket stamps
+// CLOCK_REALTIME -> CLOCK_MONOTONIC conversion (docs/design.md "One clock"). Kernel socket stamps
 // (SO_TIMESTAMPNS) are CLOCK_REALTIME; the rig's one clock is CLOCK_MONOTONIC. The offset
 // (realtime - mono) is sampled by the caller (firmware/drivers/mono_clock.hpp) and fed here;
 // a jump of the offset is a step of CLOCK_REALTIME (the Pi has no RTC, so the time daemon

@@ -22,7 +22,7 @@ std::span<const uint8_t> as_bytes(std::string_view s) {
     return {reinterpret_cast<const uint8_t*>(s.data()), s.size()};
 }
 
-// Reads the checksum text after '*' against the body (imu.md §2.2).
+// Reads the checksum text after '*' against the body (docs/protocols/vn100.md §2.2).
 bool check_checksum(std::string_view body, std::string_view cs, Sentence& out) {
     if (cs == "XX" || cs == "XXXX") {
         out.kind = ChecksumKind::kBypass;
@@ -194,7 +194,8 @@ Command write_binary_output(int output, const BinaryOutputConfig& cfg, ChecksumM
             .dec(cfg.rate_divisor)
             .str(",")
             .hex(cfg.sel.groups, 2);
-        // One field word per set group bit, in ascending group order (imu.md §2.2).
+        // One field word per set group bit, in ascending group order (docs/protocols/vn100.md
+        // §2.2).
         for (int g = 0; g < kNumGroups; ++g) {
             if (cfg.sel.groups & group_bit(g))
                 w.str(",").hex(cfg.sel.fields[static_cast<size_t>(g)], 4);

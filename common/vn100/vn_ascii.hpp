@@ -1,6 +1,6 @@
-// VN-100 ASCII sentences (imu.md §2.2): lexing `$...*CS\r\n` with its checksum (XOR 2 hex
-// digits, CRC16 4 hex digits, or the XX / XXXX bypass), encoding commands and register writes,
-// parsing replies and $VNERR. Commands go into a fixed buffer: no allocation.
+// VN-100 ASCII sentences (docs/protocols/vn100.md §2.2): lexing `$...*CS\r\n` with its checksum
+// (XOR 2 hex digits, CRC16 4 hex digits, or the XX / XXXX bypass), encoding commands and register
+// writes, parsing replies and $VNERR. Commands go into a fixed buffer: no allocation.
 #pragma once
 
 #include <array>
@@ -13,7 +13,7 @@
 
 namespace tumble::vn100 {
 
-inline constexpr size_t kDefaultMaxSentenceBytes = 320;  // VNSDK's ASCII cap (imu.md §4)
+inline constexpr size_t kDefaultMaxSentenceBytes = 320;  // VNSDK's ASCII cap (vn100.md §4)
 
 // How a sentence's checksum was written.
 enum class ChecksumKind : uint8_t { kXor8, kCrc16, kBypass };
@@ -59,7 +59,7 @@ Command restore_factory(ChecksumMode mode);        // RFS
 Command reset(ChecksumMode mode);                  // RST
 Command async_output(bool on, ChecksumMode mode);  // ASY,1 resume / ASY,0 pause
 
-// Register numbers used by the logger (imu.md §2.2).
+// Register numbers used by the logger (docs/protocols/vn100.md §2.2).
 inline constexpr int kRegBaudRate = 5;
 inline constexpr int kRegAdor = 6;
 inline constexpr int kRegAdof = 7;
@@ -103,7 +103,7 @@ bool parse_reply(std::string_view body, Reply& out);
 bool parse_binary_output(const Reply& r, int& output, BinaryOutputConfig& out);
 bool parse_u32(std::string_view s, int base, uint32_t& out);
 
-// $VNERR codes (imu.md §2.2, VNUM Table 15); nullptr for an unknown code.
+// $VNERR codes (docs/protocols/vn100.md §2.2, VNUM Table 15); nullptr for an unknown code.
 const char* error_name(int code);
 
 }  // namespace tumble::vn100

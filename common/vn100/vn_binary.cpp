@@ -8,10 +8,10 @@
 namespace tumble::vn100 {
 namespace {
 
-// Field sizes in bytes, [group][bit], 0 = unknown (imu.md §2.3; groups other than 1, 3, 5 from
-// the VNPL size table the spec cites). Group 1 bits 1, 6, 7, 14 (GPS time, position, velocity,
-// PPS time) exist on INS units only; their sizes still frame such packets. Group 4 bit 12 and
-// group 5 bits 9-12 differ between VectorNav library versions, so they stay unknown; group 7
+// Field sizes in bytes, [group][bit], 0 = unknown (docs/protocols/vn100.md §2.3; groups other than
+// 1, 3, 5 from the VNPL size table the spec cites). Group 1 bits 1, 6, 7, 14 (GPS time, position,
+// velocity, PPS time) exist on INS units only; their sizes still frame such packets. Group 4 bit 12
+// and group 5 bits 9-12 differ between VectorNav library versions, so they stay unknown; group 7
 // (GNSS2) mirrors group 4.
 constexpr uint8_t kSizes[kNumGroups][16] = {
     {8, 8, 8, 12, 16, 12, 24, 12, 12, 24, 20, 28, 2, 4, 8, 0},   // 1 Common
@@ -418,7 +418,8 @@ DecodeStatus decode_packet(std::span<const uint8_t> packet, Packet& out) {
     }
     if (packet.size() < h.packet_bytes) return DecodeStatus::kTruncated;
     if (packet.size() > h.packet_bytes) return DecodeStatus::kBadHeader;
-    // Running the CRC over group byte .. CRC gives 0 for a valid packet (imu.md §2.4).
+    // Running the CRC over group byte .. CRC gives 0 for a valid packet (docs/protocols/vn100.md
+    // §2.4).
     if (crc16(packet.subspan(1)) != 0) return DecodeStatus::kBadCrc;
     if (!is_vn100(h.sel)) return DecodeStatus::kUnsupported;
 
@@ -451,7 +452,7 @@ size_t encode_packet(const Packet& p, std::span<uint8_t> out) {
         w += part_bytes(part);
     }
     const uint16_t crc = crc16({out.data() + 1, static_cast<size_t>(w - out.data() - 1)});
-    store_be16(w, crc);  // big-endian, MSB first (imu.md §2.3)
+    store_be16(w, crc);  // big-endian, MSB first (docs/protocols/vn100.md §2.3)
     return n;
 }
 

@@ -1,5 +1,6 @@
-// VN-100 binary output packets (imu.md §2.3, §2.4): header, size table, decoder to typed SI
-// values, encoder (for the simulator and the fake device), and the IMU sample a daemon uses.
+// VN-100 binary output packets (docs/protocols/vn100.md §2.3, §2.4): header, size table, decoder to
+// typed SI values, encoder (for the simulator and the fake device), and the IMU sample a daemon
+// uses.
 //
 //   0xFA | groups u8 | one LE u16 field word per set group bit | payload | CRC16 big-endian
 //
@@ -16,7 +17,7 @@ namespace tumble::vn100 {
 
 inline constexpr uint8_t kSync = 0xFA;
 inline constexpr int kNumGroups = 7;  // groups 1..7 = group-byte bits 0..6 (bit 7: extension)
-inline constexpr size_t kDefaultMaxPacketBytes = 600;  // VNPL's cap (imu.md §2.3)
+inline constexpr size_t kDefaultMaxPacketBytes = 600;  // VNPL's cap (docs/protocols/vn100.md §2.3)
 
 // Group index (bit number in the group byte; the manual numbers them from 1).
 enum GroupIndex : int {
@@ -30,7 +31,7 @@ enum GroupIndex : int {
 };
 inline constexpr uint8_t group_bit(int g) { return static_cast<uint8_t>(1u << g); }
 
-// Field bits of the three groups a VN-100 fw2 has (imu.md §2.3 table).
+// Field bits of the three groups a VN-100 fw2 has (docs/protocols/vn100.md §2.3 table).
 namespace common {
 inline constexpr uint16_t kTimeStartup = 1u << 0;
 inline constexpr uint16_t kTimeSyncIn = 1u << 2;
@@ -71,14 +72,14 @@ inline constexpr uint16_t kLinearAccelNed = 1u << 7;
 inline constexpr uint16_t kYprU = 1u << 8;
 }  // namespace attitude
 
-// Fields a VN-100 fw2 can output, per group (imu.md §2.3: groups 1, 3, 5 only).
+// Fields a VN-100 fw2 can output, per group (docs/protocols/vn100.md §2.3: groups 1, 3, 5 only).
 inline constexpr std::array<uint16_t, kNumGroups> kVn100Fields = {
     0x3F3D, 0, 0x1FFF, 0, 0x01FF, 0, 0};
 
 // Size in bytes of field `bit` of group `g`, 0 where no size is known (an unknown field makes
-// the packet length underivable). Groups 1, 3, 5 from imu.md §2.3; the other groups (other
-// VectorNav products) from the same VNPL size table, so a CRC-valid packet of theirs is
-// recognised whole instead of being rescanned byte by byte.
+// the packet length underivable). Groups 1, 3, 5 from docs/protocols/vn100.md §2.3; the other
+// groups (other VectorNav products) from the same VNPL size table, so a CRC-valid packet of theirs
+// is recognised whole instead of being rescanned byte by byte.
 size_t field_size(int g, int bit);
 
 // Which fields a packet carries: the group byte and one field word per group (0 when unset).
@@ -125,7 +126,8 @@ HeaderStatus parse_header(std::span<const uint8_t> bytes, size_t max_packet_byte
 size_t packet_size(const Selection& sel);
 
 // --- Decoded values (SI where the spec gives SI: rad/s, m/s², ns; Gauss, °C, kPa, degrees as
-// the device sends them, imu.md §2.3) -----------------------------------------------------
+// the device sends them, docs/protocols/vn100.md §2.3)
+// -----------------------------------------------------
 
 struct CommonData {  // group 1
     uint64_t time_startup_ns = 0;
@@ -222,7 +224,7 @@ size_t encode_packet(const Packet& p, std::span<uint8_t> out);
 
 // --- Status words -------------------------------------------------------------------------
 
-struct SensSat {  // IMU group bit 11 (imu.md §2.3, SensSat table)
+struct SensSat {  // IMU group bit 11 (docs/protocols/vn100.md §2.3, SensSat table)
     bool mag[3]{};
     bool accel[3]{};  // bits 3-5
     bool gyro[3]{};   // bits 6-8
@@ -230,7 +232,7 @@ struct SensSat {  // IMU group bit 11 (imu.md §2.3, SensSat table)
 };
 SensSat decode_sens_sat(uint16_t w);
 
-struct VpeStatus {                 // imu.md §2.3, VpeStatus table
+struct VpeStatus {                 // docs/protocols/vn100.md §2.3, VpeStatus table
     uint8_t attitude_quality = 0;  // bits 0-1
     bool gyro_saturation = false;
     bool gyro_saturation_recovery = false;

@@ -8,7 +8,7 @@
 namespace tumble::vn100 {
 
 Framer::Framer(const FramerParams& params) : params_(params) {
-    // A cap beyond the buffer could never be met; clamp so push() always makes progress.
+    // A cap beyond the buffer could never be met; clamp so feed() always makes progress.
     params_.max_packet_bytes = std::min(params_.max_packet_bytes, kBufferBytes);
     params_.max_sentence_bytes = std::min(params_.max_sentence_bytes, kBufferBytes);
 }
@@ -18,11 +18,11 @@ void Framer::reset() {
     eof_ = false;
 }
 
-size_t Framer::push(std::span<const uint8_t> bytes) {
+size_t Framer::feed(std::span<const uint8_t> bytes) {
     if (bytes.empty()) return 0;
     eof_ = false;  // after finish(), new bytes: candidates wait for their rest again
     if (kBufferBytes - end_ < bytes.size() && begin_ > 0) {
-        // Frames handed out point into buf_; they are valid only until this push().
+        // Frames handed out point into buf_; they are valid only until this feed().
         std::memmove(buf_.data(), buf_.data() + begin_, end_ - begin_);
         end_ -= begin_;
         begin_ = 0;
@@ -43,7 +43,7 @@ Framer::Step Framer::drop_one() {
 // A candidate that needs more bytes waits, unless the stream has ended.
 Framer::Step Framer::wait_or_truncate() {
     if (!eof_) return Step::kWait;
-    ++stats_.truncated_at_end;
+    ++counters_.truncated_at_end;
     return drop_one();
 }
 
@@ -61,7 +61,7 @@ Framer::Step Framer::try_binary(std::span<const uint8_t> avail, Frame& out) {
     }
     if (avail.size() < h.packet_bytes) return wait_or_truncate();
     const auto packet = avail.first(h.packet_bytes);
-    // CRC over group byte .. CRC is 0 for a valid packet (imu.md §2.4).
+    // CRC over group byte .. CRC is 0 for a valid packet (docs/protocols/vn100.md §2.4).
     if (crc16(packet.subspan(1)) != 0) {
         ++counters_.checksum_errors;
         return drop_one();

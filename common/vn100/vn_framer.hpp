@@ -1,5 +1,5 @@
-// Byte lexer for a VN-100 serial stream (imu.md §2.3, §4): binary output packets and ASCII
-// sentences mixed with whatever else is on the line (logger text, other NMEA talkers).
+// Byte lexer for a VN-100 serial stream (docs/protocols/vn100.md §2.3, §4): binary output packets
+// and ASCII sentences mixed with whatever else is on the line (logger text, other NMEA talkers).
 //
 // Rules (docs/protocols/vn100.md): every 0xFA starts a binary candidate whose length comes
 // from its group and field bits, capped; the CRC is verified before the candidate's length is
@@ -28,7 +28,7 @@ enum class FrameKind : uint8_t { kBinary, kAscii };
 
 struct Frame {
     FrameKind kind = FrameKind::kBinary;
-    std::span<const uint8_t> bytes;  // the whole frame; valid until the next push()
+    std::span<const uint8_t> bytes;  // the whole frame; valid until the next feed()
     Sentence sentence;               // kAscii: body and checksum result
 };
 
@@ -39,47 +39,26 @@ struct Frame {
 //   length_errors   binary headers with no derivable length or over the cap; '$' candidates
 //                   with no terminator within the cap
 //   resync_bytes    bytes not part of any delivered frame
-//   overflow_bytes  stays 0: the buffer is larger than both caps, so push() never drops
+//   overflow_bytes  stays 0: the buffer is larger than both caps, so feed() never drops
 struct FramerStats {
     uint64_t binary_frames = 0;
     uint64_t ascii_checksum_errors = 0;
-    uint64_t bad_sentences = 0;     // '$' candidates rejected for a bad byte or no checksum
-    uint64_t truncated_at_end = 0;  // candidates cut off by finish()
+    uint64_t bad_sentences = 0;  // '$' candidates rejected for a bad byte or no checksum
 };
 
 class Framer {
   public:
+    using frame_type = Frame;
     static constexpr size_t kBufferBytes = 4096;
 
     explicit Framer(const FramerParams& params = {});
 
-    // Copies as many bytes as fit into the buffer and returns how many were taken.
-    size_t push(std::span<const uint8_t> bytes);
-    // The next frame from the buffered bytes; false when more input is needed.
+    // The framer contract (util/framer_counters.hpp). feed() copies as many bytes as fit
+    // into the fixed buffer and returns how many it took.
+    size_t feed(std::span<const uint8_t> bytes);
     bool next(Frame& out);
-    // End of stream: candidates still waiting for bytes are dropped (one byte each, with
-    // rescan) by the following next() calls. A later feed() starts waiting normally again.
     void finish() { eof_ = true; }
-    // Forget buffered bytes and the end-of-stream mark; counters stay.
     void reset();
-
-    // push + next until `bytes` is consumed; on_frame(const Frame&) for every frame.
-    template <typename F>
-    void feed(std::span<const uint8_t> bytes, F&& on_frame) {
-        Frame f;
-        for (;;) {
-            bytes = bytes.subspan(push(bytes));
-            while (next(f)) on_frame(static_cast<const Frame&>(f));
-            if (bytes.empty()) return;
-        }
-    }
-    // finish + drain.
-    template <typename F>
-    void finish(F&& on_frame) {
-        finish();
-        Frame f;
-        while (next(f)) on_frame(static_cast<const Frame&>(f));
-    }
 
     const FramerCounters& counters() const { return counters_; }
     const FramerStats& stats() const { return stats_; }

@@ -10,7 +10,7 @@ namespace tumble::xbus {
 
 namespace {
 
-// imu.md §1.4 table; LatLon .. GnssPvt are the extra ids of the MTi-G-710 captures.
+// docs/protocols/xbus.md §1.4 table; LatLon .. GnssPvt are the extra ids of the MTi-G-710 captures.
 constexpr FieldInfo kFields[] = {
     {Field::kPacketCounter, id::kPacketCounter, "PacketCounter", "packet_counter", 0, 2},
     {Field::kSampleTimeFine, id::kSampleTimeFine, "SampleTimeFine", "sample_time_fine", 0, 4},
@@ -330,7 +330,7 @@ const FieldInfo* find_field(uint16_t data_id) {
     for (const FieldInfo& fi : kFields) {
         if (fi.base_id != base) continue;
         if (fi.reals == 0) return format == 0 ? &fi : nullptr;
-        // Frame code 0xC is not defined (imu.md §1.4).
+        // Frame code 0xC is not defined (docs/protocols/xbus.md §1.4).
         return (format & kFrameMask) == kFrameMask ? nullptr : &fi;
     }
     return nullptr;
@@ -357,7 +357,8 @@ double load_real(const uint8_t* p, Precision prec) {
         case Precision::kFp1220:
             return static_cast<double>(load_bei32(p)) / kTwo20;
         case Precision::kFp1632: {
-            // imu.md §1.4: 32-bit fraction (BE) first, then the signed 16-bit integer part.
+            // docs/protocols/xbus.md §1.4: 32-bit fraction (BE) first, then the signed 16-bit
+            // integer part.
             const auto ipart = static_cast<int16_t>(load_be16(p + 4));
             const int64_t raw = int64_t{ipart} * (int64_t{1} << 32) + int64_t{load_be32(p)};
             return static_cast<double>(raw) / kTwo32;
@@ -427,7 +428,7 @@ Mtdata2Status decode_mtdata2(std::span<const uint8_t> payload, MtData2& out, siz
         const uint8_t* d = &payload[i + 3];
         const FieldInfo* fi = find_field(data_id);
         if (!fi) {
-            // imu.md §1.4: an unknown packet is skipped by its Size.
+            // docs/protocols/xbus.md §1.4: an unknown packet is skipped by its Size.
             ++out.unknown_ids;
         } else {
             const auto prec = static_cast<Precision>(data_id & kPrecisionMask);
@@ -561,7 +562,8 @@ ImuSample to_imu_sample(const MtData2& m) {
         s.gyro_clip = f.gyro_clip;
         s.accel_clip = f.accel_clip;
     } else if (m.has(Field::kStatusByte)) {
-        // imu.md §1.4: StatusByte is bits 0..7 of the StatusWord; no clip bits in it.
+        // docs/protocols/xbus.md §1.4: StatusByte is bits 0..7 of the StatusWord; no clip bits in
+        // it.
         s.has_status_byte = true;
         s.status_word = m.status_byte;
     }

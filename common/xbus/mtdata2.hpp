@@ -1,6 +1,6 @@
-// MTData2 (MID 0x36) payload codec, imu.md §1.4: a sequence of (DataID u16 BE, Size u8,
-// data) packets decoded into typed values in SI units (as the device sends them: rad/s,
-// m/s², m/s, degrees for Euler angles and latitude/longitude, °C).
+// MTData2 (MID 0x36) payload codec, docs/protocols/xbus.md §1.4: a sequence of (DataID u16 BE, Size
+// u8, data) packets decoded into typed values in SI units (as the device sends them: rad/s, m/s²,
+// m/s, degrees for Euler angles and latitude/longitude, °C).
 #pragma once
 
 #include <array>
@@ -11,7 +11,7 @@
 
 namespace tumble::xbus {
 
-// Format bits 1..0 of a data id (imu.md §1.4).
+// Format bits 1..0 of a data id (docs/protocols/xbus.md §1.4).
 enum class Precision : uint8_t { kFloat32 = 0, kFp1220 = 1, kFp1632 = 2, kFloat64 = 3 };
 // Format bits 3..2 (orientation and velocity groups).
 enum class CoordFrame : uint8_t { kEnu = 0x0, kNed = 0x4, kNwu = 0x8 };
@@ -20,7 +20,8 @@ inline constexpr uint16_t kPrecisionMask = 0x0003;
 inline constexpr uint16_t kFrameMask = 0x000C;
 inline constexpr uint16_t kTypeMask = 0xFFF0;  // group + type, format bits cleared
 
-// Data ids with the format nibble clear (imu.md §1.4 table, plus ids seen in the captures).
+// Data ids with the format nibble clear (docs/protocols/xbus.md §1.4 table, plus ids seen in the
+// captures).
 namespace id {
 inline constexpr uint16_t kTemperature = 0x0810;
 inline constexpr uint16_t kUtcTime = 0x1010;
@@ -95,8 +96,8 @@ const FieldInfo& field_info(Field f);
 const FieldInfo* find_field(uint16_t data_id);
 
 size_t precision_bytes(Precision p);
-// One real in the given precision (imu.md §1.4 fixed-point definitions); exact for every
-// precision (a fixed-point value is an integer times a power of two).
+// One real in the given precision (docs/protocols/xbus.md §1.4 fixed-point definitions); exact for
+// every precision (a fixed-point value is an integer times a power of two).
 double load_real(const uint8_t* p, Precision prec);
 // Rounds to the nearest representable value, saturating the fixed-point ranges.
 void store_real(uint8_t* p, double v, Precision prec);
@@ -190,7 +191,7 @@ size_t put_reals(std::span<uint8_t> out, uint16_t data_id, std::span<const doubl
 // and frame). Returns the payload size, 0 if `out` is too small.
 size_t encode_mtdata2(const MtData2& m, std::span<uint8_t> out);
 
-// imu.md §1.5 StatusWord bits the rig cares about.
+// docs/protocols/xbus.md §1.5 StatusWord bits the rig cares about.
 struct StatusFlags {
     bool self_test = false;
     bool filter_valid = false;

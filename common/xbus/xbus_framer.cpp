@@ -13,7 +13,7 @@ bool bid_accepted(uint8_t bid, const FramerParams& p) {
     return p.any_bid || bid == kBidMaster || bid == kBidFirst;
 }
 
-// imu.md §1.2: every byte after the preamble, checksum included, sums to 0 mod 256.
+// docs/protocols/xbus.md §1.2: every byte after the preamble, checksum included, sums to 0 mod 256.
 bool checksum_ok(std::span<const uint8_t> frame) {
     unsigned sum = 0;
     for (size_t i = 1; i < frame.size(); ++i) sum += frame[i];
@@ -59,8 +59,6 @@ void Framer::reset() {
     pos_ = 0;
     finished_ = false;
     drained_ = true;
-    counters_ = {};
-    truncated_ = 0;
 }
 
 size_t Framer::pending_bytes() const { return carry_orig_ + chunk_.size() - pos_; }
@@ -104,7 +102,7 @@ void Framer::save_tail(size_t keep_max) {
     drained_ = true;
 }
 
-void Framer::feed(std::span<const uint8_t> bytes) {
+size_t Framer::feed(std::span<const uint8_t> bytes) {
     if (!drained_) save_tail(max_frame_bytes_);
     counters_.bytes_in += bytes.size();
     finished_ = false;
@@ -117,6 +115,7 @@ void Framer::feed(std::span<const uint8_t> bytes) {
         carry_len_ += k;
     }
     drained_ = false;
+    return bytes.size();
 }
 
 void Framer::finish() {
@@ -162,7 +161,7 @@ bool Framer::next(FrameView& out) {
                     save_tail(max_frame_bytes_);
                     return false;
                 }
-                ++truncated_;
+                ++counters_.truncated_at_end;
                 break;
             case Candidate::kBadBid:
                 break;
@@ -173,7 +172,8 @@ bool Framer::next(FrameView& out) {
                 ++counters_.checksum_errors;
                 break;
         }
-        // imu.md §4: drop only the preamble and rescan, never skip by an unverified length.
+        // docs/protocols/xbus.md §4: drop only the preamble and rescan, never skip by an unverified
+        // length.
         ++counters_.resync_bytes;
         ++pos_;
     }

@@ -1,5 +1,6 @@
-// Xbus byte lexer (imu.md §1.2): finds whole, checksum-verified frames in a byte stream that
-// arrives in arbitrary chunks. No allocation after construction; every failure is counted.
+// Xbus byte lexer (docs/protocols/xbus.md §1.2): finds whole, checksum-verified frames in a byte
+// stream that arrives in arbitrary chunks. No allocation after construction; every failure is
+// counted.
 #pragma once
 
 #include <cstddef>
@@ -12,7 +13,7 @@
 namespace tumble::xbus {
 
 inline constexpr uint8_t kPreamble = 0xFA;
-inline constexpr uint8_t kBidMaster = 0xFF;  // imu.md §1.2: device-generated messages
+inline constexpr uint8_t kBidMaster = 0xFF;  // xbus.md §1.2: device-generated messages
 inline constexpr uint8_t kBidFirst = 0x01;   // a stand-alone MT also answers BID 1
 inline constexpr uint8_t kLenExtended = 0xFF;
 inline constexpr size_t kHeaderBytes = 4;        // FA BID MID LEN
@@ -20,7 +21,7 @@ inline constexpr size_t kExtHeaderBytes = 6;     // FA BID MID FF LENH LENL
 inline constexpr size_t kMinExtDataBytes = 255;  // [LL] extended length is 255..2048
 
 struct FramerParams {
-    size_t max_data_bytes = 2048;  // imu.md §4 "Implications": cap Xbus lengths at 2048
+    size_t max_data_bytes = 2048;  // xbus.md §4 "Implications": cap Xbus lengths at 2048
     bool any_bid = false;          // false: only BID 0xFF and 0x01 start a candidate
 };
 
@@ -43,22 +44,17 @@ Candidate classify_candidate(std::span<const uint8_t> s,
 
 class Framer {
   public:
+    using frame_type = FrameView;
     explicit Framer(FramerParams p = {});
 
-    // Hands the lexer the next piece of the stream. The caller keeps `bytes` alive and
-    // unchanged until next() has returned false (after which the framer holds no reference).
-    void feed(std::span<const uint8_t> bytes);
-    // The next whole frame, or false when the bytes fed so far hold no more.
+    // The framer contract (util/framer_counters.hpp). feed() takes every byte: frames are
+    // views into the caller's bytes where they lie inside them (no copy).
+    size_t feed(std::span<const uint8_t> bytes);
     bool next(FrameView& out);
-    // End of stream: a candidate still waiting for bytes is given up (counted in
-    // truncated(), its bytes dropped one at a time so frames it swallowed are recovered).
-    // Call next() until false afterwards. A later feed() starts waiting normally again.
     void finish();
     void reset();
 
     const FramerCounters& counters() const { return counters_; }
-    // Candidates cut off by finish() (end of file mid-frame).
-    uint64_t truncated() const { return truncated_; }
     // Bytes held back waiting for the rest of a candidate.
     size_t pending_bytes() const;
     const FramerParams& params() const { return params_; }
@@ -84,7 +80,6 @@ class Framer {
     bool finished_ = false;
     bool drained_ = true;
     FramerCounters counters_;
-    uint64_t truncated_ = 0;
 };
 
 // Builds a frame: FA BID MID LEN [EXT] DATA CS. Returns bytes written, 0 when `out` is too

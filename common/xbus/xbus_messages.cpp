@@ -10,7 +10,7 @@ struct BaudEntry {
     uint32_t bps;
     uint8_t code;
 };
-// imu.md §1.1; the first entry for a rate is the one the encoder uses.
+// docs/protocols/xbus.md §1.1; the first entry for a rate is the one the encoder uses.
 constexpr BaudEntry kBauds[] = {
     {4000000, 0x0D},
     {3686400, 0x0E},

@@ -1,5 +1,5 @@
-// Xbus configuration messages and their acknowledgements (imu.md §1.1, §1.3): message ids,
-// names, and encoders/decoders of the payloads the rig uses. Frames come from
+// Xbus configuration messages and their acknowledgements (docs/protocols/xbus.md §1.1, §1.3):
+// message ids, names, and encoders/decoders of the payloads the rig uses. Frames come from
 // xbus_framer.hpp's encode_frame / Framer.
 #pragma once
 
@@ -49,12 +49,12 @@ inline constexpr uint8_t kSetOutputConfiguration = 0xC0;  // LEN 0: ReqOutputCon
 inline constexpr uint8_t kSetOutputConfigurationAck = 0xC1;
 }  // namespace mid
 
-// The message's name; Set and Req share a MID and differ by payload length (imu.md §1.2),
-// e.g. 0x18 with LEN 0 is "ReqBaudrate", with one byte "SetBaudrate". "Unknown" otherwise.
+// The message's name; Set and Req share a MID and differ by payload length (docs/protocols/xbus.md
+// §1.2), e.g. 0x18 with LEN 0 is "ReqBaudrate", with one byte "SetBaudrate". "Unknown" otherwise.
 std::string_view message_name(uint8_t mid, size_t payload_bytes);
 
-// Baud codes, imu.md §1.1 Table 7. 921600 encodes as 0x80 (what the verified frames use);
-// both 0x80 and 0x0A decode to it.
+// Baud codes, docs/protocols/xbus.md §1.1 Table 7. 921600 encodes as 0x80 (what the verified frames
+// use); both 0x80 and 0x0A decode to it.
 std::optional<uint8_t> baud_code(uint32_t bps);
 std::optional<uint32_t> baud_bps(uint8_t code);
 
@@ -69,7 +69,7 @@ size_t encode_reset_ack(std::span<uint8_t> out);
 size_t encode_wake_up(std::span<uint8_t> out);
 size_t encode_wake_up_ack(std::span<uint8_t> out);
 size_t encode_req_did(std::span<uint8_t> out);
-// 4 bytes on the 10/100-series, 8 on the 600-series (imu.md §1.3).
+// 4 bytes on the 10/100-series, 8 on the 600-series (docs/protocols/xbus.md §1.3).
 size_t encode_device_id(uint64_t device_id, size_t id_bytes, std::span<uint8_t> out);
 size_t encode_req_baudrate(std::span<uint8_t> out);
 size_t encode_set_baudrate(uint32_t bps, std::span<uint8_t> out);
@@ -78,7 +78,7 @@ size_t encode_set_baudrate_ack(std::span<uint8_t> out);
 size_t encode_req_baudrate_ack(uint32_t bps, std::span<uint8_t> out);
 size_t encode_error(uint8_t code, std::span<const uint8_t> extra, std::span<uint8_t> out);
 
-// --- output configuration: N × (u16 data id, u16 rate), N ≤ 32 (imu.md §1.3).
+// --- output configuration: N × (u16 data id, u16 rate), N ≤ 32 (docs/protocols/xbus.md §1.3).
 inline constexpr size_t kMaxOutputConfigEntries = 32;
 inline constexpr uint16_t kRateMax = 0xFFFF;  // "send with every message"; 0 means it too
 struct OutputConfigEntry {
@@ -104,7 +104,7 @@ bool decode_device_id(std::span<const uint8_t> payload, uint64_t& device_id);
 // SetBaudrate / SetBaudrateAck with one code byte; false for an unknown code too.
 bool decode_baudrate(std::span<const uint8_t> payload, uint32_t& bps);
 
-// Error (0x42): one code byte, maybe more (imu.md §1.3).
+// Error (0x42): one code byte, maybe more (docs/protocols/xbus.md §1.3).
 namespace error_code {
 inline constexpr uint8_t kPeriodOutOfRange = 3;
 inline constexpr uint8_t kInvalidMessage = 4;

@@ -15,11 +15,11 @@ struct Rs16Config {
     bool enabled = true;
     std::string lidar_address = "192.168.1.200";  // source address accepted (rs16.md §4.3)
     std::string bind_address = "0.0.0.0";
-    int msop_port = 6699;  // rs16.md §1
+    int msop_port = 6699;  // docs/protocols/rs16.md §1
     int difop_port = 7788;
     int ucwp_port = 7788;             // not confirmed by the spec (§4.2, §6)
     int rpm = 600;                    // 300, 600 or 1200; 0: leave as it is
-    double range_resolution_m = 0.0;  // 0: from DIFOP (rs16.md §1.3)
+    double range_resolution_m = 0.0;  // 0: from DIFOP (docs/protocols/rs16.md §1.3)
     int rcvbuf_bytes = 8 << 20;       // SO_RCVBUF request
     double stale_after_s = 0.5;       // no MSOP for this long: stale
     // MSOP is read at most this often, in batches (recvmmsg): one loop wake-up per period
@@ -36,13 +36,13 @@ struct ImuDeviceConfig {
     double rate_hz = 100.0;     // output rate asked of the device
     double stale_after_s = 0.2;
     int config_retries = 10;      // GoToConfig / register write attempts before backing off
-    double retry_period_s = 0.2;  // imu.md §4: about 200 ms per try
+    double retry_period_s = 0.2;  // xbus.md and vn100.md §4: about 200 ms a try
     double backoff_max_s = 5.0;   // configuration back-off ceiling (no answer)
     // Reopen attempts of a lost port: bounded so a replugged device streams again within
     // about this long of its return (an open() of a missing path costs nothing).
     double reopen_max_s = 0.5;
-    // MTi-30 only: accept only MTi 10-series device ids (imu.md §1.3). Off to drive another
-    // Xsens family speaking the same Xbus (the MTi-G-710 of the test captures).
+    // MTi-30 only: accept only MTi 10-series device ids (docs/protocols/xbus.md §1.3). Off to drive
+    // another Xsens family speaking the same Xbus (the MTi-G-710 of the test captures).
     bool require_mti10_id = true;
 };
 
@@ -79,7 +79,8 @@ struct RigdConfig {
     double health_period_s = 1.0;
 };
 
-// Baud rates a device accepts (imu.md §1.1 for Xsens, §2.1 for the VN-100).
+// Baud rates a device accepts (docs/protocols/xbus.md §1.1 for Xsens, docs/protocols/vn100.md §2.1
+// for the VN-100).
 bool xsens_baud_ok(int baud);
 bool vn100_baud_ok(int baud);
 

@@ -24,6 +24,7 @@
 #include "drivers/mono_clock.hpp"
 #include "drivers/serial_port.hpp"
 #include "drivers/udp_socket.hpp"
+#include "io/proc_status.hpp"
 #include "lcm/channels.hpp"
 #include "rig/calibration_t.hpp"
 #include "rig/clock_map_t.hpp"
@@ -43,15 +44,16 @@ namespace {
 using drivers::IoStatus;
 
 constexpr int64_t kSecond = 1'000'000'000;
-// Latency floors subtracted by the sync filters (DESIGN.md "One clock"): an RS-16 MSOP
-// packet leaves the sensor 1.332 ms after its first firing (rs16.md §2.1, single return).
+// Latency floors subtracted by the sync filters (docs/design.md "One clock"): an RS-16 MSOP
+// packet leaves the sensor 1.332 ms after its first firing (docs/protocols/rs16.md §2.1, single
+// return).
 constexpr int64_t kRs16FloorNs = 1'332'000;
 // Serial: a 54-byte MTi-30 frame takes 4.7 ms on the wire at 115200 baud (10 bits a byte);
 // the sample instant precedes the frame's last byte by at least that.
 int64_t serial_floor_ns(size_t frame_bytes, uint32_t baud) {
     return static_cast<int64_t>(static_cast<double>(frame_bytes) * 10.0 / baud * 1e9);
 }
-// Xsens SampleTimeFine: 10 kHz ticks, wraps after one day (imu.md §1.4).
+// Xsens SampleTimeFine: 10 kHz ticks, wraps after one day (docs/protocols/xbus.md §1.4).
 constexpr uint64_t kStfModulus = 864'000'000;
 constexpr int64_t kStfTickNs = 100'000;
 
@@ -333,7 +335,7 @@ void Daemon::service_serial(drivers::SerialPort& port,
 void Daemon::read_serial(drivers::SerialPort& port, bool is_mti, int64_t now) {
     for (int i = 0; i < 8; ++i) {
         const auto r = port.read(serial_buf_);
-        // The stamp of a chunk is the moment its read returned (DESIGN.md "One clock").
+        // The stamp of a chunk is the moment its read returned (docs/design.md "One clock").
         const int64_t recv_ns = drivers::mono_now_ns();
         if (r.status == IoStatus::kOk && r.bytes > 0) {
             const std::span<const uint8_t> chunk(serial_buf_.data(), r.bytes);
@@ -755,15 +757,7 @@ void Daemon::shutdown(RunStats* stats) {
     getrusage(RUSAGE_SELF, &ru);
     stats->cpu_s = static_cast<double>(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) +
                    static_cast<double>(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec) * 1e-6;
-    // VmHWM, not ru_maxrss: the latter survives execve, so a rigd started by a big process
-    // through vfork (posix_spawn) would report its parent's peak.
-    stats->max_rss_kib = ru.ru_maxrss;
-    if (std::FILE* f = std::fopen("/proc/self/status", "r")) {
-        char line[256];
-        while (std::fgets(line, sizeof line, f))
-            if (std::sscanf(line, "VmHWM: %ld kB", &stats->max_rss_kib) == 1) break;
-        std::fclose(f);
-    }
+    stats->max_rss_kib = io::peak_rss_kib();
     stats->wall_s = static_cast<double>(drivers::mono_now_ns() - start_ns_) * 1e-9;
 }
 

@@ -1,7 +1,7 @@
 // Retries of one configuration step: a command is sent, its reply awaited for a period, and
-// sent again up to a bounded number of times (imu.md §4: Xsens GoToConfig about every
-// 200 ms, VN commands about every 200 ms). After the last try the device backs off with a
-// bounded exponential delay before the whole configuration starts over.
+// sent again up to a bounded number of times (docs/protocols/xbus.md and docs/protocols/vn100.md
+// §4: Xsens GoToConfig about every 200 ms, VN commands about every 200 ms). After the last try the
+// device backs off with a bounded exponential delay before the whole configuration starts over.
 #pragma once
 
 #include <cstdint>

@@ -1,4 +1,4 @@
-// The rig's one clock (DESIGN.md "One clock"): CLOCK_MONOTONIC in ns, and the sample of both
+// The rig's one clock (docs/design.md "One clock"): CLOCK_MONOTONIC in ns, and the sample of both
 // clocks that feeds tumble::time::RealtimeMonoMap (common/time/realtime_mono.hpp).
 #pragma once
 

@@ -21,7 +21,8 @@ struct SpeedEntry {
     speed_t speed;
 };
 
-// The rates termios names (Linux). imu.md §1.1 lists the Xsens rates, §2.1 the VN-100's.
+// The rates termios names (Linux). docs/protocols/xbus.md §1.1 lists the Xsens rates,
+// docs/protocols/vn100.md §2.1 the VN-100's.
 constexpr SpeedEntry kSpeeds[] = {
     {1200, B1200},       {2400, B2400},       {4800, B4800},       {9600, B9600},
     {19200, B19200},     {38400, B38400},     {57600, B57600},     {115200, B115200},

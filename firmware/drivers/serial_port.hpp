@@ -1,9 +1,9 @@
-// A serial port on POSIX termios alone (imu.md §1.1, §2.1: 8N1, no flow control, 115200 by
-// default, up to 921600). Opened O_RDWR|O_NOCTTY|O_NONBLOCK, exclusive (TIOCEXCL and flock),
-// raw, read through poll(). When the device disappears (EIO/ENXIO/hang-up on read, or the
-// path vanishes or points elsewhere) the port closes itself and service() reopens it with a
-// bounded exponential back-off, resolving the path again each time (so /dev/serial/by-id links
-// and a test's re-created symlink work). No allocation after open().
+// A serial port on POSIX termios alone (docs/protocols/xbus.md §1.1, docs/protocols/vn100.md §2.1:
+// 8N1, no flow control, 115200 by default, up to 921600). Opened O_RDWR|O_NOCTTY|O_NONBLOCK,
+// exclusive (TIOCEXCL and flock), raw, read through poll(). When the device disappears
+// (EIO/ENXIO/hang-up on read, or the path vanishes or points elsewhere) the port closes itself and
+// service() reopens it with a bounded exponential back-off, resolving the path again each time (so
+// /dev/serial/by-id links and a test's re-created symlink work). No allocation after open().
 #pragma once
 
 #include <termios.h>
@@ -65,7 +65,8 @@ class SerialPort final : public FdDevice {
     IoResult write_until(std::span<const uint8_t> buf, int64_t deadline_mono_ns);
 
     // Changes the rate while open; queued output leaves at the old rate first (TCSADRAIN),
-    // as a device's reply to its baud command must (imu.md §2.1). Read back to verify.
+    // as a device's reply to its baud command must (docs/protocols/vn100.md §2.1). Read back to
+    // verify.
     IoStatus set_baud(uint32_t baud_bps);
     IoStatus drain();        // wait until all output is transmitted
     IoStatus flush_input();  // discard received, unread bytes

@@ -1,8 +1,9 @@
-// UDP for the RS-16 (rs16.md §1, §4.3): a receiver for MSOP (6699) / DIFOP (7788) that takes
-// datagrams in batches with recvmmsg into preallocated buffers, stamps each with the kernel's
-// receive time (SO_TIMESTAMPNS, CLOCK_REALTIME) converted to CLOCK_MONOTONIC (DESIGN.md "One
-// clock"), and drops and counts what is not the lidar's (wrong source address, wrong size,
-// truncated); and a sender for UCWP configuration packets (rs16.md §4.2).
+// UDP for the RS-16 (docs/protocols/rs16.md §1, §4.3): a receiver for MSOP (6699) / DIFOP (7788)
+// that takes datagrams in batches with recvmmsg into preallocated buffers, stamps each with the
+// kernel's receive time (SO_TIMESTAMPNS, CLOCK_REALTIME) converted to CLOCK_MONOTONIC
+// (docs/design.md "One clock"), and drops and counts what is not the lidar's (wrong source address,
+// wrong size, truncated); and a sender for UCWP configuration packets (docs/protocols/rs16.md
+// §4.2).
 #pragma once
 
 #include <netinet/in.h>
@@ -21,7 +22,7 @@ namespace tumble::drivers {
 
 struct UdpReceiverConfig {
     std::string bind_address = "0.0.0.0";  // local address (the PC is 192.168.1.102 by default)
-    uint16_t port = 6699;                  // MSOP; DIFOP is 7788 (rs16.md §4.3)
+    uint16_t port = 6699;                  // MSOP; DIFOP is 7788 (docs/protocols/rs16.md §4.3)
     std::string source_address = "192.168.1.200";  // lidar; empty accepts any source
     std::size_t datagram_bytes = 1248;             // expected payload size; 0 accepts any size
     int rcvbuf_bytes = 8 * 1024 * 1024;            // ~6000 packets of headroom at ~840 packets/s

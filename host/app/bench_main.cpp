@@ -1,9 +1,10 @@
-// rigmap_bench: the cost figures of docs/rigmap.md ("Figures", the DESIGN.md metric "cost": the
-// real-time factor of each stage on one core). Maps one LCM log N times per configuration in
+// rigmap_bench: the cost figures of docs/rigmap.md ("Figures", the docs/design.md metric "cost":
+// the real-time factor of each stage on one core). Maps one LCM log N times per configuration in
 // this one process, configurations interleaved (icp, stretch, icp, ...) so machine load hits
 // them alike, and prints per configuration: scans per second of thread CPU time, its ratio to
 // the RS-16's 10 Hz, the time of each stage per scan, peak RSS of the run, start-to-end error
-// against truth.tum when given, and the Stretch/ICP cost ratio.
+// against truth.tum when given, and the Stretch/ICP cost ratio. Exit status
+// (util/exit_codes.hpp): 0 done, 2 usage, config or input error.
 #include <malloc.h>
 
 #include <algorithm>
@@ -17,8 +18,10 @@
 #include <string>
 #include <vector>
 
+#include "cli.hpp"
 #include "icp/cpu_time.hpp"
-#include "lcm_log.hpp"
+#include "io/lcm_log.hpp"
+#include "io/proc_status.hpp"
 #include "pipeline/config.hpp"
 #include "pipeline/mapper.hpp"
 
@@ -26,13 +29,32 @@ namespace {
 
 using namespace tumble;
 
-constexpr const char* kUsage =
-    "usage: rigmap_bench LOG [--repeat N] [--registration icp,stretch] [--saave on|off]\n"
-    "                    [--config FILE] [--truth truth.tum]\n"
-    "Maps LOG N times (default 3) per registration method in one process, interleaved, and\n"
-    "prints scans/s of thread CPU time, x real time (/ 10 Hz), ms per scan of each stage, peak\n"
-    "RSS per run (VmHWM, reset before each run), the Stretch/ICP cost ratio and, with --truth,\n"
-    "the start-to-end error (docs/rigmap.md \"Figures\"). The log is read into memory first.\n";
+constexpr const char* kAbout =
+    "rigmap_bench: maps LOG N times (default 3) per registration method in one process,\n"
+    "interleaved, and prints scans/s of thread CPU time, x real time (/ 10 Hz), ms per scan of\n"
+    "each stage, peak RSS per run (VmHWM, reset before each run), the Stretch/ICP cost ratio\n"
+    "and, with --truth, the start-to-end error (docs/rigmap.md \"Figures\"). The log is read\n"
+    "into memory first.";
+
+struct Args {
+    std::string log_path, config_path, truth_path, methods = "icp,stretch", saave;
+    int repeat = 3;
+};
+
+void add_options(CLI::App& app, Args& a) {
+    app.add_option("LOG", a.log_path, "LCM log to map")->required();
+    app.add_option("--repeat", a.repeat, "runs per registration method")
+        ->type_name("N")
+        ->check(cli::positive());
+    app.add_option(
+           "--registration", a.methods, "comma list of icp and stretch (default icp,stretch)")
+        ->type_name("LIST");
+    app.add_option("--saave", a.saave, "SAAVE on the MTi-30 stream (default: the config's)")
+        ->check(CLI::IsMember({"on", "off"}));
+    app.add_option("--config", a.config_path, "TOML mapper configuration")->type_name("FILE");
+    app.add_option("--truth", a.truth_path, "ground truth for the start-to-end error")
+        ->type_name("truth.tum");
+}
 
 constexpr double kSensorRateHz = 10.0;  // RS-16 at 600 rpm (paper §5)
 
@@ -57,15 +79,6 @@ struct RunResult {
     bool have_error = false;
     double err_m = 0, err_deg = 0, travelled_m = 0;
 };
-
-long proc_status_kb(const char* key) {
-    std::ifstream f("/proc/self/status");
-    std::string line;
-    const std::string k = std::string(key) + ":";
-    while (std::getline(f, line))
-        if (line.rfind(k, 0) == 0) return std::atol(line.c_str() + k.size());
-    return -1;
-}
 
 // Linux >= 4.0: "5" resets the peak RSS (VmHWM) to the current RSS, so each run gets its own.
 void reset_peak_rss() {
@@ -127,7 +140,7 @@ RunResult run_once(const std::vector<Event>& events,
                    const std::vector<Pose>& truth) {
     RunResult r;
     malloc_trim(0);  // the previous run's memory back to the system, so VmHWM is this run's
-    r.rss_before_kb = proc_status_kb("VmRSS");
+    r.rss_before_kb = io::proc_status_kib("VmRSS");
     reset_peak_rss();
     pipeline::Diagnostics diag;  // silent: warnings are counted, not printed
     bool have_first = false;
@@ -165,7 +178,7 @@ RunResult run_once(const std::vector<Event>& events,
         r.cpu_s = icp::thread_cpu_s() - c0;  // the map's destruction is not part of a run
     }
     r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
-    r.peak_rss_kb = proc_status_kb("VmHWM");
+    r.peak_rss_kb = io::proc_status_kib("VmHWM");
     if (have_first && truth.size() >= 2) {
         // Start-to-end transform (docs/slam-evaluation.md): the map frame's choice cancels.
         const Eigen::Isometry3d e = iso(first).inverse() * iso(last);
@@ -196,53 +209,32 @@ const RunResult& median_run(const std::vector<RunResult>& runs) {
     return runs[idx[idx.size() / 2]];
 }
 
-int fail(const std::string& msg) {
-    std::fprintf(stderr, "rigmap_bench: %s\n%s", msg.c_str(), kUsage);
-    return 1;
+int bad_input(const std::string& msg) {
+    std::fprintf(stderr, "rigmap_bench: %s (see rigmap_bench --help)\n", msg.c_str());
+    return kUsage;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-    std::string log_path, config_path, truth_path, methods = "icp,stretch", saave;
-    int repeat = 3;
-    for (int i = 1; i < argc; ++i) {
-        const std::string a = argv[i];
-        const auto value = [&]() -> const char* { return i + 1 < argc ? argv[++i] : nullptr; };
-        const char* v = nullptr;
-        if (a == "--help" || a == "-h") {
-            std::fputs(kUsage, stdout);
-            return 0;
-        } else if (a == "--repeat" && (v = value())) {
-            repeat = std::atoi(v);
-        } else if (a == "--registration" && (v = value())) {
-            methods = v;
-        } else if (a == "--saave" && (v = value())) {
-            saave = v;
-        } else if (a == "--config" && (v = value())) {
-            config_path = v;
-        } else if (a == "--truth" && (v = value())) {
-            truth_path = v;
-        } else if (!a.empty() && a[0] != '-' && log_path.empty()) {
-            log_path = a;
-        } else {
-            return fail("bad argument '" + a + "'");
-        }
-    }
-    if (log_path.empty()) return fail("no LOG");
-    if (repeat < 1) return fail("--repeat takes a positive count");
-    if (!saave.empty() && saave != "on" && saave != "off") return fail("--saave takes on or off");
+    CLI::App app{kAbout, "rigmap_bench"};
+    Args args;
+    add_options(app, args);
+    if (const auto rc = cli::parse(app, argc, argv)) return *rc;
+    const std::string &log_path = args.log_path, &config_path = args.config_path;
+    const std::string &truth_path = args.truth_path, &methods = args.methods, &saave = args.saave;
+    const int repeat = args.repeat;
 
     pipeline::MapperConfig base;
     pipeline::RigOverrides ov;
     if (!config_path.empty()) {
         std::ifstream f(config_path);
-        if (!f) return fail("cannot read " + config_path);
+        if (!f) return bad_input("cannot read " + config_path);
         std::stringstream ss;
         ss << f.rdbuf();
         const auto errs = pipeline::parse_config(ss.str(), config_path, base, ov);
         for (const auto& e : errs) std::fprintf(stderr, "rigmap_bench: config: %s\n", e.c_str());
-        if (!errs.empty()) return 1;
+        if (!errs.empty()) return kUsage;
     }
     if (!saave.empty()) base.saave = saave == "on";
     std::vector<pipeline::Method> cfgs;
@@ -253,23 +245,24 @@ int main(int argc, char** argv) {
         } else if (m == "stretch") {
             cfgs.push_back(pipeline::Method::kStretch);
         } else {
-            return fail("--registration takes a comma list of icp and stretch, not '" + m + "'");
+            return cli::usage_error(
+                app, "--registration takes a comma list of icp and stretch, not '" + m + "'");
         }
     }
 
     std::vector<Event> events;
     {
-        rigmap::LogReader reader;
+        io::LogReader reader;
         if (!reader.open(log_path)) {
             std::fprintf(stderr, "rigmap_bench: %s\n", reader.error().c_str());
-            return 2;
+            return kUsage;
         }
-        rigmap::LogEvent ev;
+        io::LogEvent ev;
         while (reader.next(ev))
             events.push_back({ev.channel, ev.data, ev.event_num, ev.timestamp_us});
     }
     const std::vector<Pose> truth = truth_path.empty() ? std::vector<Pose>{} : load_tum(truth_path);
-    if (!truth_path.empty() && truth.size() < 2) return fail("no poses in " + truth_path);
+    if (!truth_path.empty() && truth.size() < 2) return bad_input("no poses in " + truth_path);
 
     std::vector<std::vector<RunResult>> runs(cfgs.size());
     for (int k = 0; k < repeat; ++k)

@@ -1,4 +1,6 @@
-// rigmap: the host mapper (docs/rigmap.md). Offline on an LCM log, or live on LCM.
+// rigmap: the host mapper (docs/rigmap.md). Offline on an LCM log, or live on LCM. Exit status
+// (util/exit_codes.hpp): 0 done, 1 an output or LCM could not be opened or written, 2 usage,
+// config or input error (unreadable log, nothing mapped).
 #include <sys/resource.h>
 
 #include <chrono>
@@ -10,8 +12,10 @@
 #include <string>
 #include <vector>
 
+#include "cli.hpp"
+#include "io/lcm_log.hpp"
+#include "io/proc_status.hpp"
 #include "lcm/channels.hpp"
-#include "lcm_log.hpp"
 #include "live.hpp"
 #include "outputs.hpp"
 #include "pipeline/config.hpp"
@@ -22,97 +26,42 @@ namespace {
 
 using namespace tumble;
 
-constexpr const char* kUsage =
-    "usage:\n"
+constexpr const char* kAbout =
+    "rigmap: the host mapper (docs/rigmap.md).\n"
     "  rigmap LOG --out DIR [--registration icp|stretch] [--saave on|off] [--config FILE]\n"
     "  rigmap --live [--out DIR] [--lcm-url URL] [--idle-exit S] [...same options]\n"
-    "  rigmap --help\n"
     "Maps an LCM log of the rig (offline, as fast as it computes) or live LCM traffic (also from\n"
     "lcm-logplayer) into DIR: trajectory.tum, scans.tum, twist.csv, map.pcd, summary.json.\n"
     "Live mode publishes every state on RIG_POSE (rig.pose_t) and ends on SIGINT/SIGTERM or\n"
-    "after --idle-exit S seconds without input. More options:\n"
-    "  --channel-prefix P  prefix of every channel read and written\n"
-    "  --quiet             no progress lines\n"
-    "Exit codes: 0 done, 1 usage or config error, 2 input error (unreadable log, nothing\n"
-    "mapped), 3 output error. docs/rigmap.md describes inputs, outputs and bad-input behaviour.\n";
+    "after --idle-exit S seconds without input.";
 
 struct Args {
     std::string log, out, config, lcm_url, prefix;
     std::string registration, saave;
-    bool live = false, quiet = false, help = false;
+    bool live = false, quiet = false;
     double idle_exit_s = 0.0;
 };
 
-bool parse_args(int argc, char** argv, Args& a, std::string& err) {
-    for (int i = 1; i < argc; ++i) {
-        const std::string s = argv[i];
-        const auto value = [&](std::string& dst) {
-            if (i + 1 >= argc) {
-                err = s + " needs a value";
-                return false;
-            }
-            dst = argv[++i];
-            return true;
-        };
-        if (s == "--help" || s == "-h") {
-            a.help = true;
-        } else if (s == "--live") {
-            a.live = true;
-        } else if (s == "--quiet") {
-            a.quiet = true;
-        } else if (s == "--out") {
-            if (!value(a.out)) return false;
-        } else if (s == "--config") {
-            if (!value(a.config)) return false;
-        } else if (s == "--lcm-url") {
-            if (!value(a.lcm_url)) return false;
-        } else if (s == "--channel-prefix") {
-            if (!value(a.prefix)) return false;
-        } else if (s == "--registration") {
-            if (!value(a.registration)) return false;
-            if (a.registration != "icp" && a.registration != "stretch") {
-                err = "--registration takes icp or stretch, not '" + a.registration + "'";
-                return false;
-            }
-        } else if (s == "--saave") {
-            if (!value(a.saave)) return false;
-            if (a.saave != "on" && a.saave != "off") {
-                err = "--saave takes on or off, not '" + a.saave + "'";
-                return false;
-            }
-        } else if (s == "--idle-exit") {
-            std::string v;
-            if (!value(v)) return false;
-            char* end = nullptr;
-            a.idle_exit_s = std::strtod(v.c_str(), &end);
-            if (end == v.c_str() || *end != '\0' || !(a.idle_exit_s > 0.0)) {
-                err = "--idle-exit takes a positive number of seconds";
-                return false;
-            }
-        } else if (!s.empty() && s[0] == '-') {
-            err = "unknown option " + s;
-            return false;
-        } else if (a.log.empty()) {
-            a.log = s;
-        } else {
-            err = "one log only (got '" + a.log + "' and '" + s + "')";
-            return false;
-        }
-    }
-    if (a.help) return true;
-    if (a.live && !a.log.empty()) {
-        err = "--live takes no LOG";
-        return false;
-    }
-    if (!a.live && a.log.empty()) {
-        err = "no LOG given (or --live)";
-        return false;
-    }
-    if (!a.live && a.out.empty()) {
-        err = "--out DIR is required with a LOG";
-        return false;
-    }
-    return true;
+void add_options(CLI::App& app, Args& a) {
+    CLI::Option* log = app.add_option("LOG", a.log, "LCM log to map (offline)");
+    CLI::Option* out = app.add_option("--out", a.out, "output folder")->type_name("DIR");
+    app.add_flag("--live", a.live, "map live LCM traffic instead of a LOG")->excludes(log);
+    log->needs(out);
+    app.add_option("--registration", a.registration, "scan registration (default stretch)")
+        ->check(CLI::IsMember({"icp", "stretch"}));
+    app.add_option("--saave", a.saave, "SAAVE on the MTi-30 stream (default on)")
+        ->check(CLI::IsMember({"on", "off"}));
+    app.add_option("--config", a.config, "TOML mapper configuration")->type_name("FILE");
+    app.add_option("--lcm-url", a.lcm_url, "live: LCM URL (default: LCM's)")->type_name("URL");
+    app.add_option("--idle-exit", a.idle_exit_s, "live: end after S seconds without input")
+        ->type_name("S")
+        ->check(tumble::cli::positive());
+    app.add_option("--channel-prefix", a.prefix, "prefix of every channel read and written")
+        ->type_name("P");
+    app.add_flag("--quiet", a.quiet, "no progress lines");
+    app.footer(
+        "docs/rigmap.md describes inputs, outputs and bad-input behaviour. Bad input (an\n"
+        "unreadable log, nothing mapped) exits 2; an output that cannot be written, 1.");
 }
 
 volatile std::sig_atomic_t g_stop = 0;
@@ -125,11 +74,7 @@ double cpu_seconds() {
            1e-6 * static_cast<double>(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
 }
 
-long peak_rss_kb() {
-    rusage ru{};
-    getrusage(RUSAGE_SELF, &ru);
-    return ru.ru_maxrss;
-}
+long peak_rss_kb() { return io::peak_rss_kib(); }
 
 rig::pose_t to_pose_msg(const pipeline::LidarState& s, uint64_t scan) {
     rig::pose_t p{};
@@ -151,42 +96,37 @@ rig::pose_t to_pose_msg(const pipeline::LidarState& s, uint64_t scan) {
     return p;
 }
 
-int run(const Args& a) {
-    pipeline::MapperConfig cfg;
-    pipeline::RigOverrides overrides;
+// The config file, then the command line over it. kOk or kUsage (messages printed).
+int load_config(const Args& a, pipeline::MapperConfig& cfg, pipeline::RigOverrides& overrides) {
     if (!a.config.empty()) {
         std::ifstream f(a.config);
         if (!f) {
             std::fprintf(stderr, "rigmap: cannot read config file %s\n", a.config.c_str());
-            return 1;
+            return kUsage;
         }
         std::stringstream ss;
         ss << f.rdbuf();
         const auto errs = pipeline::parse_config(ss.str(), a.config, cfg, overrides);
         for (const auto& e : errs) std::fprintf(stderr, "rigmap: config: %s\n", e.c_str());
-        if (!errs.empty()) return 1;
+        if (!errs.empty()) return kUsage;
     }
     if (!a.registration.empty())
         cfg.method = a.registration == "icp" ? pipeline::Method::kIcp : pipeline::Method::kStretch;
     if (!a.saave.empty()) cfg.saave = a.saave == "on";
     cfg.channel_prefix = a.prefix;
+    return kOk;
+}
 
-    pipeline::Diagnostics diag([](std::string_view l) {
-        std::fprintf(stderr, "%.*s\n", static_cast<int>(l.size()), l.data());
-    });
-    pipeline::Mapper mapper(cfg, overrides, diag);
-    rigmap::Outputs out;
-    const bool write = !a.out.empty();
-    if (write && !out.open(a.out)) {
-        std::fprintf(stderr, "rigmap: %s\n", out.error().c_str());
-        return 3;
-    }
-    rigmap::LiveSource live;
+// Every finished scan: into the outputs, onto RIG_POSE when live, and a progress line.
+void watch_scans(const Args& a,
+                 pipeline::Mapper& mapper,
+                 rigmap::Outputs* out,
+                 rigmap::LiveSource& live) {
     const std::string pose_channel = a.prefix + channels::kPose;
     const auto t0 = std::chrono::steady_clock::now();
     double first_scan_s = -1.0;
-    mapper.set_scan_callback([&](const pipeline::ScanReport& r) {
-        if (write) out.scan(r);
+    mapper.set_scan_callback([=, &a, &live](const pipeline::ScanReport& r) mutable {
+        if (out) out->scan(r);
         if (a.live && live.lcm()) {
             for (const auto& s : r.states) {
                 const rig::pose_t p = to_pose_msg(s, r.scan);
@@ -206,68 +146,76 @@ int run(const Args& a) {
                          r.map_points);
         }
     });
+}
 
-    rigmap::RunInfo info;
-    info.registration = pipeline::method_name(cfg.method);
-    info.saave = cfg.saave;
-    if (!a.live) {
-        info.input = a.log;
-        rigmap::LogReader reader;
-        if (!reader.open(a.log)) {
-            std::fprintf(stderr, "rigmap: %s\n", reader.error().c_str());
-            return 2;
-        }
-        rigmap::LogEvent ev;
-        while (true) {
-            const bool got = reader.next(ev);
-            for (const auto& w : reader.warnings()) {
-                diag.warn("log", a.log + ": " + w);
-                info.log_warnings.push_back(w);
-            }
-            if (!got) break;
-            mapper.on_event(ev.channel, ev.data, ev.event_num, ev.timestamp_us);
-        }
-    } else {
-        info.input = "live " + (a.lcm_url.empty() ? std::string("(LCM default URL)") : a.lcm_url);
-        const std::vector<std::string> chans = {a.prefix + channels::kRs16Msop,
-                                                a.prefix + channels::kRs16Difop,
-                                                a.prefix + channels::kImuMti30,
-                                                a.prefix + channels::kImuVn100,
-                                                a.prefix + channels::kCalibration};
-        if (!live.start(a.lcm_url, chans)) {
-            std::fprintf(stderr, "rigmap: %s\n", live.error().c_str());
-            return 2;
-        }
-        std::signal(SIGINT, on_signal);
-        std::signal(SIGTERM, on_signal);
-        if (!a.quiet)
-            std::fprintf(stderr, "rigmap: live, waiting for %s* (Ctrl-C ends)\n", a.prefix.c_str());
-        rigmap::LiveEvent ev;
-        int64_t n = 0;
-        auto last = std::chrono::steady_clock::now();
-        while (!g_stop) {
-            if (live.pop(ev, 100)) {
-                mapper.on_event(ev.channel, ev.data, n++, ev.recv_utime);
-                last = std::chrono::steady_clock::now();
-            } else if (a.idle_exit_s > 0.0 && n > 0 &&
-                       std::chrono::duration<double>(std::chrono::steady_clock::now() - last)
-                               .count() > a.idle_exit_s) {
-                break;
-            }
-        }
-        // Whatever is still queued belongs to the run.
-        while (live.pop(ev, 0)) mapper.on_event(ev.channel, ev.data, n++, ev.recv_utime);
-        if (!a.quiet)
-            std::fprintf(stderr,
-                         "rigmap: %lld events, largest queue %zu\n",
-                         static_cast<long long>(n),
-                         live.max_queue());
+// Offline: every event of the log. kOk, or kUsage when the log cannot be opened.
+int map_log(const Args& a,
+            pipeline::Mapper& mapper,
+            pipeline::Diagnostics& diag,
+            rigmap::RunInfo& info) {
+    info.input = a.log;
+    io::LogReader reader;
+    if (!reader.open(a.log)) {
+        std::fprintf(stderr, "rigmap: %s\n", reader.error().c_str());
+        return kUsage;
     }
-    info.ok = mapper.finish();
-    live.stop();
-    info.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    info.cpu_s = cpu_seconds();
-    info.peak_rss_kb = peak_rss_kb();
+    io::LogEvent ev;
+    while (true) {
+        const bool got = reader.next(ev);
+        for (const auto& w : reader.warnings()) {
+            diag.warn("log", a.log + ": " + w);
+            info.log_warnings.push_back(w);
+        }
+        if (!got) return kOk;
+        mapper.on_event(ev.channel, ev.data, ev.event_num, ev.timestamp_us);
+    }
+}
+
+// Live: LCM until SIGINT/SIGTERM or --idle-exit. kOk, or kFailure when LCM cannot be opened.
+int map_live(const Args& a,
+             pipeline::Mapper& mapper,
+             rigmap::LiveSource& live,
+             rigmap::RunInfo& info) {
+    info.input = "live " + (a.lcm_url.empty() ? std::string("(LCM default URL)") : a.lcm_url);
+    const std::vector<std::string> chans = {a.prefix + channels::kRs16Msop,
+                                            a.prefix + channels::kRs16Difop,
+                                            a.prefix + channels::kImuMti30,
+                                            a.prefix + channels::kImuVn100,
+                                            a.prefix + channels::kCalibration};
+    if (!live.start(a.lcm_url, chans)) {
+        std::fprintf(stderr, "rigmap: %s\n", live.error().c_str());
+        return kFailure;
+    }
+    std::signal(SIGINT, on_signal);
+    std::signal(SIGTERM, on_signal);
+    if (!a.quiet)
+        std::fprintf(stderr, "rigmap: live, waiting for %s* (Ctrl-C ends)\n", a.prefix.c_str());
+    rigmap::LiveEvent ev;
+    int64_t n = 0;
+    auto last = std::chrono::steady_clock::now();
+    while (!g_stop) {
+        if (live.pop(ev, 100)) {
+            mapper.on_event(ev.channel, ev.data, n++, ev.recv_utime);
+            last = std::chrono::steady_clock::now();
+        } else if (a.idle_exit_s > 0.0 && n > 0 &&
+                   std::chrono::duration<double>(std::chrono::steady_clock::now() - last).count() >
+                       a.idle_exit_s) {
+            break;
+        }
+    }
+    // Whatever is still queued belongs to the run.
+    while (live.pop(ev, 0)) mapper.on_event(ev.channel, ev.data, n++, ev.recv_utime);
+    if (!a.quiet)
+        std::fprintf(stderr,
+                     "rigmap: %lld events, largest queue %zu\n",
+                     static_cast<long long>(n),
+                     live.max_queue());
+    return kOk;
+}
+
+void print_totals(const pipeline::Mapper& mapper,
+                  const pipeline::Diagnostics& diag,
+                  const rigmap::RunInfo& info) {
     const auto& t = mapper.totals();
     const double data_s = t.last_data_s - t.first_data_s;
     std::fprintf(
@@ -275,7 +223,7 @@ int run(const Args& a) {
         "rigmap: %s%s: %llu scans (%llu failed, %llu dropped), %.2f s of data in %.2f s "
         "(%.2fx real time, %.1f scans/s), map %zu points, peak RSS %ld kB, %llu warnings\n",
         info.registration.c_str(),
-        cfg.saave ? "+saave" : "",
+        info.saave ? "+saave" : "",
         static_cast<unsigned long long>(t.scans_processed),
         static_cast<unsigned long long>(t.scans_failed),
         static_cast<unsigned long long>(t.scans_dropped),
@@ -286,30 +234,56 @@ int run(const Args& a) {
         mapper.map().size(),
         info.peak_rss_kb,
         static_cast<unsigned long long>(diag.total()));
+}
+
+int run(const Args& a) {
+    pipeline::MapperConfig cfg;
+    pipeline::RigOverrides overrides;
+    if (const int rc = load_config(a, cfg, overrides); rc != kOk) return rc;
+    pipeline::Diagnostics diag([](std::string_view l) {
+        std::fprintf(stderr, "%.*s\n", static_cast<int>(l.size()), l.data());
+    });
+    pipeline::Mapper mapper(cfg, overrides, diag);
+    rigmap::Outputs out;
+    const bool write = !a.out.empty();
+    if (write && !out.open(a.out)) {
+        std::fprintf(stderr, "rigmap: %s\n", out.error().c_str());
+        return kFailure;
+    }
+    rigmap::LiveSource live;
+    const auto t0 = std::chrono::steady_clock::now();
+    watch_scans(a, mapper, write ? &out : nullptr, live);
+    rigmap::RunInfo info;
+    info.registration = pipeline::method_name(cfg.method);
+    info.saave = cfg.saave;
+    const int rc = a.live ? map_live(a, mapper, live, info) : map_log(a, mapper, diag, info);
+    if (rc != kOk) return rc;
+    info.ok = mapper.finish();
+    live.stop();
+    info.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    info.cpu_s = cpu_seconds();
+    info.peak_rss_kb = peak_rss_kb();
+    print_totals(mapper, diag, info);
     if (write && !out.finish(mapper, diag, info)) {
         std::fprintf(stderr, "rigmap: %s\n", out.error().c_str());
-        return 3;
+        return kFailure;
     }
-    return info.ok ? 0 : 2;
+    // Nothing mapped is the input's fault (no lidar, no IMU): the error names the channel.
+    return info.ok ? kOk : kUsage;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
+    CLI::App app{kAbout, "rigmap"};
     Args a;
-    std::string err;
-    if (!parse_args(argc, argv, a, err)) {
-        std::fprintf(stderr, "rigmap: %s\n%s", err.c_str(), kUsage);
-        return 1;
-    }
-    if (a.help) {
-        std::fputs(kUsage, stdout);
-        return 0;
-    }
+    add_options(app, a);
+    if (const auto rc = cli::parse(app, argc, argv)) return *rc;
+    if (!a.live && a.log.empty()) return cli::usage_error(app, "no LOG given (or --live)");
     try {
         return run(a);
     } catch (const std::exception& e) {
         std::fprintf(stderr, "rigmap: error: %s\n", e.what());
-        return 2;
+        return kFailure;
     }
 }

@@ -3,7 +3,7 @@
 #include <filesystem>
 
 #include "map/pcd_io.hpp"
-#include "util/json_line.hpp"
+#include "util/json.hpp"
 
 namespace tumble::rigmap {
 
@@ -79,46 +79,111 @@ void Outputs::scan(const pipeline::ScanReport& r) {
         const pipeline::LidarState& s0 = r.states.front();
         std::fputs(tum_line(s0.t_s, s0.p_map_lidar_m, s0.q_map_lidar).c_str(), scans_);
     }
-    JsonLine j;
-    j.num("scan", static_cast<uint64_t>(r.scan))
-        .num("lidar_scan", static_cast<uint64_t>(r.lidar_scan))
-        .num("t_start_s", r.t_start_s)
-        .num("t_end_s", r.t_end_s)
-        .num("states", static_cast<uint64_t>(r.states.size()))
-        .num("imu_samples", static_cast<uint64_t>(r.imu_samples))
-        .num("points_raw", static_cast<uint64_t>(r.points_raw))
-        .num("points_filtered", static_cast<uint64_t>(r.filter.out))
-        .num("points_in_cage", static_cast<uint64_t>(r.filter.in_cage))
-        .num("points_non_finite", static_cast<uint64_t>(r.filter.non_finite))
-        .num("missing_packets", r.missing_packets)
-        .boolean("icp_ran", r.ran_icp)
-        .boolean("accepted", r.accepted)
-        .str("failure", r.failure)
-        .str("stop_reason", r.ran_icp ? icp::to_string(r.icp.reason) : "")
-        .num("iterations", static_cast<uint64_t>(r.icp.iterations))
-        .boolean("converged", r.icp.converged)
-        .num("rms_residual_m", r.icp.rms_residual_m)
-        .num("inlier_ratio", r.icp.inlier_ratio)
-        .num("trim_ratio", r.icp.trim_ratio)
-        .num("min_rank", int64_t{r.icp.min_rank})
-        .num("stretch_solves", int64_t{r.stretch_solves})
-        .num("stretch_iterations", int64_t{r.stretch_iterations})
-        .num("stretch_time_s", r.stretch_time_s)
-        .num("stretch_end_error_m", r.max_stretch_end_error_m)
-        .boolean("stretch_fallback", r.stretch_fallback)
-        .num("map_points", static_cast<uint64_t>(r.map_points))
-        .num("time_preprocess_s", r.time_preprocess_s)
-        .num("time_imu_s", r.time_imu_s)
-        .num("time_register_s", r.time_register_s)
-        .num("time_deskew_s", r.time_deskew_s)
-        .num("time_match_s", r.icp.time_match_s)
-        .num("time_minimise_s", r.icp.time_minimise_s)
-        .num("time_place_s", r.icp.time_place_s)
-        .num("time_map_s", r.time_map_s)
-        .num("time_map_insert_s", r.time_map_insert_s);
-    scan_json_.push_back(j.finish());
+    Json j;
+    j["scan"] = static_cast<uint64_t>(r.scan);
+    j["lidar_scan"] = static_cast<uint64_t>(r.lidar_scan);
+    j["t_start_s"] = r.t_start_s;
+    j["t_end_s"] = r.t_end_s;
+    j["states"] = static_cast<uint64_t>(r.states.size());
+    j["imu_samples"] = static_cast<uint64_t>(r.imu_samples);
+    j["points_raw"] = static_cast<uint64_t>(r.points_raw);
+    j["points_filtered"] = static_cast<uint64_t>(r.filter.out);
+    j["points_in_cage"] = static_cast<uint64_t>(r.filter.in_cage);
+    j["points_non_finite"] = static_cast<uint64_t>(r.filter.non_finite);
+    j["missing_packets"] = r.missing_packets;
+    j["icp_ran"] = r.ran_icp;
+    j["accepted"] = r.accepted;
+    j["failure"] = r.failure;
+    j["stop_reason"] = r.ran_icp ? icp::to_string(r.icp.reason) : "";
+    j["iterations"] = static_cast<uint64_t>(r.icp.iterations);
+    j["converged"] = r.icp.converged;
+    j["rms_residual_m"] = r.icp.rms_residual_m;
+    j["inlier_ratio"] = r.icp.inlier_ratio;
+    j["trim_ratio"] = r.icp.trim_ratio;
+    j["min_rank"] = int64_t{r.icp.min_rank};
+    j["stretch_solves"] = int64_t{r.stretch_solves};
+    j["stretch_iterations"] = int64_t{r.stretch_iterations};
+    j["stretch_time_s"] = r.stretch_time_s;
+    j["stretch_end_error_m"] = r.max_stretch_end_error_m;
+    j["stretch_fallback"] = r.stretch_fallback;
+    j["map_points"] = static_cast<uint64_t>(r.map_points);
+    j["time_preprocess_s"] = r.time_preprocess_s;
+    j["time_imu_s"] = r.time_imu_s;
+    j["time_register_s"] = r.time_register_s;
+    j["time_deskew_s"] = r.time_deskew_s;
+    j["time_match_s"] = r.icp.time_match_s;
+    j["time_minimise_s"] = r.icp.time_minimise_s;
+    j["time_place_s"] = r.icp.time_place_s;
+    j["time_map_s"] = r.time_map_s;
+    j["time_map_insert_s"] = r.time_map_insert_s;
+    scan_json_.push_back(std::move(j));
     std::fflush(traj_);
 }
+
+namespace {
+
+// summary.json's "totals" (docs/rigmap.md "Outputs").
+Json totals_json(const pipeline::Mapper& m, const pipeline::Diagnostics& d, const RunInfo& info) {
+    const pipeline::MapperTotals& t = m.totals();
+    const double data_s = t.last_data_s - t.first_data_s;
+    Json tot;
+    tot["input"] = info.input;
+    tot["registration"] = info.registration;
+    tot["saave"] = info.saave;
+    tot["ok"] = info.ok;
+    tot["rig"] = t.rig_source;
+    tot["events"] = t.events;
+    tot["msop_packets"] = t.msop;
+    tot["msop_timed_by_recv_ns"] = t.msop_from_recv;
+    tot["difop_packets"] = t.difop;
+    tot["imu_samples"] = t.imu;
+    tot["calibration_messages"] = t.calibration;
+    tot["other_events"] = t.other;
+    tot["missing_packets"] = t.missing_packets;
+    tot["scans_assembled"] = t.scans_assembled;
+    tot["scans_processed"] = t.scans_processed;
+    tot["scans_failed"] = t.scans_failed;
+    tot["scans_dropped"] = t.scans_dropped;
+    tot["icp_iterations"] = t.icp_iterations;
+    tot["stretch_fallbacks"] = t.stretch_fallbacks;
+    tot["saave_saturated_samples"] = t.saave_saturated;
+    tot["saave_estimates"] = t.saave_estimates;
+    tot["map_points"] = static_cast<uint64_t>(m.map().size());
+    tot["data_s"] = data_s;
+    tot["wall_s"] = info.wall_s;
+    tot["cpu_s"] = info.cpu_s;
+    tot["real_time_factor"] = info.wall_s > 0.0 ? data_s / info.wall_s : 0.0;
+    tot["scans_per_s"] =
+        info.wall_s > 0.0 ? static_cast<double>(t.scans_processed) / info.wall_s : 0.0;
+    tot["time_preprocess_s"] = t.time_preprocess_s;
+    tot["time_imu_s"] = t.time_imu_s;
+    tot["time_register_s"] = t.time_register_s;
+    tot["time_map_s"] = t.time_map_s;
+    tot["time_deskew_s"] = t.time_deskew_s;
+    tot["time_match_s"] = t.time_match_s;
+    tot["time_minimise_s"] = t.time_minimise_s;
+    tot["time_place_s"] = t.time_place_s;
+    tot["time_stretch_s"] = t.time_stretch_s;
+    tot["time_map_insert_s"] = t.time_map_insert_s;
+    tot["peak_rss_kb"] = int64_t{info.peak_rss_kb};
+    if (t.static_init) {
+        const auto& s = *t.static_init;
+        tot["static_begin_s"] = s.t_begin_s;
+        tot["static_end_s"] = s.t_end_s;
+        tot["static_found"] = s.found_static;
+        tot["gyro_bias_radps"] = {
+            s.gyro_bias_radps.x(), s.gyro_bias_radps.y(), s.gyro_bias_radps.z()};
+        tot["gravity_mps2"] = s.mean_accel_imu_mps2.norm();
+    }
+    Json& warnings = tot["warnings"] = Json::object();
+    for (const auto& [kind, n] : d.counts()) warnings[kind] = n;
+    Json& errors = tot["errors"] = Json::array();
+    for (const std::string& e : d.errors()) errors.push_back(Json{{"message", e}});
+    for (const std::string& lw : info.log_warnings) errors.push_back(Json{{"log", lw}});
+    return tot;
+}
+
+}  // namespace
 
 bool Outputs::finish(const pipeline::Mapper& m,
                      const pipeline::Diagnostics& d,
@@ -132,85 +197,16 @@ bool Outputs::finish(const pipeline::Mapper& m,
         error_ = "cannot write " + dir_ + "/map.pcd";
         ok = false;
     }
-    const pipeline::MapperTotals& t = m.totals();
-    const double data_s = t.last_data_s - t.first_data_s;
-    JsonLine tot;
-    tot.str("input", info.input)
-        .str("registration", info.registration)
-        .boolean("saave", info.saave)
-        .boolean("ok", info.ok)
-        .str("rig", t.rig_source)
-        .num("events", t.events)
-        .num("msop_packets", t.msop)
-        .num("msop_timed_by_recv_ns", t.msop_from_recv)
-        .num("difop_packets", t.difop)
-        .num("imu_samples", t.imu)
-        .num("calibration_messages", t.calibration)
-        .num("other_events", t.other)
-        .num("missing_packets", t.missing_packets)
-        .num("scans_assembled", t.scans_assembled)
-        .num("scans_processed", t.scans_processed)
-        .num("scans_failed", t.scans_failed)
-        .num("scans_dropped", t.scans_dropped)
-        .num("icp_iterations", t.icp_iterations)
-        .num("stretch_fallbacks", t.stretch_fallbacks)
-        .num("saave_saturated_samples", t.saave_saturated)
-        .num("saave_estimates", t.saave_estimates)
-        .num("map_points", static_cast<uint64_t>(m.map().size()))
-        .num("data_s", data_s)
-        .num("wall_s", info.wall_s)
-        .num("cpu_s", info.cpu_s)
-        .num("real_time_factor", info.wall_s > 0.0 ? data_s / info.wall_s : 0.0)
-        .num("scans_per_s",
-             info.wall_s > 0.0 ? static_cast<double>(t.scans_processed) / info.wall_s : 0.0)
-        .num("time_preprocess_s", t.time_preprocess_s)
-        .num("time_imu_s", t.time_imu_s)
-        .num("time_register_s", t.time_register_s)
-        .num("time_map_s", t.time_map_s)
-        .num("time_deskew_s", t.time_deskew_s)
-        .num("time_match_s", t.time_match_s)
-        .num("time_minimise_s", t.time_minimise_s)
-        .num("time_place_s", t.time_place_s)
-        .num("time_stretch_s", t.time_stretch_s)
-        .num("time_map_insert_s", t.time_map_insert_s)
-        .num("peak_rss_kb", int64_t{info.peak_rss_kb});
-    if (t.static_init) {
-        const auto& s = *t.static_init;
-        const double bias[3] = {
-            s.gyro_bias_radps.x(), s.gyro_bias_radps.y(), s.gyro_bias_radps.z()};
-        tot.num("static_begin_s", s.t_begin_s)
-            .num("static_end_s", s.t_end_s)
-            .boolean("static_found", s.found_static)
-            .array("gyro_bias_radps", bias)
-            .num("gravity_mps2", s.mean_accel_imu_mps2.norm());
-    }
-    JsonLine w;
-    for (const auto& [kind, n] : d.counts()) w.num(kind, n);
-    tot.raw("warnings", w.finish());
-    std::string errs = "[";
-    for (std::size_t i = 0; i < d.errors().size(); ++i) {
-        JsonLine e;
-        e.str("message", d.errors()[i]);
-        if (i) errs += ", ";
-        errs += e.finish();
-    }
-    for (const auto& lw : info.log_warnings) {
-        JsonLine e;
-        e.str("log", lw);
-        if (errs.size() > 1) errs += ", ";
-        errs += e.finish();
-    }
-    errs += "]";
-    tot.raw("errors", errs);
     std::FILE* f = std::fopen((dir_ + "/summary.json").c_str(), "w");
     if (!f) {
         error_ = "cannot write " + dir_ + "/summary.json";
         return false;
     }
-    std::fprintf(f, "{\"totals\": %s,\n\"scans\": [\n", tot.finish().c_str());
-    for (std::size_t i = 0; i < scan_json_.size(); ++i)
-        std::fprintf(f, "%s%s\n", scan_json_[i].c_str(), i + 1 < scan_json_.size() ? "," : "");
-    std::fputs("]}\n", f);
+    Json doc;
+    doc["totals"] = totals_json(m, d, info);
+    doc["scans"] = std::move(scan_json_);
+    scan_json_ = Json::array();
+    std::fputs(json_pretty(doc).c_str(), f);
     if (std::fclose(f) != 0) {
         error_ = "write error in " + dir_ + "/summary.json";
         ok = false;

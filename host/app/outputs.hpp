@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "pipeline/mapper.hpp"
+#include "util/json.hpp"
 
 namespace tumble::rigmap {
 
@@ -36,7 +37,7 @@ class Outputs {
     std::FILE* traj_ = nullptr;
     std::FILE* scans_ = nullptr;
     std::FILE* twist_ = nullptr;
-    std::vector<std::string> scan_json_;
+    Json scan_json_ = Json::array();  // one object per scan, for summary.json
 };
 
 /// One TUM line: t tx ty tz qx qy qz qw.

@@ -1,4 +1,4 @@
-// Input filters of the mapper (paper §5.2; method.md "ICP configuration"): non-finite removal,
+// Input filters of the mapper (paper §5.2; docs/method.md "ICP configuration"): non-finite removal,
 // range limits, the bounding box that removes the rig's own cage, and the 0.15 m voxel grid.
 // Every filter works in place or into a caller-owned buffer (no per-scan allocation once the
 // buffers have grown) and returns how many points it removed, so each failure class is counted.
@@ -24,7 +24,7 @@ struct Box {
     }
 };
 
-/// The prototype's cage box (method.md: x +-0.5, y +-0.4, z -0.27..0.23 m in the lidar frame).
+/// The prototype's cage box (docs/method.md: x +-0.5, y +-0.4, z -0.27..0.23 m in the lidar frame).
 inline Box default_cage_box() {
     return Box{Eigen::Vector3d(-0.5, -0.4, -0.27), Eigen::Vector3d(0.5, 0.4, 0.23)};
 }

@@ -1,4 +1,4 @@
-// Scan-to-map ICP as in libpointmatcher (paper §4.3, method.md "libpointmatcher" and the
+// Scan-to-map ICP as in libpointmatcher (paper §4.3, docs/method.md "libpointmatcher" and the
 // prototype's configuration): match the reading to the map (nearest neighbours within
 // max_dist_m), weight the matches (variable trimmed distance, optionally times the quadratic
 // time weight (t_i/T)^2 of paper §5.2), minimise point-to-plane, check convergence

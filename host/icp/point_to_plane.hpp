@@ -1,7 +1,7 @@
-// Point-to-plane error minimiser (Chen & Medioni 1991; method.md "PointToPlaneErrorMinimizer").
-// For a reading point p (map frame, current estimate) matched to a map point q with normal n,
-// the residual is r = (p - q) . n. A small correction (rotation vector w about a pivot c,
-// translation t) moves p to p + w x (p - c) + t, so r changes by J . [w; t] with
+// Point-to-plane error minimiser (Chen & Medioni 1991; docs/method.md
+// "PointToPlaneErrorMinimizer"). For a reading point p (map frame, current estimate) matched to a
+// map point q with normal n, the residual is r = (p - q) . n. A small correction (rotation vector w
+// about a pivot c, translation t) moves p to p + w x (p - c) + t, so r changes by J . [w; t] with
 // J = [(p - c) x n; n] (small-angle linearisation; one Gauss-Newton step on SE(3)). The pivot
 // is the reading's centroid, so rotation and translation decouple wherever the rig is in the
 // map (libpointmatcher pivots on the map origin). The weighted normal equations

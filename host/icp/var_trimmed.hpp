@@ -1,6 +1,6 @@
-// Variable trimmed distance outlier filter (method.md "libpointmatcher"; Phillips, Liu & Tomasi
-// 2007, fractional RMSD). Over the sorted squared match distances s_1 <= ... <= s_n it picks the
-// kept count k in [floor(min_ratio n), floor(max_ratio n)] minimising
+// Variable trimmed distance outlier filter (docs/method.md "libpointmatcher"; Phillips, Liu &
+// Tomasi 2007, fractional RMSD). Over the sorted squared match distances s_1 <= ... <= s_n it picks
+// the kept count k in [floor(min_ratio n), floor(max_ratio n)] minimising
 //     FRMS(k) = (sum_{j<=k} s_j / k) / (f^lambda)^2,   f = k / n,
 // and keeps (weight 1) the matches at or below s_k. Distances are squared, as libnabo returns
 // them; non-finite distances (no match within the matcher's radius) and zero distances do not

@@ -1,4 +1,4 @@
-// The map as a PCD file (DESIGN.md data flow: "PCD map"), through PCL at the edge: binary
+// The map as a PCD file (docs/design.md data flow: "PCD map"), through PCL at the edge: binary
 // pcl::PointNormal (x y z normal_x normal_y normal_z curvature), float precision.
 #pragma once
 

@@ -1,5 +1,5 @@
-// The mapper's map (DESIGN.md "Stretch-ICP"; paper §3.2 step 3): a hash of voxels, each with
-// up to N points and their normals, in the style of KISS-ICP's voxel hash (anchors.md A1).
+// The mapper's map (docs/design.md "Stretch-ICP"; paper §3.2 step 3): a hash of voxels, each with
+// up to N points and their normals, in the style of KISS-ICP's voxel hash (its VoxelHashMap).
 // A registered scan is inserted incrementally: only the cells it touches change, and normals
 // (from the 20 nearest neighbours, paper §5.2) are computed for the new points only, so the
 // insert cost scales with the scan, not the map. Nearest-neighbour queries visit the query's

@@ -7,17 +7,20 @@
 #include <Eigen/Geometry>
 #include <cstdint>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
 
+#include "config/reader.hpp"
 #include "filters/filters.hpp"
 #include "map/voxel_map.hpp"
 #include "pipeline/imu_buffer.hpp"
 #include "pipeline/registration.hpp"
 #include "pipeline/scan_assembler.hpp"
 #include "rig/rig.hpp"
+#include "saave/params.hpp"
 
 namespace tumble::pipeline {
 
@@ -42,19 +45,14 @@ struct MapperConfig {
     MapperConfig();
 };
 
-/// Rig values the config file sets (each overrides the calibration message's).
+/// The config file's rig tables and [saave] (docs/rig.md "The rig file"), applied over the rig
+/// of the log's calibration message when it arrives, by the same reader rigd and rigsaave use.
 struct RigOverrides {
-    std::optional<Eigen::Vector3d> cage_min_lidar_m, cage_max_lidar_m;
-    std::optional<double> lidar_rpm, lidar_range_resolution_m;
-    struct Pose {
-        std::optional<Eigen::Vector3d> p_rig_sensor_m;
-        std::optional<Eigen::Quaterniond> q_rig_sensor;
-    };
-    std::map<std::string, Pose> sensors;
-    std::map<std::string, double> gyro_saturation_radps;
-    std::map<std::string, std::array<double, 2>> noise_density;  // gyro, accel
-    bool any() const;
+    std::shared_ptr<const config::Document> doc;
+    std::string file;
+    bool any() const;  ///< the file has rig tables
     void apply(rigspec::Rig& rig) const;
+    void apply_saave(saave::PipelineParams& p) const;
 };
 
 /// Parses `text` (the TOML config named `file`) into cfg and rig. Returns the problems, one line

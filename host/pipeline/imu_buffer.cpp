@@ -171,7 +171,7 @@ void ImuBuffer::samples_for(double t_a_s, double t_b_s, std::vector<imu::ImuSamp
     }
     if (!params_.saave) return;
     run_estimator();
-    // RTS over [t_a - lead, t_b + lag]: the full smoother of DESIGN.md "SAAVE" on a window
+    // RTS over [t_a - lead, t_b + lag]: the full smoother of docs/design.md "SAAVE" on a window
     // wide enough that the samples of the scan see all the data that matters to them.
     const std::size_t j0 = index_at_or_before(t_a_s - params_.saave_lead_s);
     const std::size_t j1 = std::max(index_at_or_before(t_b_s + params_.saave_lag_s), i1);

@@ -1,6 +1,6 @@
 // The mapper's IMU side (docs/rigmap.md): the sample buffer with its checks (time order,
 // non-finite values, gaps), gravity and gyro bias from the static start of the run, SAAVE
-// (paper §3: detector, estimator, then the RTS smoother of DESIGN.md "SAAVE" over a window
+// (paper §3: detector, estimator, then the RTS smoother of docs/design.md "SAAVE" over a window
 // around each scan), and the bias-corrected samples the preintegration takes. No I/O.
 #pragma once
 

@@ -7,9 +7,11 @@
 
 #include "icp/cpu_time.hpp"
 #include "lcm/channels.hpp"
+#include "lcm/decode.hpp"
 #include "rig/calibration_t.hpp"
 #include "rig/imu_sample_t.hpp"
 #include "rig/lidar_packet_t.hpp"
+#include "rig/rig_file.hpp"
 #include "rig/rig_lcm.hpp"
 #include "rs16/difop.hpp"
 
@@ -27,8 +29,7 @@ std::string fmt_s(double t_s) {
 
 template <class Msg>
 bool decode(std::span<const uint8_t> data, Msg& m) {
-    if (data.size() > static_cast<std::size_t>(INT32_MAX)) return false;
-    return m.decode(data.data(), 0, static_cast<int>(data.size())) >= 0;
+    return lcmmsg::decode_exact(data, m);
 }
 
 }  // namespace
@@ -144,16 +145,10 @@ void Mapper::configure_from_rig() {
     const rigspec::ImuCalib calib = ic ? *ic : rigspec::ImuCalib{};
     ip.rate_hz = calib.rate_hz > 0.0 ? calib.rate_hz : 100.0;
     ip.gyro_psd_rad2ps = calib.gyro_noise_density * calib.gyro_noise_density;
-    saave::PipelineParams& sp = ip.saave_params;
-    sp.imu.gyro_saturation_radps = {
-        calib.gyro_saturation_radps, calib.gyro_saturation_radps, calib.gyro_saturation_radps};
-    sp.imu.accel_range_mps2 = calib.accel_saturation_mps2;
-    if (const auto lever = rig_.lever_arm_imu_m(cfg_.imu)) {
-        for (int k = 0; k < 3; ++k)
-            sp.imu.lever_arm_imu_m[static_cast<std::size_t>(k)] = (*lever)[k];
-    }
-    sp.smoother.gyro_var_rad2ps2 =
-        saave::discrete_variance_from_density(calib.gyro_noise_density, ip.rate_hz);
+    // SAAVE's parameters from the rig (rigspec::saave_params_from_rig, as rigd and rigsaave),
+    // then the config's [saave] keys over them.
+    ip.saave_params = rigspec::saave_params_from_rig(rig_, ip.saave_params);
+    overrides_.apply_saave(ip.saave_params);
     imu_.set_params(ip);
     RegistrationParams rp = cfg_.reg;
     rp.T_imu_lidar = T_imu_lidar_;

@@ -1,5 +1,5 @@
-// The scan-to-map loop of rigmap (DESIGN.md data flow "rigmap offline"; paper §3.2): LCM events
-// in, in log order, to registered scans, the map and the continuous trajectory out. The same
+// The scan-to-map loop of rigmap (docs/design.md data flow "rigmap offline"; paper §3.2): LCM
+// events in, in log order, to registered scans, the map and the continuous trajectory out. The same
 // sequence of events gives the same result whether it comes from a log file or live LCM: every
 // decision depends on the events' contents and order only, never on wall time
 // (docs/rigmap.md "Determinism"). No I/O: the app reads events and writes files.

@@ -1,4 +1,4 @@
-// Scan registration, the two methods of DESIGN.md "Stretch-ICP" behind one interface:
+// Scan registration, the two methods of docs/design.md "Stretch-ICP" behind one interface:
 //   IcpRegistration      ICP-SLAM, the baseline: deskew with the IMU-integrated intra-scan
 //                        trajectory (S1), rigid ICP, the whole trajectory moved rigidly by the
 //                        result (the scan-boundary jumps come from there);

@@ -1,5 +1,5 @@
-// Scan assembly from raw RS-16 MSOP datagrams (rs16.md §2.2 "Frame split"), every point with its
-// own time on the system clock (docs/rigmap.md "Scan times"):
+// Scan assembly from raw RS-16 MSOP datagrams (docs/protocols/rs16.md §2.2 "Frame split"), every
+// point with its own time on the system clock (docs/rigmap.md "Scan times"):
 //   t_point = base + firing offset,  base = lidar_packet_t.t_ns when set (rigd's passive sync
 //   filter, latency floor removed), else recv_ns - packet duration (1.332 ms single return,
 //   0.666 ms dual: an MSOP datagram leaves the sensor one packet after its first firing).

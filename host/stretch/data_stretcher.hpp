@@ -1,4 +1,4 @@
-// The Data Stretcher of Stretch-ICP (paper §4.4; DESIGN.md "Stretch-ICP"). Per scan:
+// The Data Stretcher of Stretch-ICP (paper §4.4; docs/design.md "Stretch-ICP"). Per scan:
 //   begin_scan(): S1, the prior intra-scan trajectory from the previous scan's end state by
 //                 preintegration, and the factor graph B + velocity prior + I + S (built once).
 //   stretch():    S2, at every ICP iteration, solve with the stretching factor's target

@@ -27,8 +27,8 @@ Eigen::Matrix<T, 3, 1> quat_log(const Eigen::Quaternion<T>& q) {
 // S with S^T S = cov^-1 (S = L^-1, cov = L L^T), so |S r|^2 = r^T cov^-1 r.
 Eigen::Matrix<double, 9, 9> sqrt_information(const imu::Mat9& cov);
 
-// (I) IMU factor between consecutive nodes i, j (method.md residuals, bias correction zero since
-// the biases are the linearisation point): r = S [r_dR; r_dv; r_dp].
+// (I) IMU factor between consecutive nodes i, j (docs/method.md residuals, bias correction zero
+// since the biases are the linearisation point): r = S [r_dR; r_dv; r_dp].
 struct ImuFactor {
     ImuFactor(const imu::Preintegrated& pim, const Eigen::Vector3d& g_w_mps2);
 

@@ -1,6 +1,6 @@
 // Intra-scan trajectories of the IMU body: the S1 prior by preintegration (paper §4.4), the
 // node states, and the S3 interpolation used for deskewing. Also used by the ICP-SLAM
-// baseline (DESIGN.md "Stretch-ICP"): it deskews with the prior and moves it rigidly.
+// baseline (docs/design.md "Stretch-ICP"): it deskews with the prior and moves it rigidly.
 #pragma once
 
 #include <Eigen/Core>

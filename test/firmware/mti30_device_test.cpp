@@ -52,7 +52,7 @@ struct Bench {
         m.set(xbus::Field::kSampleTimeFine);
         m.sample_time_fine = stf += 100;
         m.set(xbus::Field::kStatusWord);
-        m.status_word = 0x2000 | 0x80000;  // gyro Z clipped (imu.md §1.5)
+        m.status_word = 0x2000 | 0x80000;  // gyro Z clipped (docs/protocols/xbus.md §1.5)
         m.set(xbus::Field::kRateOfTurn);
         m.r(xbus::Field::kRateOfTurn).v = {0.1, -0.2, 10.5};
         m.set(xbus::Field::kAcceleration);

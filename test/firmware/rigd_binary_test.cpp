@@ -36,7 +36,8 @@ std::string toml_for(const TestRig& tr, double imu_hz, double batch_period_s = -
     for (const auto& [name, link] :
          {std::pair{"mti30", tr.mti_link}, std::pair{"vn100", tr.vn_link}}) {
         s += std::string("[") + name + "]\ndevice = \"" + link.string() + "\"\n";
-        s += "baud = " + std::to_string(baud) + "\nrate_hz = " + std::to_string(imu_hz) + "\n";
+        s += "baud = " + std::to_string(baud) + "\n";
+        s += std::string("[rig.") + name + "]\nrate_hz = " + std::to_string(imu_hz) + "\n";
     }
     s += "[lcm]\nurl = \"" + tr.lcm_url + "\"\n";
     s += "[log]\ndir = \"" + tr.log_dir.string() + "\"\nsync_period_s = 0.2\n";

@@ -138,7 +138,7 @@ TEST(RigdCaptures, XsensFloat32CaptureLoggedAsDecoded) {
     const std::string file = kData + "xsens-mtig710-float32/output.bin";
     const auto log = run_raw(ImuKind::kXsens, file, 100.0);
     const auto ref = xbus_reference(read_file(file));
-    ASSERT_EQ(ref.frames.size(), 100u) << "PROVENANCE.md: 100 MTData2 messages";
+    ASSERT_EQ(ref.frames.size(), 100u) << "test/data/imu/PROVENANCE.md: 100 MTData2 messages";
     expect_xbus_decoded(log, ref);
     // The publisher's decoder printed float32 values widened to double: the log holds the
     // same floats widened the same way (1e-12 only absorbs the decimal printing).
@@ -170,13 +170,13 @@ void expect_vn_capture(const std::string& file, bool with_garbage) {
     std::vector<vn100::ImuSample> samples;
     vn100::Framer f;
     vn100::Packet p{};
-    f.feed(read_file(file), [&](const vn100::Frame& fr) {
+    tumble::feed_all(f, read_file(file), [&](const vn100::Frame& fr) {
         if (fr.kind != vn100::FrameKind::kBinary) return;
         if (vn100::decode_packet(fr.bytes, p) != vn100::DecodeStatus::kOk) return;
         frames.emplace_back(fr.bytes.begin(), fr.bytes.end());
         samples.push_back(vn100::to_sample(p));
     });
-    ASSERT_EQ(frames.size(), 99u) << "PROVENANCE.md: 99 CRC-valid packets";
+    ASSERT_EQ(frames.size(), 99u) << "test/data/imu/PROVENANCE.md: 99 CRC-valid packets";
     ASSERT_EQ(log.size(), frames.size());
     for (size_t i = 0; i < log.size(); ++i) {
         ASSERT_EQ(Bytes(log[i].raw.begin(), log[i].raw.end()), frames[i]) << i;

@@ -51,18 +51,22 @@ TEST(RigdConfig, EachBadInputIsOneLineNamingFileLineAndKey) {
          "rigd.toml:2: key 'mti30.baud': baud rate 115201 is not one the device accepts"},
         {"[vn100]\nbaud = 128001\n", "rigd.toml:2: key 'vn100.baud': baud rate 128001"},
         {"[rs16]\nmsop_prot = 6699\n", "rigd.toml:2: unknown key 'rs16.msop_prot'"},
-        {"[rs16]\nrpm = 700\n", "rigd.toml:2: key 'rs16.rpm': must be 300, 600 or 1200"},
-        {"[mti30]\nrate_hz = 400.0\n", "key 'mti30.baud': baud 115200 cannot carry 400 Hz"},
-        {"[mti30]\nrate_hz = \"fast\"\n",
-         "rigd.toml:2: key 'mti30.rate_hz': expected a number, got a string"},
+        {"[rig.rs16]\nrpm = 700\n", "rigd.toml:2: key 'rig.rs16.rpm': must be 300, 600 or 1200"},
+        {"[rig.mti30]\nrate_hz = 400.0\n", "key 'mti30.baud': baud 115200 cannot carry 400 Hz"},
+        {"[rig.mti30]\nrate_hz = 800.0\n[mti30]\nbaud = 921600\n",
+         "rigd.toml:2: key 'rig.mti30.rate_hz': the device streams at most 400 Hz"},
+        {"[mti30]\nrate_hz = 100.0\n", "rigd.toml:2: unknown key 'mti30.rate_hz'"},
+        {"[rig.mti30]\nrate_hz = \"fast\"\n",
+         "rigd.toml:2: key 'rig.mti30.rate_hz': expected a number, got a string"},
         {"[rs16]\nenabled = false\n[mti30]\nenabled = false\n[vn100]\nenabled = false\n",
          "rigd.toml: no device enabled"},
         {"[mti30]\ndevice = \"\"\n", "rigd.toml: an enabled IMU needs a 'device' path"},
-        {"[mti30]\nq_rig_wxyz = [1.0, 1.0, 0.0, 0.0]\n",
-         "rigd.toml:2: key 'mti30.q_rig_wxyz': quaternion is not unit"},
-        {"[rig\n", "rigd.toml:1: expected ']' after the table name"},
+        {"[rig.mti30]\nq_rig_wxyz = [1.0, 1.0, 0.0, 0.0]\n",
+         "rigd.toml:2: key 'rig.mti30.q_rig_wxyz': quaternion is not unit"},
+        {"[rig\n", "rigd.toml:1: "},
     };
     for (const auto& b : cases) {
+        SCOPED_TRACE(b.text);
         RigdConfig c;
         const auto e = parse(b.text, c);
         ASSERT_EQ(e.size(), 1u) << b.text
@@ -70,6 +74,24 @@ TEST(RigdConfig, EachBadInputIsOneLineNamingFileLineAndKey) {
                                               : " -> " + e[0] + (e.size() > 1 ? " | " + e[1] : ""));
         EXPECT_NE(e[0].find(b.expected), std::string::npos) << e[0];
     }
+}
+
+// The rig file's tables come through to what rigd publishes and drives.
+TEST(RigdConfig, RigTablesSetTheRigAndTheDevices) {
+    RigdConfig c;
+    const auto e = parse(
+        "[rig]\nname = 'lab cage'\ncom_rig_m = [0.01, 0.0, -0.05]\n"
+        "[rig.rs16]\nrpm = 1200\nrange_resolution_m = 0.01\n"
+        "[rig.mti30]\nrate_hz = 200.0\np_rig_m = [0.0, 0.1, 0.0]\n[mti30]\nbaud = 460800\n",
+        c);
+    ASSERT_TRUE(e.empty()) << e.front();
+    EXPECT_EQ(c.rig.name, "lab cage");
+    EXPECT_EQ(c.rs16.rpm, 1200);
+    EXPECT_EQ(c.rs16.range_resolution_m, 0.01);
+    EXPECT_EQ(c.mti30.rate_hz, 200.0);
+    EXPECT_NEAR(c.saave.imu.lever_arm_imu_m[0], -0.01, 1e-12);
+    EXPECT_NEAR(c.saave.imu.lever_arm_imu_m[1], 0.1, 1e-12);
+    EXPECT_NEAR(c.saave.imu.lever_arm_imu_m[2], 0.05, 1e-12);
 }
 
 TEST(RigdConfig, MissingFileIsOneError) {
@@ -82,8 +104,8 @@ TEST(RigdConfig, MissingFileIsOneError) {
 
 TEST(RigdConfig, FourHundredHertzWithTheBaudToCarryIt) {
     RigdConfig c;
-    EXPECT_TRUE(parse("[mti30]\nrate_hz = 400.0\nbaud = 460800\n", c).empty());
-    // N^2 f_s at 400 Hz: four times the 100 Hz variance (method.md).
+    EXPECT_TRUE(parse("[rig.mti30]\nrate_hz = 400.0\n[mti30]\nbaud = 460800\n", c).empty());
+    // N^2 f_s at 400 Hz: four times the 100 Hz variance (docs/method.md).
     EXPECT_NEAR(c.saave.smoother.gyro_var_rad2ps2, 4 * 2.742e-5, 0.01e-4);
 }
 

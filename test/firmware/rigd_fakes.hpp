@@ -292,13 +292,12 @@ class ImuFake {
     void write_and_note(std::span<const uint8_t> b) {
         if (!link_.write_all(b)) ADD_FAILURE() << "pty write stalled";
         if (p_.kind == ImuKind::kXsens) {
-            xf_.feed(b);
-            xbus::FrameView f;
-            while (xf_.next(f))
+            tumble::feed_all(xf_, b, [&](const xbus::FrameView& f) {
                 if (f.mid == xbus::mid::kMtData2)
                     sent_.emplace_back(f.frame.begin(), f.frame.end());
+            });
         } else {
-            vf_.feed(b, [&](const vn100::Frame& f) {
+            tumble::feed_all(vf_, b, [&](const vn100::Frame& f) {
                 if (f.kind == vn100::FrameKind::kBinary)
                     sent_.emplace_back(f.bytes.begin(), f.bytes.end());
             });
@@ -387,8 +386,8 @@ class LidarFake {
     }
     ~LidarFake() { ::close(fd_); }
 
-    // MSOP number i: header time advancing 1.332 ms a packet (10 Hz single return, rs16.md §2),
-    // ranges varying with i so no two packets are alike.
+    // MSOP number i: header time advancing 1.332 ms a packet (10 Hz single return,
+    // docs/protocols/rs16.md §2), ranges varying with i so no two packets are alike.
     static std::array<uint8_t, rs16::kPacketBytes> msop(uint32_t i) {
         rs16::MsopBuildInput in;
         in.header_utc_ns = 1'700'000'000'000'000'000 + int64_t{i} * 1'332'000;

@@ -40,7 +40,7 @@ std::array<uint8_t, rs16::kPacketBytes> msop_at(int64_t utc_ns) {
 }
 
 constexpr int64_t kT0 = 1'700'000'000'000'000'000;
-constexpr int64_t kPkt = 1'332'000;  // single return (rs16.md §2.1)
+constexpr int64_t kPkt = 1'332'000;  // single return (docs/protocols/rs16.md §2.1)
 constexpr int64_t kS = 1'000'000'000;
 
 TEST(Rs16Device, SetsTheRpmThroughUcwpBuiltFromTheLastDifop) {
@@ -54,7 +54,7 @@ TEST(Rs16Device, SetsTheRpmThroughUcwpBuiltFromTheLastDifop) {
     ASSERT_EQ(rs16::decode_ucwp(io.sent[0], u), rs16::DecodeStatus::kOk);
     EXPECT_EQ(u.rpm, 600);
     const auto d = difop_bytes(300);
-    // The network block is the DIFOP's, byte for byte (rs16.md §4.2).
+    // The network block is the DIFOP's, byte for byte (docs/protocols/rs16.md §4.2).
     EXPECT_TRUE(std::equal(u.eth_raw.begin(), u.eth_raw.end(), d.begin() + 10));
     // No answer yet: resent after the retry period.
     dev.tick(1 * kS + 2'600'000'000);

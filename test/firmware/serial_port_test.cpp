@@ -134,7 +134,8 @@ TEST(SerialPort, RawModeReallySet) {
     ASSERT_EQ(port.open(), IoStatus::kOk);
     termios t{};
     ASSERT_EQ(::tcgetattr(port.fd(), &t), 0);
-    // Every flag that would translate or swallow bytes is off (imu.md §1.1: 8N1, no flow).
+    // Every flag that would translate or swallow bytes is off (docs/protocols/xbus.md §1.1: 8N1, no
+    // flow).
     EXPECT_EQ(t.c_iflag & (IGNBRK | BRKINT | PARMRK | ISTRIP | INLCR | IGNCR | ICRNL | IXON |
                            IXOFF | IXANY | INPCK),
               0u);
@@ -205,7 +206,8 @@ TEST(SerialPort, BaudTableAndChangeWhileOpen) {
     for (uint32_t ok : {9600u, 57600u, 115200u, 230400u, 460800u, 921600u, 2000000u, 4000000u}) {
         EXPECT_TRUE(tumble::drivers::baud_to_speed(ok, &s)) << ok;
     }
-    // Xsens 3686400/76800/28800/14400 and VN 128000 have no termios constant (imu.md §1.1/2.1).
+    // Xsens 3686400/76800/28800/14400 and VN 128000 have no termios constant
+    // (docs/protocols/xbus.md §1.1, docs/protocols/vn100.md §2.1).
     for (uint32_t bad : {3686400u, 128000u, 76800u, 28800u, 14400u, 0u, 115201u}) {
         EXPECT_FALSE(tumble::drivers::baud_to_speed(bad, &s)) << bad;
     }

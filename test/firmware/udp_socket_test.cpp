@@ -181,7 +181,8 @@ TEST(UdpSender, SendsUcwpToTheConfiguredPort) {
     c.dest_port = rx->bound_port();
     UdpSender tx(c);
     ASSERT_EQ(tx.open(), IoStatus::kOk);
-    // UCWP: 1248 bytes, header AA 00 FF 11 22 22 AA AA, motor speed 600 rpm = 02 58 (rs16.md §4.2).
+    // UCWP: 1248 bytes, header AA 00 FF 11 22 22 AA AA, motor speed 600 rpm = 02 58
+    // (docs/protocols/rs16.md §4.2).
     std::vector<uint8_t> ucwp(1248, 0);
     const uint8_t hdr[] = {0xAA, 0x00, 0xFF, 0x11, 0x22, 0x22, 0xAA, 0xAA, 0x02, 0x58};
     std::memcpy(ucwp.data(), hdr, sizeof hdr);

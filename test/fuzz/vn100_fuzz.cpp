@@ -1,6 +1,6 @@
-// libFuzzer target: the VN-100 framer and every decoder behind it (imu.md §2). Invariants
-// checked beyond "no crash": every byte is framed or counted, a decoded packet re-encodes to
-// its own bytes, a parsed binary-output reply re-encodes to an equal config.
+// libFuzzer target: the VN-100 framer and every decoder behind it (docs/protocols/vn100.md §2).
+// Invariants checked beyond "no crash": every byte is framed or counted, a decoded packet
+// re-encodes to its own bytes, a parsed binary-output reply re-encodes to an equal config.
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
@@ -75,10 +75,10 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     const size_t step = size ? 1 + data[0] % 61 : 1;
     while (at < size) {
         const size_t n = std::min(step, size - at);
-        f.feed(in.subspan(at, n), on);
+        tumble::feed_all(f, in.subspan(at, n), on);
         at += n;
     }
-    f.finish(on);
+    tumble::finish_all(f, on);
     const auto& k = f.counters();
     check(k.bytes_in == size);
     check(framed + k.resync_bytes == size);

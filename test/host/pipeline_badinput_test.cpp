@@ -249,8 +249,11 @@ TEST(PipelineBadInput, BadConfigNamesTheKey) {
     EXPECT_TRUE(ok.empty());
     EXPECT_EQ(cfg.method, Method::kIcp);
     EXPECT_FALSE(cfg.saave);
-    ASSERT_TRUE(rig.cage_min_lidar_m);
-    EXPECT_EQ(rig.cage_min_lidar_m->x(), -1.0);
+    ASSERT_TRUE(rig.any());
+    rigspec::Rig applied = rigspec::default_rig();
+    rig.apply(applied);
+    EXPECT_EQ(applied.cage_min_lidar_m.x(), -1.0);
+    EXPECT_EQ(applied.cage_max_lidar_m, rigspec::default_rig().cage_max_lidar_m);
 }
 
 }  // namespace

@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <lcm/lcm-cpp.hpp>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
 
@@ -87,9 +88,9 @@ std::vector<std::vector<double>> load_rows(const std::string& path) {
 
 TEST(RigmapCli, HelpAndUsage) {
     EXPECT_EQ(sh(kRigmap + " --help > /dev/null"), 0);
-    EXPECT_EQ(sh(kRigmap + " 2> /dev/null"), 1);
-    EXPECT_EQ(sh(kRigmap + " x.lcm 2> /dev/null"), 1);  // no --out
-    EXPECT_EQ(sh(kRigmap + " x.lcm --out /tmp/x --registration fast 2> /dev/null"), 1);
+    EXPECT_EQ(sh(kRigmap + " 2> /dev/null"), 2);
+    EXPECT_EQ(sh(kRigmap + " x.lcm 2> /dev/null"), 2);  // no --out
+    EXPECT_EQ(sh(kRigmap + " x.lcm --out /tmp/x --registration fast 2> /dev/null"), 2);
     const std::string d = tmp_dir("nofile");
     EXPECT_EQ(sh(kRigmap + " /nonexistent.lcm --out " + d + " 2> " + d + "/err"), 2);
     EXPECT_NE(slurp(d + "/err").find("cannot open /nonexistent.lcm"), std::string::npos);
@@ -128,6 +129,22 @@ TEST(RigmapCli, OfflineOutputsHaveTheirFormats) {
     EXPECT_NE(summary.find("\"scans_processed\": " + std::to_string(scans.size())),
               std::string::npos);
     EXPECT_GT(fs::file_size(d + "/map.pcd"), 10000U);
+}
+
+// summary.json is JSON whatever the strings in it: the input path is written with its quote,
+// backslash and tab escaped, and reads back as the same path.
+TEST(RigmapCli, SummaryJsonEscapesTheInputPath) {
+    const std::string d = tmp_dir("escape");
+    const std::string log = d + "/run \"quoted\" back\\slash\ttab.lcm";
+    fs::copy_file(synth_log_path(), log);
+    ASSERT_EQ(sh(kRigmap + " '" + log + "' --out " + d + "/out --quiet 2> " + d + "/err"), 0)
+        << slurp(d + "/err");
+    const std::string text = slurp(d + "/out/summary.json");
+    const auto j = nlohmann::json::parse(text, nullptr, false);
+    ASSERT_FALSE(j.is_discarded()) << text.substr(0, 400);
+    EXPECT_EQ(j.at("totals").at("input").get<std::string>(), log);
+    EXPECT_TRUE(j.at("totals").at("ok").get<bool>());
+    EXPECT_TRUE(j.at("scans").is_array());
 }
 
 TEST(RigmapCli, LiveGivesTheSameTrajectoryAsOffline) {

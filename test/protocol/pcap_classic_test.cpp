@@ -38,7 +38,7 @@ void expect_three(std::span<const uint8_t> file, bool nanos) {
         const int64_t t = kT0 + k * 1332000LL + k;
         EXPECT_EQ(p.ts_ns, nanos ? t : t / 1000 * 1000);  // µs files truncate
         EXPECT_EQ(p.link_type, kLinkEthernet);
-        EXPECT_EQ(p.orig_len, 1290u);  // 42 + 1248 (rs16.md §1)
+        EXPECT_EQ(p.orig_len, 1290u);  // 42 + 1248 (docs/protocols/rs16.md §1)
         UdpDatagram d;
         ASSERT_EQ(parse_udp(p.link_type, p.data, d), NetStatus::kOk);
         EXPECT_TRUE(d.ip_checksum_ok);

@@ -1,5 +1,5 @@
-// DIFOP and UCWP (rs16.md §3, §1.3, §4): field round trips, the calibration-angle rules, the
-// TOP_FRM resolution rule, and a UCWP that keeps the DIFOP's network bytes.
+// DIFOP and UCWP (docs/protocols/rs16.md §3, §1.3, §4): field round trips, the calibration-angle
+// rules, the TOP_FRM resolution rule, and a UCWP that keeps the DIFOP's network bytes.
 #include <gtest/gtest.h>
 
 #include <array>

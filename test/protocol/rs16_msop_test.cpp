@@ -1,6 +1,6 @@
-// MSOP decode against closed forms (rs16.md §1, §2): the encoder writes known ranges at known
-// azimuths; the oracle is the manual's timing formula t = 55.5 µs (seq-1) + 2.8 µs (laser-1)
-// and, for a constant block step, azimuth linear in that time.
+// MSOP decode against closed forms (docs/protocols/rs16.md §1, §2): the encoder writes known ranges
+// at known azimuths; the oracle is the manual's timing formula t = 55.5 µs (seq-1) + 2.8 µs
+// (laser-1) and, for a constant block step, azimuth linear in that time.
 #include <gtest/gtest.h>
 
 #include <array>

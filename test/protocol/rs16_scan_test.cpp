@@ -1,4 +1,5 @@
-// Scan splitting at the split azimuth and gap counting (rs16.md §2.2 "Frame split", §2.1).
+// Scan splitting at the split azimuth and gap counting (docs/protocols/rs16.md §2.2 "Frame split",
+// §2.1).
 #include <gtest/gtest.h>
 
 #include "rs16/msop.hpp"

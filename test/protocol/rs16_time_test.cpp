@@ -1,5 +1,5 @@
-// Header time YMD <-> UTC ns (rs16.md §1.1.1), checked against hand-computed instants and
-// against libc timegm over a seeded sample.
+// Header time YMD <-> UTC ns (docs/protocols/rs16.md §1.1.1), checked against hand-computed
+// instants and against libc timegm over a seeded sample.
 #include <gtest/gtest.h>
 
 #include <ctime>

@@ -1,5 +1,6 @@
-// VN-100 ASCII commands and replies (imu.md §2.2): the manual's checksum vectors and errata,
-// commands in both checksum modes, reply and $VNERR parsing, binary-output register round trips.
+// VN-100 ASCII commands and replies (docs/protocols/vn100.md §2.2): the manual's checksum vectors
+// and errata, commands in both checksum modes, reply and $VNERR parsing, binary-output register
+// round trips.
 #include <gtest/gtest.h>
 
 #include <string>
@@ -19,7 +20,7 @@ SentenceStatus lex(std::string_view s, Sentence& out, size_t cap = kDefaultMaxSe
     return lex_sentence(bytes_of(s), cap, out);
 }
 
-// The manual's vectors as verified in imu.md §2.2.
+// The manual's vectors as verified in docs/protocols/vn100.md §2.2.
 TEST(Vn100Ascii, ManualChecksumVectors) {
     EXPECT_EQ(read_register(5, ChecksumMode::kXor8).str(), "$VNRRG,5*46\r\n");
     EXPECT_EQ(write_baud_rate(9600, 0, ChecksumMode::kXor8).str(), "$VNWRG,5,9600*60\r\n");
@@ -40,7 +41,7 @@ TEST(Vn100Ascii, ManualChecksumVectors) {
     }
 }
 
-// Manual errata (imu.md §2.2): two printed checksums were computed over "RRG".
+// Manual errata (docs/protocols/vn100.md §2.2): two printed checksums were computed over "RRG".
 TEST(Vn100Ascii, ManualErrata) {
     Sentence s;
     ASSERT_EQ(lex("$VNWRG,05,115200*5D\r\n", s), SentenceStatus::kOk);
@@ -54,8 +55,8 @@ TEST(Vn100Ascii, ManualErrata) {
 }
 
 TEST(Vn100Ascii, RigBinaryOutputCommand) {
-    // imu.md §2.2: Common TimeStartup + AngularRate; IMU UncompAccel + UncompGyro + Accel +
-    // AngularRate + SensSat; 800/8 = 100 Hz on port 1.
+    // docs/protocols/vn100.md §2.2: Common TimeStartup + AngularRate; IMU UncompAccel + UncompGyro
+    // + Accel + AngularRate + SensSat; 800/8 = 100 Hz on port 1.
     BinaryOutputConfig cfg;
     cfg.async_mode = 1;
     cfg.rate_divisor = 8;

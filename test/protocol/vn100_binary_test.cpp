@@ -1,5 +1,5 @@
-// VN-100 binary packets (imu.md §2.3, §2.4): CRC vectors, the manual's example packet, the size
-// table, header rejection, encoder/decoder round trips and the real field capture.
+// VN-100 binary packets (docs/protocols/vn100.md §2.3, §2.4): CRC vectors, the manual's example
+// packet, the size table, header rejection, encoder/decoder round trips and the real field capture.
 #include <gtest/gtest.h>
 
 #include <bit>
@@ -23,7 +23,7 @@ std::vector<uint8_t> read_data(const std::string& rel) {
     return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
 }
 
-// The manual's YPR example (imu.md §2.4).
+// The manual's YPR example (docs/protocols/vn100.md §2.4).
 const std::vector<uint8_t> kManualYpr = {0xFA,
                                          0x01,
                                          0x08,
@@ -53,7 +53,7 @@ TEST(Vn100Crc, CheckValues) {
     // Piecewise continuation equals one pass.
     const auto all = str_bytes("123456789");
     EXPECT_EQ(crc16(all.subspan(4), crc16(all.first(4))), 0x31C3);
-    EXPECT_EQ(xor8(str_bytes("VNRRG,5")), 0x46);  // imu.md §2.2 "$VNRRG,5*46"
+    EXPECT_EQ(xor8(str_bytes("VNRRG,5")), 0x46);  // docs/protocols/vn100.md §2.2 "$VNRRG,5*46"
 }
 
 TEST(Vn100Crc, ManualPacket) {
@@ -78,7 +78,7 @@ TEST(Vn100Binary, ManualPacketDecodes) {
 }
 
 TEST(Vn100Binary, SizeTableSpotChecks) {
-    // imu.md §2.3 table.
+    // docs/protocols/vn100.md §2.3 table.
     EXPECT_EQ(field_size(kCommon, 0), 8u);     // TimeStartup
     EXPECT_EQ(field_size(kCommon, 9), 24u);    // Imu
     EXPECT_EQ(field_size(kCommon, 10), 20u);   // MagPres
@@ -90,7 +90,7 @@ TEST(Vn100Binary, SizeTableSpotChecks) {
     EXPECT_EQ(field_size(kAttitude, 3), 36u);  // DCM
     EXPECT_EQ(field_size(kAttitude, 9), 0u);   // not on a VN-100
     EXPECT_EQ(field_size(kCommon, 15), 0u);
-    // The capture's header FA 14 3E 00 3A 00 gives 124 bytes (imu.md §2.3).
+    // The capture's header FA 14 3E 00 3A 00 gives 124 bytes (docs/protocols/vn100.md §2.3).
     Selection s;
     s.add(kImu, 0x003E);
     s.add(kAttitude, 0x003A);
@@ -274,8 +274,8 @@ TEST(Vn100Binary, SensSatAndVpeStatusBits) {
     EXPECT_TRUE(v.known_accel_disturbance);
 }
 
-// The rig's packet ($VNWRG,75,1,8,05,0021,0E0C, imu.md §2.2): the sample takes the IMU group's
-// rate and accel over the common ones and splits SensSat per axis.
+// The rig's packet ($VNWRG,75,1,8,05,0021,0E0C, docs/protocols/vn100.md §2.2): the sample takes the
+// IMU group's rate and accel over the common ones and splits SensSat per axis.
 TEST(Vn100Binary, SamplePrefersImuGroup) {
     Packet p;
     p.sel.add(kCommon, common::kTimeStartup | common::kAngularRate);
@@ -317,8 +317,8 @@ double norm3(const float* v) {
     return std::sqrt(x * x + y * y + z * z);
 }
 
-// The real packets (imu.md §3.3): every one decodes, re-encodes to the same bytes, and the
-// values are physical for a logger lying still indoors.
+// The real packets (docs/protocols/vn100.md §3.3): every one decodes, re-encodes to the same bytes,
+// and the values are physical for a logger lying still indoors.
 TEST(Vn100Binary, RealCapturePhysicalSanity) {
     const auto d = read_data("imu/vn100-field-log/F00294_vn100_packets_only.bin");
     ASSERT_EQ(d.size(), 99u * 124u);
@@ -333,8 +333,8 @@ TEST(Vn100Binary, RealCapturePhysicalSanity) {
         const double g = norm3(p.imu.uncomp_accel_mps2);
         // Static logger: |a| within 0.1 m/s² of standard gravity (observed 9.74..9.77).
         EXPECT_NEAR(g, 9.80665, 0.1) << off;
-        // Indoors at about 19.6 °C and 102.1 kPa (imu.md §3.3); observed spread < 0.3 °C and
-        // 0.04 kPa.
+        // Indoors at about 19.6 °C and 102.1 kPa (docs/protocols/vn100.md §3.3); observed spread <
+        // 0.3 °C and 0.04 kPa.
         EXPECT_NEAR(p.imu.temp_degc, 19.6, 0.5) << off;
         EXPECT_NEAR(p.imu.pres_kpa, 102.1, 0.1) << off;
         // The DCM is a rotation: unit rows (float32 rounding, 1e-5).

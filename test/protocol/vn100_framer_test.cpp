@@ -1,5 +1,6 @@
-// VN-100 stream lexer (imu.md §2.3, §4): table-driven cases with exact counters, splits at
-// every byte, end of stream mid-frame, and the real SD-card log against its packets-only file.
+// VN-100 stream lexer (docs/protocols/vn100.md §2.3, §4): table-driven cases with exact counters,
+// splits at every byte, end of stream mid-frame, and the real SD-card log against its packets-only
+// file.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -35,8 +36,8 @@ Bytes cat(std::initializer_list<Bytes> parts) {
 }
 Bytes head(const Bytes& x, size_t n) { return {x.begin(), x.begin() + static_cast<long>(n)}; }
 
-// The manual's YPR packet (imu.md §2.4): no 0xFA or '$' in its payload or CRC, so the counts
-// of every case below can be worked out by hand.
+// The manual's YPR packet (docs/protocols/vn100.md §2.4): no 0xFA or '$' in its payload or CRC, so
+// the counts of every case below can be worked out by hand.
 const Bytes kE = {0xFA,
                   0x01,
                   0x08,
@@ -111,11 +112,11 @@ Result run(const Bytes& stream, const std::vector<size_t>& cuts = {}) {
     };
     size_t at = 0;
     for (size_t c : cuts) {
-        f.feed(std::span<const uint8_t>(stream).subspan(at, c - at), on);
+        tumble::feed_all(f, std::span<const uint8_t>(stream).subspan(at, c - at), on);
         at = c;
     }
-    f.feed(std::span<const uint8_t>(stream).subspan(at), on);
-    f.finish(on);
+    tumble::feed_all(f, std::span<const uint8_t>(stream).subspan(at), on);
+    tumble::finish_all(f, on);
     const auto& k = f.counters();
     const auto& s = f.stats();
     r.counts = {k.frames,
@@ -124,7 +125,7 @@ Result run(const Bytes& stream, const std::vector<size_t>& cuts = {}) {
                 k.checksum_errors,
                 k.length_errors,
                 k.resync_bytes,
-                s.truncated_at_end,
+                k.truncated_at_end,
                 s.bad_sentences,
                 s.ascii_checksum_errors};
     r.bytes_in = k.bytes_in;
@@ -269,8 +270,8 @@ TEST(Vn100Framer, RealPacketSplitAtEveryByte) {
     }
 }
 
-// imu.md §3.3: the raw SD log holds exactly the 99 packets of the packets-only file, with the
-// logger's text and 21 GPS NMEA sentences (all with good checksums) between them.
+// docs/protocols/vn100.md §3.3: the raw SD log holds exactly the 99 packets of the packets-only
+// file, with the logger's text and 21 GPS NMEA sentences (all with good checksums) between them.
 TEST(Vn100Framer, FieldLogYieldsThePacketsOnlyFile) {
     const Bytes raw = read_data("imu/vn100-field-log/F00294");
     const Bytes only = read_data("imu/vn100-field-log/F00294_vn100_packets_only.bin");
@@ -309,8 +310,8 @@ TEST(Vn100Framer, CapsAreParameters) {
     p.max_packet_bytes = 17;  // the manual packet is 18 bytes
     Framer f(p);
     int n = 0;
-    f.feed(kE, [&](const Frame&) { ++n; });
-    f.finish([&](const Frame&) { ++n; });
+    tumble::feed_all(f, kE, [&](const Frame&) { ++n; });
+    tumble::finish_all(f, [&](const Frame&) { ++n; });
     EXPECT_EQ(n, 0);
     EXPECT_EQ(f.counters().length_errors, 1u);
     EXPECT_EQ(f.counters().resync_bytes, 18u);
@@ -323,11 +324,28 @@ TEST(Vn100Framer, NoAllocationPerFrame) {
     const uint64_t before = tumble::test::allocations();
     for (int loop = 0; loop < 10; ++loop) {
         for (size_t at = 0; at < raw.size(); at += 64)
-            f.feed(std::span<const uint8_t>(raw).subspan(at, std::min<size_t>(64, raw.size() - at)),
-                   [&](const Frame&) { ++frames; });
+            tumble::feed_all(
+                f,
+                std::span<const uint8_t>(raw).subspan(at, std::min<size_t>(64, raw.size() - at)),
+                [&](const Frame&) { ++frames; });
     }
     EXPECT_EQ(tumble::test::allocations() - before, 0u);
     EXPECT_EQ(frames, 1200u);
+}
+
+// The framer contract (util/framer_counters.hpp): reset forgets the bytes, the counters stay.
+TEST(Vn100Framer, ResetForgetsTheBytesAndKeepsTheCounters) {
+    Framer f;
+    Frame fr;
+    EXPECT_EQ(f.feed(std::span<const uint8_t>(kE).first(10)), 10u);
+    EXPECT_FALSE(f.next(fr));
+    f.reset();
+    EXPECT_EQ(f.buffered(), 0u);
+    EXPECT_EQ(f.counters().bytes_in, 10u);
+    EXPECT_EQ(f.feed(kE), kE.size());
+    ASSERT_TRUE(f.next(fr));
+    EXPECT_EQ(Bytes(fr.bytes.begin(), fr.bytes.end()), kE);
+    EXPECT_EQ(f.counters().frames, 1u);
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
-// Xbus encoders against the verified frames of imu.md §1.2 (byte-exact), and encoder →
-// framer → decoder round trips for every message type, data id and precision (fixed seeds).
+// Xbus encoders against the verified frames of docs/protocols/xbus.md §1.2 (byte-exact), and
+// encoder → framer → decoder round trips for every message type, data id and precision (fixed
+// seeds).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -149,7 +150,7 @@ TEST(XbusMessages, EmptyMessagesRoundTripWithTheirNames) {
 }
 
 TEST(XbusMessages, BaudCodesRoundTrip) {
-    // imu.md §1.1: every rate encodes, and its code decodes to it.
+    // docs/protocols/xbus.md §1.1: every rate encodes, and its code decodes to it.
     const uint32_t rates[] = {4000000,
                               3686400,
                               2000000,
@@ -203,7 +204,7 @@ TEST(XbusMessages, DeviceIdRoundTrip) {
 }
 
 TEST(XbusMessages, ErrorRoundTrip) {
-    const Bytes extra = hex("01 02 03 04 05");  // code 0x28 has 5 extra bytes (imu.md §1.3)
+    const Bytes extra = hex("01 02 03 04 05");  // code 0x28 has 5 extra bytes (xbus.md §1.3)
     const Parsed p =
         parse_one(make([&](auto o) { return encode_error(error_code::kDeviceError, extra, o); }));
     EXPECT_EQ(p.mid, mid::kError);
@@ -254,7 +255,8 @@ TEST(XbusFrames, ExtendedLengthRoundTripsAtTheBoundary) {
 // --- MTData2 --------------------------------------------------------------------------
 
 TEST(Mtdata2, FixedPointVectors) {
-    // imu.md §1.4: 12.20 is round(x·2^20) as int32 BE; 16.32 sends fraction then integer.
+    // docs/protocols/xbus.md §1.4: 12.20 is round(x·2^20) as int32 BE; 16.32 sends fraction then
+    // integer.
     std::array<uint8_t, 8> b{};
     store_real(b.data(), 1.0, Precision::kFp1220);
     EXPECT_EQ(Bytes(b.begin(), b.begin() + 4), hex("00 10 00 00"));
@@ -358,7 +360,7 @@ TEST(Mtdata2, EveryIdEveryPrecisionRoundTripsThroughAFrame) {
 }
 
 TEST(Mtdata2, SizesPerPrecisionMatchTheSpecTable) {
-    // imu.md §1.4: RateOfTurn 12/12/18/24 B; DeltaQ 16/16/24/32 B.
+    // docs/protocols/xbus.md §1.4: RateOfTurn 12/12/18/24 B; DeltaQ 16/16/24/32 B.
     const size_t rot[] = {12, 12, 18, 24}, dq[] = {16, 16, 24, 32};
     for (uint16_t p = 0; p < 4; ++p) {
         std::array<uint8_t, 64> b{};
@@ -403,7 +405,8 @@ TEST(Mtdata2, UnknownIdsAreSkippedBySizeAndCounted) {
 }
 
 TEST(Mtdata2, StatusWordClipBits) {
-    // imu.md §1.5: accel clip 8..10, gyro clip 11..13, mag clip 14..16, clipping 19.
+    // docs/protocols/xbus.md §1.5: accel clip 8..10, gyro clip 11..13, mag clip 14..16,
+    // clipping 19.
     for (unsigned axis = 0; axis < 3; ++axis) {
         const StatusFlags a = decode_status_word(1u << (8 + axis));
         const StatusFlags g = decode_status_word(1u << (11 + axis));

@@ -1,5 +1,5 @@
-// The Xbus lexer's rules (imu.md §1.2, §4 "Implications"), table-driven: every case says
-// which frames come out and exactly what the counters must show.
+// The Xbus lexer's rules (docs/protocols/xbus.md §1.2, §4 "Implications"), table-driven: every case
+// says which frames come out and exactly what the counters must show.
 #include "xbus/xbus_framer.hpp"
 
 #include <gtest/gtest.h>
@@ -68,7 +68,7 @@ Result run(const Bytes& bytes, const std::vector<size_t>& cuts, FramerParams p =
     f.finish();
     while (f.next(v)) r.frames.emplace_back(v.frame.begin(), v.frame.end());
     r.counters = f.counters();
-    r.truncated = f.truncated();
+    r.truncated = f.counters().truncated_at_end;
     r.pending = f.pending_bytes();
     return r;
 }
@@ -252,14 +252,15 @@ TEST(Framer, FeedWithoutDrainingCountsOverflow) {
     EXPECT_EQ(f.counters().resync_bytes, max_frame);
 }
 
-TEST(Framer, ResetClearsStateAndCounters) {
+// The framer contract (util/framer_counters.hpp): reset forgets the bytes, the counters stay.
+TEST(Framer, ResetForgetsTheBytesAndKeepsTheCounters) {
     Framer f;
     FrameView v;
     f.feed(std::span(kB).first(10));
     EXPECT_FALSE(f.next(v));
     f.reset();
     EXPECT_EQ(f.pending_bytes(), 0u);
-    EXPECT_EQ(f.counters().bytes_in, 0u);
+    EXPECT_EQ(f.counters().bytes_in, 10u);
     f.feed(kA);
     ASSERT_TRUE(f.next(v));
     EXPECT_EQ(v.mid, 0x31);

@@ -194,7 +194,7 @@ TEST_P(XbusGolden, EveryValueMatchesOutputGolden) {
             EXPECT_EQ(s.rate_of_turn_radps[1], m.r(Field::kRateOfTurn).v[1]);
         }
         EXPECT_EQ(s.packet_counter, m.packet_counter);
-        // No clip bits in these captures (imu.md §1.5 "Observed").
+        // No clip bits in these captures (docs/protocols/xbus.md §1.5 "Observed").
         for (bool c : s.gyro_clip) EXPECT_FALSE(c);
         for (bool c : s.accel_clip) EXPECT_FALSE(c);
     }

@@ -119,7 +119,7 @@ TEST(Imu, ClipsAtTheConfiguredPointAndFlagsIt) {
 }
 
 TEST(Imu, WhiteNoiseVarianceIsDensitySquaredTimesRate) {
-    // At rest: output variance N^2 f_out (the figure SAAVE uses, DESIGN.md).
+    // At rest: output variance N^2 f_out (the figure SAAVE uses, docs/design.md).
     const ImuSpec spec = ImuSpec::mti30();
     ImuModel m(spec, Pose{}, 10000.0, 5, 1);
     std::vector<ImuOutput> outs;

@@ -12,7 +12,7 @@ using namespace tumble::rigsim;
 TEST(Lidar, PointTimesFollowTheFiringSchedule) {
     const Scenario sc = make_hrmc(1, 1.0);
     LidarModel m(LidarParams{}, sc, 1);
-    // rs16.md §2.1: 2.8 µs between lasers, 55.5 µs per sequence, 1.332 ms per packet
+    // docs/protocols/rs16.md §2.1: 2.8 µs between lasers, 55.5 µs per sequence, 1.332 ms per packet
     EXPECT_NEAR(m.firing_time(3, 0, 1) - m.firing_time(3, 0, 0), 2.8e-6, 1e-12);
     EXPECT_NEAR(m.firing_time(3, 0, 15) - m.firing_time(3, 0, 0), 42.0e-6, 1e-12);
     EXPECT_NEAR(m.firing_time(3, 1, 0) - m.firing_time(3, 0, 0), 55.5e-6, 1e-12);

@@ -1,5 +1,5 @@
 // Counting replacement of the global allocation functions, for the tests and benches that
-// check the real-time path makes no heap allocation per frame or sample (DESIGN.md
+// check the real-time path makes no heap allocation per frame or sample (docs/design.md
 // "Conventions"). Include it from exactly ONE translation unit of an executable: a program
 // may replace operator new only once.
 //

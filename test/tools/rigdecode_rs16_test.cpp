@@ -7,6 +7,7 @@
 #include <array>
 #include <cstdlib>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -56,12 +57,26 @@ void write_file(const std::string& path, const std::vector<uint8_t>& b) {
         .write(reinterpret_cast<const char*>(b.data()), static_cast<std::streamsize>(b.size()));
 }
 
+// One JSON line (rigdecode's output), parsed; a line that is not JSON fails the test.
+nlohmann::json parsed(const std::string& line) {
+    const auto j = nlohmann::json::parse(line, nullptr, false);
+    EXPECT_FALSE(j.is_discarded()) << line;
+    return j;
+}
+
 // Integer or double value of "key" in a flat JSON line.
 double field(const std::string& line, const std::string& key) {
-    const auto k = line.find("\"" + key + "\": ");
-    EXPECT_NE(k, std::string::npos) << key << " in " << line;
-    if (k == std::string::npos) return -1;
-    return std::strtod(line.c_str() + k + key.size() + 4, nullptr);
+    const auto j = parsed(line);
+    EXPECT_TRUE(j.contains(key) && j[key].is_number()) << key << " in " << line;
+    return j.contains(key) && j[key].is_number() ? j[key].get<double>() : -1;
+}
+
+// The text of a string or the JSON text of another value ("true") of "key".
+std::string text(const std::string& line, const std::string& key) {
+    const auto j = parsed(line);
+    EXPECT_TRUE(j.contains(key)) << key << " in " << line;
+    if (!j.contains(key)) return "";
+    return j[key].is_string() ? j[key].get<std::string>() : j[key].dump();
 }
 
 std::vector<std::string> lines(const std::string& s) {
@@ -131,18 +146,17 @@ TEST_F(RigdecodeRs16, CountsAndPacketLines) {
     ASSERT_EQ(r.rc, 0) << r.err;
     const auto out = lines(r.out);
     ASSERT_EQ(out.size(), 7u) << r.out;  // difop, 4 msop, bad msop, ucwp
-    EXPECT_NE(out[0].find("\"type\": \"difop\""), std::string::npos);
-    EXPECT_NE(out[0].find("\"src\": \"192.168.1.200:7788\""), std::string::npos) << out[0];
+    EXPECT_EQ(text(out[0], "type"), "difop");
+    EXPECT_EQ(text(out[0], "src"), "192.168.1.200:7788") << out[0];
     EXPECT_DOUBLE_EQ(field(out[0], "resolution_m"), 0.01);
-    EXPECT_NE(out[0].find("\"angles_flashed\": true"), std::string::npos);
-    EXPECT_NE(out[1].find("\"header_time\": \"2024-03-01T12:00:00.000000Z\""), std::string::npos)
-        << out[1];
+    EXPECT_EQ(text(out[0], "angles_flashed"), "true");
+    EXPECT_EQ(text(out[1], "header_time"), "2024-03-01T12:00:00.000000Z") << out[1];
     EXPECT_EQ(field(out[1], "recv_ns"), static_cast<double>(kT0 + 1332000 + 500));
     EXPECT_DOUBLE_EQ(field(out[1], "first_azimuth_deg"), 350.0);
     EXPECT_EQ(field(out[1], "points"), 384);
     EXPECT_EQ(field(out[4], "missing_before"), 1);
-    EXPECT_NE(out[5].find("\"error\": \"bad tail\""), std::string::npos) << out[5];
-    EXPECT_NE(out[6].find("\"type\": \"ucwp\""), std::string::npos);
+    EXPECT_EQ(text(out[5], "error"), "bad tail") << out[5];
+    EXPECT_EQ(text(out[6], "type"), "ucwp");
     EXPECT_EQ(field(out[6], "rpm"), 1200);
     const std::string sum = lines(r.err).back();
     EXPECT_EQ(field(sum, "frames"), 6);
@@ -163,7 +177,7 @@ TEST_F(RigdecodeRs16, PrintedPointsEqualTheLibrary) {
     const auto out = lines(r.out);
     ASSERT_EQ(out.size(), 1u + 4 * 384 + 2);  // difop + points + bad msop + ucwp
     // The library decodes packet 1 with the DIFOP's model: compare its point 77 exactly
-    // (JsonLine prints the shortest round-trip form, so strtod gives the same double back).
+    // (the line has a round-trip form, so parsing gives the same double back).
     MsopPoints pts;
     const Difop d = test_difop();
     convert_msop(test_msop(1), make_sensor_model({}, &d), pts);
@@ -181,12 +195,12 @@ TEST_F(RigdecodeRs16, PrintedPointsEqualTheLibrary) {
 
 TEST(RigdecodeRs16Errors, ExitCodes) {
     const std::string dir = tmp_dir();
-    EXPECT_EQ(rigdecode("rs16 " + dir + "does_not_exist.pcap").rc, 1);
+    EXPECT_EQ(rigdecode("rs16 " + dir + "does_not_exist.pcap").rc, 2);  // bad input
     write_file(dir + "rd_empty.pcap", {});
-    EXPECT_EQ(rigdecode("rs16 " + dir + "rd_empty.pcap").rc, 1);
+    EXPECT_EQ(rigdecode("rs16 " + dir + "rd_empty.pcap").rc, 2);
     write_file(dir + "rd_text.pcap", {'h', 'e', 'l', 'l', 'o', '\n'});
     const ToolRun r = rigdecode("rs16 " + dir + "rd_text.pcap");
-    EXPECT_EQ(r.rc, 1);
+    EXPECT_EQ(r.rc, 2);
     EXPECT_NE(r.err.find("not a pcap"), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("at byte 0"), std::string::npos) << r.err;
 }

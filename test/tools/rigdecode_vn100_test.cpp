@@ -171,7 +171,7 @@ TEST(RigdecodeVn100, FieldLog) {
                   std::bit_cast<uint32_t>(p.imu.temp_degc));
         ASSERT_EQ(j.array.at("attitude_dcm").size(), 9u);
 
-        // Physical sanity (imu.md §3.3): a still logger indoors. Tolerances as in
+        // Physical sanity (docs/protocols/vn100.md §3.3): a still logger indoors. Tolerances as in
         // vn100_binary_test: 0.1 m/s², 0.5 °C, 0.1 kPa around the spec's figures.
         double g2 = 0;
         for (const auto& a : acc) g2 += std::pow(std::strtod(a.c_str(), nullptr), 2);
@@ -291,8 +291,8 @@ TEST(RigdecodeVn100, KeysOfRigPacketAndReplies) {
 }
 
 TEST(RigdecodeVn100, ExitCodes) {
-    EXPECT_EQ(rigdecode(tmp("does-not-exist.bin")).rc, 1);
-    EXPECT_EQ(rigdecode(write_file("empty.bin", {})).rc, 1);
+    EXPECT_EQ(rigdecode(tmp("does-not-exist.bin")).rc, 2);  // bad input
+    EXPECT_EQ(rigdecode(write_file("empty.bin", {})).rc, 2);
     Bytes junk;
     for (int i = 0; i < 1000; ++i) junk.push_back(static_cast<uint8_t>('a' + i % 26));
     const RunResult r = rigdecode(write_file("junk.bin", junk));

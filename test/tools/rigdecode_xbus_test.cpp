@@ -282,7 +282,7 @@ TEST(RigdecodeXbus, StampedCaptureCarriesRecvNsOfTheCompletingChunk) {
     EXPECT_EQ(as_u64(r.lines[0], "recv_ns"), 2000u);
     EXPECT_EQ(r.lines[1].at("message").scalar, "SetBaudrate");
     EXPECT_EQ(as_u64(r.lines[1], "baud_bps"), 921600u);
-    EXPECT_EQ(r.lines[1].at("hex").scalar, "faff18018068");  // imu.md §1.2 verified frame
+    EXPECT_EQ(r.lines[1].at("hex").scalar, "faff18018068");  // xbus.md §1.2 verified frame
     EXPECT_EQ(as_u64(r.lines[1], "recv_ns"), 3000u);
     EXPECT_EQ(r.lines[2].at("message").scalar, "Error");
     EXPECT_EQ(as_u64(r.lines[2], "error_code"), 40u);
@@ -292,8 +292,8 @@ TEST(RigdecodeXbus, StampedCaptureCarriesRecvNsOfTheCompletingChunk) {
 }
 
 TEST(RigdecodeXbus, ExitCodes) {
-    EXPECT_EQ(run_rigdecode("xbus " + tmp_path("does-not-exist.bin")).rc, 1);
-    EXPECT_EQ(run_rigdecode("xbus " + write_file("empty.bin", {})).rc, 1);
+    EXPECT_EQ(run_rigdecode("xbus " + tmp_path("does-not-exist.bin")).rc, 2);  // bad input
+    EXPECT_EQ(run_rigdecode("xbus " + write_file("empty.bin", {})).rc, 2);
     const std::string real = golden::data_dir() + "xsens-mtig710-float32/output.bin";
     EXPECT_EQ(run_rigdecode("xsens " + real).rc, 2);
     EXPECT_EQ(run_rigdecode("xbus").rc, 2);

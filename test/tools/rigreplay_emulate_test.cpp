@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -207,12 +208,13 @@ std::vector<uint8_t> concat(const std::vector<emulate::TimedBytes>& pieces) {
 TEST(ReplaySource, RealCapturesSplitIntoOneSampleAPieceAtTheirNominalRate) {
     const auto xs = read_bytes(TUMBLE_TEST_DATA "/imu/xsens-mtig710-float32/output.bin");
     const auto px = emulate::split_raw_stream(xs, emulate::RawStream::kXbus, 100.0);
-    EXPECT_EQ(px.size(), 100u);  // PROVENANCE.md: 100 MTData2 messages
+    EXPECT_EQ(px.size(), 100u);  // test/data/imu/PROVENANCE.md: 100 MTData2 messages
     EXPECT_EQ(concat(px), xs);
     EXPECT_EQ(px[37].t_ns, 370'000'000);
     const auto vn = read_bytes(TUMBLE_TEST_DATA "/imu/vn100-field-log/F00294");
     const auto pv = emulate::split_raw_stream(vn, emulate::RawStream::kVn100, 10.0);
-    EXPECT_EQ(pv.size(), 99u);  // PROVENANCE.md: 99 CRC-valid packets among the logger's text
+    // test/data/imu/PROVENANCE.md: 99 CRC-valid packets among the logger's text
+    EXPECT_EQ(pv.size(), 99u);
     EXPECT_EQ(concat(pv), vn);
     EXPECT_EQ(pv[98].t_ns, 9'800'000'000);
 }
@@ -321,15 +323,18 @@ TEST(RigreplayTool, BenchModeAt20xLosesNothing) {
     SmallRun run;
     std::string err;
     ASSERT_EQ(run_tool(run.dir + " --bench --rate 20 --quiet", &err), 0) << err;
-    EXPECT_NE(err.find("\"lossless\": true"), std::string::npos) << err;
+    // The summary is the JSON line on stderr that starts with "summary".
+    const size_t at = err.find("{\"summary\"");
+    ASSERT_NE(at, std::string::npos) << err;
+    const auto j = nlohmann::json::parse(err.substr(at, err.find('\n', at) - at), nullptr, false);
+    ASSERT_FALSE(j.is_discarded()) << err;
+    EXPECT_TRUE(j.at("bench").at("lossless").get<bool>()) << err;
     // 1500 MSOP and, with no DIFOP recorded, one synthesised at 0 s and 1 s.
-    EXPECT_NE(err.find("\"difop\": 2"), std::string::npos) << err;
-    EXPECT_NE(err.find("\"udp_received\": 1502"), std::string::npos) << err;
-    const size_t p = err.find("\"achieved_rate\": ");
-    ASSERT_NE(p, std::string::npos);
+    EXPECT_EQ(j.at("rs16").at("difop").get<int>(), 2) << err;
+    EXPECT_EQ(j.at("bench").at("udp_received").get<int>(), 1502) << err;
     // Paced at 20x, a 2 s run takes 0.1 s; a loaded 2-core box may stretch it, so only
     // half the asked rate is required here (the figure itself is in docs/rigreplay.md).
-    EXPECT_GE(std::strtod(err.c_str() + p + 17, nullptr), 10.0) << err;
+    EXPECT_GE(j.at("achieved_rate").get<double>(), 10.0) << err;
 }
 
 TEST(RigreplayTool, BadArgumentsExitTwoNamingThem) {

@@ -83,7 +83,7 @@ TEST(RigsaaveEval, QuickJsonOnTwoShortRunsShowsAReduction) {
 TEST(RigsaaveEval, UsageAndMissingRunsGiveExitCodes) {
     EXPECT_EQ(sh(kEvalBinary + " > /dev/null 2>&1"), 2);
     EXPECT_EQ(sh(kEvalBinary + " --frobnicate x > /dev/null 2>&1"), 2);
-    EXPECT_EQ(sh(kEvalBinary + " /nonexistent/run > /dev/null 2>&1"), 1);
+    EXPECT_EQ(sh(kEvalBinary + " /nonexistent/run > /dev/null 2>&1"), 2);  // bad input
 }
 
 }  // namespace

@@ -1,6 +1,6 @@
 // rigsaave run as a user runs it, on LCM logs made here from a closed-form tumbling motion:
 // the CSV and LCM outputs, the accuracy through a synthetic saturation, the config override
-// and the one-line errors with their exit codes (0 ok, 1 unreadable input, 2 usage/config).
+// and the one-line errors with their exit codes (0 ok, 2 usage, config or unreadable input).
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
@@ -338,7 +338,7 @@ TEST_F(RigsaaveTool, ConfigOverridesTheLeverArm) {
     const Vector3d t = *tumble::rigspec::default_rig().lever_arm_imu_m("mti30");
     // Twice the lever arm halves |ω|² of Eq. 5: the estimates sink to the saturation point.
     const std::string cfg = dir_ + "/double.toml";
-    std::ofstream(cfg) << "# a wrong lever arm\n[mti30]\nlever_arm_imu_m = [" << 2 * t.x() << ", "
+    std::ofstream(cfg) << "# a wrong lever arm\n[saave]\nlever_arm_imu_m = [" << 2 * t.x() << ", "
                        << 2 * t.y() << ", " << 2 * t.z() << "]\n";
     const ToolRun r = run(log_ + " --out " + dir_ + "/wrong --config " + cfg, dir_);
     ASSERT_EQ(r.rc, 0) << r.err;
@@ -377,8 +377,8 @@ TEST_F(RigsaaveTool, WithoutCalibrationTheConfigGivesTheRig) {
 
     const Vector3d t = *tumble::rigspec::default_rig().lever_arm_imu_m("mti30");
     const std::string cfg = dir_ + "/rig.toml";
-    std::ofstream(cfg) << "[mti30]\nlever_arm_imu_m = [" << t.x() << ", " << t.y() << ", " << t.z()
-                       << "]\ngyro_saturation_radps = 10.5\n";
+    std::ofstream(cfg) << "[saave]\nlever_arm_imu_m = [" << t.x() << ", " << t.y() << ", " << t.z()
+                       << "]\n[rig.mti30]\ngyro_saturation_radps = 10.5\n";
     const ToolRun ok = run(log_ + " --out " + dir_ + "/out --config " + cfg, dir_);
     ASSERT_EQ(ok.rc, 0) << ok.err;
     EXPECT_LT(saturated_errors(read_csv(dir_ + "/out/saave.csv")).max_saave, 0.05);
@@ -400,14 +400,16 @@ TEST_F(RigsaaveTool, BadInputsGiveOneLineErrorsAndExitCodes) {
     const std::string no_mti = dir_ + "/no_mti.lcm";
     write_log(no_mti, without_mti30());
     const std::vector<Case> cases = {
-        {"", 2, "no LOG given"},
-        {log_, 2, "--out DIR is required"},
-        {log_ + " --out", 2, "--out needs a value"},
-        {log_ + " --out " + dir_ + "/o --frobnicate", 2, "unknown option --frobnicate"},
-        {log_ + " " + log_ + " --out " + dir_ + "/o", 2, "unexpected argument"},
-        {dir_ + "/missing.lcm --out " + dir_ + "/o", 1, "missing.lcm: cannot open"},
-        {junk + " --out " + dir_ + "/o", 1, "not an LCM log"},
-        {no_mti + " --out " + dir_ + "/o", 1, "no MTi-30 samples on channel IMU_MTI30"},
+        // Parse errors: CLI11's message, one line.
+        {"", 2, "LOG is required"},
+        {log_, 2, "--out is required"},
+        {log_ + " --out", 2, "--out: 1 required DIR missing"},
+        {log_ + " --out " + dir_ + "/o --frobnicate", 2, "not expected: --frobnicate"},
+        {log_ + " " + log_ + " --out " + dir_ + "/o", 2, "not expected: " + log_},
+        // Bad input is a usage error too (util/exit_codes.hpp).
+        {dir_ + "/missing.lcm --out " + dir_ + "/o", 2, "missing.lcm: cannot open"},
+        {junk + " --out " + dir_ + "/o", 2, "not an LCM log"},
+        {no_mti + " --out " + dir_ + "/o", 2, "no MTi-30 samples on channel IMU_MTI30"},
         {log_ + " --out " + dir_ + "/o --config " + dir_ + "/none.toml", 2, "cannot read config"},
         {log_ + " --out " + dir_ + "/o --config " + bad_cfg,
          2,

@@ -139,7 +139,7 @@ TEST(CanDbc, LayoutTablesMatchTheDbcFile) {
 }
 
 TEST(CanDbc, RateCoversTheTumblingRange) {
-    // The paper's rig reached 19 rad/s (DESIGN.md); the VN-100 reads to 34.9 rad/s.
+    // The paper's rig reached 19 rad/s (docs/design.md); the VN-100 reads to 34.9 rad/s.
     const DbcSignal& omega = dbc().at(can::kSaaveRateId).signals.at(0);
     EXPECT_GE(omega.max, 34.9);
     EXPECT_LE(omega.min, -34.9);

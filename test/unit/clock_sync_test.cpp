@@ -1,6 +1,7 @@
 // common/time: CLOCK_REALTIME -> MONOTONIC conversion with step detection, the passive
 // synchronisation filter (Olson, IROS 2010) on synthetic clocks of known drift, offset and
-// latency jitter, and the device-counter unwrapper (Xsens SampleTimeFine, imu.md §1.4).
+// latency jitter, and the device-counter unwrapper (Xsens SampleTimeFine, docs/protocols/xbus.md
+// §1.4).
 #include <gtest/gtest.h>
 
 #include <cmath>

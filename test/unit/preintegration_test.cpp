@@ -270,7 +270,7 @@ TEST(Samples, DiscreteSaaveCovarianceBecomesDensity) {
     s[2].t_s = 0.02;
     s[1].gyro_cov_rad2ps2 = 3.65 * Matrix3d::Identity();
     const NoiseParams noise;
-    // Datasheet: N^2 = 2.7416e-7 rad^2/s, i.e. 2.74e-5 rad^2/s^2 at 100 Hz (method.md).
+    // Datasheet: N^2 = 2.7416e-7 rad^2/s, i.e. 2.74e-5 rad^2/s^2 at 100 Hz (docs/method.md).
     EXPECT_NEAR(tumble::imu::discrete_variance(noise.gyro_psd_rad2ps, 100.0), 2.7416e-5, 1e-9);
     EXPECT_NEAR(tumble::imu::gyro_psd_of(s, 0, noise)(0, 0), 2.7416e-7, 1e-15);
     EXPECT_NEAR(tumble::imu::gyro_psd_of(s, 1, noise)(1, 1), 3.65 * 0.01, 1e-12);

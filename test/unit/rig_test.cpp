@@ -13,7 +13,8 @@ TEST(Rig, DefaultRigIsValidAndHasThePaperLeverArm) {
     EXPECT_TRUE(r.validate().empty());
     const auto t = r.lever_arm_imu_m("mti30");
     ASSERT_TRUE(t.has_value());
-    // The authors' SAAVE prototype lever arm (method.md), exactly: built from the same numbers.
+    // The authors' SAAVE prototype lever arm (docs/method.md), exactly: built from the same
+    // numbers.
     EXPECT_NEAR((*t - Eigen::Vector3d(-0.022, -0.085, 0.055)).norm(), 0.0, 1e-15);
 }
 

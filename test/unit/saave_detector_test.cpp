@@ -1,4 +1,4 @@
-// SAAVE saturation detector and episode tracker (DESIGN.md "SAAVE").
+// SAAVE saturation detector and episode tracker (docs/design.md "SAAVE").
 #include <gtest/gtest.h>
 
 #include <vector>

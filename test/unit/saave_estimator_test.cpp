@@ -12,7 +12,7 @@
 namespace tumble::saave {
 namespace {
 
-const Eigen::Vector3d kLeverArm_m(-0.022, -0.085, 0.055);  // the prototype's rig (method.md)
+const Eigen::Vector3d kLeverArm_m(-0.022, -0.085, 0.055);  // the prototype's rig (docs/method.md)
 constexpr double kSat_radps = 10.5;
 // MTi-30 noise at 100 Hz: σ = N·√f_s (params.hpp).
 const double kSigmaAccel_mps2 =

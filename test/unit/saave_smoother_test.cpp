@@ -1,4 +1,4 @@
-// SAAVE smoother (specs/method.md "Using the WNOJ prior for SAAVE's per-axis smoothing"):
+// SAAVE smoother (docs/method.md "Using the WNOJ prior for SAAVE's per-axis smoothing"):
 // the RTS smoother, the causal filter and the interpolation against dense GP regression with
 // the same prior; the fixed-lag smoother against the full smoother; option (d)'s truncation.
 #include <gtest/gtest.h>

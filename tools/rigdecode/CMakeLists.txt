@@ -1,5 +1,5 @@
 file(GLOB RIGDECODE_SRC CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(rigdecode ${RIGDECODE_SRC})
-target_link_libraries(rigdecode PRIVATE tumble_common)
+target_link_libraries(rigdecode PRIVATE tumble_common tumble_cli)
 tumble_set_warnings(rigdecode)
 tumble_apply_sanitizers(rigdecode)

@@ -1,5 +1,6 @@
 // rigdecode PROTOCOL FILE: decode a capture to one JSON object per frame (stdout) and a JSON
-// summary as the last line on stderr. Exit 0: input read; 1: could not be read; 2: usage.
+// summary as the last line on stderr. Exit 0: input read; 2: usage, or input that could not be
+// read or is malformed (util/exit_codes.hpp).
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -10,31 +11,36 @@
 #include <vector>
 
 #include "capture/serial_capture.hpp"
+#include "cli.hpp"
 #include "rigdecode.hpp"
 
 namespace {
 
-using tumble::JsonLine;
+using tumble::Json;
 using namespace tumble::rigdecode;
 
-constexpr const char* kUsage =
-    "usage: rigdecode xbus FILE\n"
-    "       rigdecode vn100 FILE\n"
-    "       rigdecode rs16 FILE.pcap [--points]\n"
-    "\n"
-    "Decodes a capture and prints one JSON object per frame on stdout (per point with\n"
-    "--points), and a JSON summary (frames, checksum_errors, resync_bytes, ...) as the last\n"
-    "line on stderr.\n"
-    "  xbus   Xsens Xbus byte stream (MTi-30, MTi-G-710, ...)\n"
-    "  vn100  VectorNav VN-100 byte stream (binary output, ASCII replies between packets)\n"
-    "  rs16   RoboSense RS-16 MSOP/DIFOP/UCWP datagrams in a pcap or pcapng file\n"
-    "FILE is a raw byte stream or a rigsim/rigreplay serial capture (TBLCAP1, with receive\n"
-    "stamps: each frame then carries recv_ns).\n"
-    "Exit status: 0 input read (whatever it held), 1 input could not be read, 2 usage error.\n";
+constexpr const char* kAbout =
+    "rigdecode: decodes a capture and prints one JSON object per frame on stdout (per point\n"
+    "with --points), and a JSON summary (frames, checksum_errors, resync_bytes, ...) as the\n"
+    "last line on stderr.";
+constexpr const char* kFileHelp =
+    "a raw byte stream or a rigsim/rigreplay serial capture (TBLCAP1, with receive stamps: each\n"
+    "frame then carries recv_ns)";
 
-int usage_error(const std::string& what) {
-    std::fprintf(stderr, "rigdecode: %s\n%s", what.c_str(), kUsage);
-    return 2;
+// One subcommand per protocol, each with its FILE; --points on rs16 only.
+void add_commands(CLI::App& app, std::string& proto, std::string& path, Options& opt) {
+    CLI::App* xbus = app.add_subcommand("xbus", "Xsens Xbus byte stream (MTi-30, MTi-G-710, ...)");
+    CLI::App* vn100 = app.add_subcommand(
+        "vn100", "VectorNav VN-100 byte stream (binary output, ASCII replies between packets)");
+    CLI::App* rs16 =
+        app.add_subcommand("rs16", "RoboSense RS-16 MSOP/DIFOP/UCWP datagrams in a pcap or pcapng");
+    for (CLI::App* sub : {xbus, vn100}) sub->add_option("FILE", path, kFileHelp)->required();
+    rs16->add_option("FILE", path, "pcap or pcapng file")->required()->type_name("FILE.pcap");
+    rs16->add_flag("--points", opt.points, "one line per point instead of per packet");
+    for (CLI::App* sub : {xbus, vn100, rs16})
+        sub->callback([&proto, sub] { proto = sub->get_name(); });
+    app.require_subcommand(1);
+    app.footer("Input that cannot be decoded (unreadable, empty, malformed) exits 2.");
 }
 
 bool read_file(const std::string& path, std::vector<uint8_t>& out, std::string& err) {
@@ -83,40 +89,27 @@ bool split_serial(const std::vector<uint8_t>& file,
 }  // namespace
 
 int main(int argc, char** argv) {
-    std::vector<std::string_view> args(argv + 1, argv + argc);
+    CLI::App app{kAbout, "rigdecode"};
+    std::string proto, path;
     Options opt;
-    std::vector<std::string_view> pos;
-    for (auto a : args) {
-        if (a == "-h" || a == "--help") {
-            std::fputs(kUsage, stdout);
-            return 0;
-        }
-        if (a == "--points")
-            opt.points = true;
-        else if (a.starts_with("--"))
-            return usage_error("unknown option " + std::string(a));
-        else
-            pos.push_back(a);
-    }
-    if (pos.size() != 2) return usage_error("expected PROTOCOL and FILE");
-    const std::string proto(pos[0]), path(pos[1]);
-    if (proto != "xbus" && proto != "vn100" && proto != "rs16")
-        return usage_error("unknown protocol '" + proto + "' (xbus, vn100 or rs16)");
-    if (opt.points && proto != "rs16") return usage_error("--points applies to rs16 only");
+    add_commands(app, proto, path, opt);
+    if (const auto rc = tumble::cli::parse(app, argc, argv)) return *rc;
 
     std::vector<uint8_t> file;
     std::string err;
     if (!read_file(path, file, err)) {
         std::fprintf(stderr, "rigdecode: cannot read %s\n", err.c_str());
-        return 1;
+        return tumble::kUsage;
     }
     if (file.empty()) {
         std::fprintf(stderr, "rigdecode: %s: empty file\n", path.c_str());
-        return 1;
+        return tumble::kUsage;
     }
 
-    JsonLine summary;
-    summary.str("protocol", proto).str("file", path).num("bytes", uint64_t{file.size()});
+    Json summary;
+    summary["protocol"] = proto;
+    summary["file"] = path;
+    summary["bytes"] = uint64_t{file.size()};
     int rc = 0;
     if (proto == "rs16") {
         rc = decode_rs16(file, opt, stdout, summary, err);
@@ -124,16 +117,16 @@ int main(int argc, char** argv) {
         std::vector<SerialChunk> chunks;
         if (!split_serial(file, chunks, err)) {
             std::fprintf(stderr, "rigdecode: %s: %s\n", path.c_str(), err.c_str());
-            return 1;
+            return tumble::kUsage;
         }
         rc = proto == "xbus" ? decode_xbus(chunks, stdout, summary)
                              : decode_vn100(chunks, stdout, summary);
     }
     if (rc != 0) {
         std::fprintf(stderr, "rigdecode: %s: %s\n", path.c_str(), err.c_str());
-        return rc;
+        return tumble::kUsage;  // a malformed file
     }
     std::fflush(stdout);
-    std::fprintf(stderr, "%s\n", summary.finish().c_str());
+    std::fprintf(stderr, "%s\n", tumble::json_line(summary).c_str());
     return 0;
 }

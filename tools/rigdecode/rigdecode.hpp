@@ -8,7 +8,7 @@
 #include <span>
 #include <string>
 
-#include "util/json_line.hpp"
+#include "util/json.hpp"
 
 namespace tumble::rigdecode {
 
@@ -25,14 +25,14 @@ struct Options {
 // Each prints one JSON object per frame on `out` and fills `summary` (at least frames,
 // checksum_errors, resync_bytes). A frame's line carries "recv_ns" when its chunk had one.
 // They return 0 when the input was read, whatever it held.
-int decode_xbus(std::span<const SerialChunk> chunks, std::FILE* out, JsonLine& summary);
-int decode_vn100(std::span<const SerialChunk> chunks, std::FILE* out, JsonLine& summary);
+int decode_xbus(std::span<const SerialChunk> chunks, std::FILE* out, Json& summary);
+int decode_vn100(std::span<const SerialChunk> chunks, std::FILE* out, Json& summary);
 // `file` is a whole pcap or pcapng file; on a malformed file `error` says what and where and
 // the return is 1.
 int decode_rs16(std::span<const uint8_t> file,
                 const Options& opt,
                 std::FILE* out,
-                JsonLine& summary,
+                Json& summary,
                 std::string& error);
 
 }  // namespace tumble::rigdecode

@@ -2,6 +2,8 @@
 // (docs/protocols/rs16.md). A DIFOP sets the angles, resolution, return mode and rpm used for
 // the MSOP packets after it; before the first DIFOP the nominal table and 5 mm apply.
 #include <algorithm>
+#include <charconv>
+#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <string>
@@ -85,6 +87,46 @@ const char* kind_name(Kind k) {
     return "none";
 }
 
+// The per-point line (--points) written by hand: through nlohmann-json (an ordered_json per
+// point, json_line) `rigdecode rs16 FILE --points` took 3.0x the time (user 3.2 s against
+// 1.07 s for the JsonLine it replaced, 1.65 M points of a 6 s rigsim hrmc run; a reused object
+// was still 2.2x in a loop of 1 M points); this path takes 0.7 s. Same keys, order and number
+// values as json_line (compact; ".0" on integral doubles as nlohmann prints them; shortest
+// round-trip digits, where nlohmann's Grisu2 sometimes prints one more). Only numbers: nothing
+// to escape.
+class PointLine {
+  public:
+    void start() { s_.assign(R"({"type":"point")"); }
+    void num(const char* key, int64_t v) {
+        put_key(key);
+        char b[24];
+        s_.append(b, std::to_chars(b, b + sizeof b, v).ptr);
+    }
+    void num(const char* key, double v) {
+        put_key(key);
+        if (!std::isfinite(v)) {
+            s_ += "null";  // as json_line: JSON has no NaN or infinity
+            return;
+        }
+        char b[32];
+        char* end = std::to_chars(b, b + sizeof b, v).ptr;
+        s_.append(b, end);
+        if (std::find_if(b, end, [](char c) { return c == '.' || c == 'e'; }) == end) s_ += ".0";
+    }
+    const std::string& finish() {
+        s_ += "}\n";
+        return s_;
+    }
+
+  private:
+    void put_key(const char* key) {
+        s_ += ",\"";
+        s_ += key;
+        s_ += "\":";
+    }
+    std::string s_;
+};
+
 class Printer {
   public:
     Printer(const Options& opt, std::FILE* out) : opt_(opt), out_(out) {}
@@ -98,7 +140,8 @@ class Printer {
         head(kind_name(kind), pkt, d);
         if (d.payload.size() != kPacketBytes) {
             ++c_.length_errors;
-            line_.str("error", "bad size").num("bytes", uint64_t{d.payload.size()});
+            line_["error"] = "bad size";
+            line_["bytes"] = uint64_t{d.payload.size()};
             emit();
             return;
         }
@@ -108,7 +151,7 @@ class Printer {
         if (kind == Kind::kUcwp) st = ucwp(d);
         if (st != DecodeStatus::kOk) {
             ++c_.checksum_errors;
-            line_.str("error", decode_status_name(st));
+            line_["error"] = decode_status_name(st);
             emit();
             return;
         }
@@ -116,37 +159,38 @@ class Printer {
         if (kind != Kind::kMsop || !opt_.points) emit();
     }
 
-    void summary(JsonLine& s, const pcap::Reader& r) const {
-        s.num("frames", c_.frames)
-            .num("msop", c_.msop)
-            .num("difop", c_.difop)
-            .num("ucwp", c_.ucwp)
-            .num("non_rs16", c_.non_rs16)
-            .num("non_udp", c_.non_udp)
-            .num("ip_fragments", c_.ip_fragments)
-            .num("checksum_errors", c_.checksum_errors)
-            .num("length_errors", c_.length_errors)
-            .num("resync_bytes", uint64_t{0})  // datagrams need no resync
-            .num("points", c_.points)
-            .num("gaps", splitter_.gaps())
-            .num("missing_packets", splitter_.missing_packets())
-            .num("scans", scans_)
-            .num("time_backsteps", splitter_.time_backsteps())
-            .num("time_jumps", splitter_.time_jumps())
-            .num("skipped_blocks", r.skipped_blocks());
+    void summary(Json& s, const pcap::Reader& r) const {
+        s["frames"] = c_.frames;
+        s["msop"] = c_.msop;
+        s["difop"] = c_.difop;
+        s["ucwp"] = c_.ucwp;
+        s["non_rs16"] = c_.non_rs16;
+        s["non_udp"] = c_.non_udp;
+        s["ip_fragments"] = c_.ip_fragments;
+        s["checksum_errors"] = c_.checksum_errors;
+        s["length_errors"] = c_.length_errors;
+        s["resync_bytes"] = uint64_t{0};  // datagrams need no resync
+        s["points"] = c_.points;
+        s["gaps"] = splitter_.gaps();
+        s["missing_packets"] = splitter_.missing_packets();
+        s["scans"] = scans_;
+        s["time_backsteps"] = splitter_.time_backsteps();
+        s["time_jumps"] = splitter_.time_jumps();
+        s["skipped_blocks"] = r.skipped_blocks();
     }
 
     Counts& counts() { return c_; }
 
   private:
     void head(const char* type, const pcap::Packet& pkt, const pcap::UdpDatagram& d) {
-        line_.clear();
-        line_.str("type", type);
-        if (pkt.has_ts) line_.num("recv_ns", pkt.ts_ns);
-        line_.str("src", endpoint(d.src_ip, d.src_port)).str("dst", endpoint(d.dst_ip, d.dst_port));
+        line_ = Json::object();
+        line_["type"] = type;
+        if (pkt.has_ts) line_["recv_ns"] = pkt.ts_ns;
+        line_["src"] = endpoint(d.src_ip, d.src_port);
+        line_["dst"] = endpoint(d.dst_ip, d.dst_port);
     }
 
-    void emit() { std::fprintf(out_, "%s\n", line_.finish().c_str()); }
+    void emit() { std::fprintf(out_, "%s\n", json_line(line_).c_str()); }
 
     DecodeStatus msop(const pcap::Packet& pkt, const pcap::UdpDatagram& d) {
         const DecodeStatus st = decode_msop(d.payload, raw_);
@@ -162,42 +206,42 @@ class Printer {
             return st;
         }
         if (m.header_utc_ns) {
-            line_.num("header_utc_ns", *m.header_utc_ns)
-                .str("header_time", iso_time(raw_.header_time));
+            line_["header_utc_ns"] = *m.header_utc_ns;
+            line_["header_time"] = iso_time(raw_.header_time);
         } else {
-            line_.str("header_time", "invalid");
+            line_["header_time"] = "invalid";
         }
-        line_.num("temperature_c", m.temperature_c)
-            .num("first_azimuth_deg", m.points.front().azimuth_deg)
-            .num("last_azimuth_deg", m.points.back().azimuth_deg)
-            .num("points", uint32_t{m.n_valid})
-            .str("return_mode", return_mode_name(m.mode))
-            .num("resolution_m", model_.range_resolution_m)
-            .num("scan", split.scan_index)
-            .num("new_scan_block", int32_t{split.new_scan_block})
-            .num("missing_before", uint32_t{split.missing_packets});
-        if (m.blind_blocks) line_.num("blind_blocks", uint32_t{m.blind_blocks});
+        line_["temperature_c"] = m.temperature_c;
+        line_["first_azimuth_deg"] = m.points.front().azimuth_deg;
+        line_["last_azimuth_deg"] = m.points.back().azimuth_deg;
+        line_["points"] = uint32_t{m.n_valid};
+        line_["return_mode"] = return_mode_name(m.mode);
+        line_["resolution_m"] = model_.range_resolution_m;
+        line_["scan"] = split.scan_index;
+        line_["new_scan_block"] = int32_t{split.new_scan_block};
+        line_["missing_before"] = uint32_t{split.missing_packets};
+        if (m.blind_blocks) line_["blind_blocks"] = uint32_t{m.blind_blocks};
         return st;
     }
 
     void points(const pcap::Packet& pkt, const MsopPoints& m) {
         for (const Point& p : m.points) {
             if (!p.valid) continue;
-            line_.clear();
-            line_.str("type", "point");
-            if (pkt.has_ts) line_.num("recv_ns", pkt.ts_ns);
+            PointLine& l = point_;
+            l.start();
+            if (pkt.has_ts) l.num("recv_ns", pkt.ts_ns);
             // Sensor clock: the header's UTC time of the first firing plus the schedule offset.
-            if (m.header_utc_ns) line_.num("t_ns", *m.header_utc_ns + p.time_offset_ns);
-            line_.num("laser", uint32_t{p.laser})
-                .num("ring", uint32_t{p.ring})
-                .num("azimuth_deg", p.azimuth_deg)
-                .num("range_m", p.range_m)
-                .num("intensity", uint32_t{p.intensity})
-                .num("x", p.x_m)
-                .num("y", p.y_m)
-                .num("z", p.z_m)
-                .num("return", uint32_t{p.return_index});
-            emit();
+            if (m.header_utc_ns) l.num("t_ns", *m.header_utc_ns + p.time_offset_ns);
+            l.num("laser", int64_t{p.laser});
+            l.num("ring", int64_t{p.ring});
+            l.num("azimuth_deg", p.azimuth_deg);
+            l.num("range_m", p.range_m);
+            l.num("intensity", int64_t{p.intensity});
+            l.num("x", p.x_m);
+            l.num("y", p.y_m);
+            l.num("z", p.z_m);
+            l.num("return", int64_t{p.return_index});
+            std::fputs(l.finish().c_str(), out_);
         }
     }
 
@@ -208,25 +252,29 @@ class Printer {
         ++c_.difop;
         model_ = make_sensor_model(params_, &f);  // applies to every later MSOP
         const EthConfig e = eth(f);
-        line_.num("rpm", difop_rpm(f))
-            .num("mot_spd", uint32_t{f.mot_spd_rpm})
-            .num("cur_rpm", uint32_t{f.cur_rpm})
-            .num("fov_start_deg", f.fov_start_cdeg * 0.01)
-            .num("fov_end_deg", f.fov_end_cdeg * 0.01)
-            .num("motor_phase_deg", uint32_t{f.motor_phase_deg})
-            .str("top_firmware", to_hex(f.top_frm))
-            .str("bottom_firmware", to_hex(f.bot_frm))
-            .str("serial", to_hex(f.serial))
-            .str("return_mode", return_mode_name(model_.mode))
-            .num("resolution_m", model_.range_resolution_m)
-            .str("lidar_ip", ip_string(e.lidar_ip))
-            .str("dest_ip", ip_string(e.dest_ip))
-            .str("mac", to_hex(e.mac))
-            .array("ports", std::span<const uint16_t>(e.ports))
-            .boolean("angles_flashed", model_.angles.calibrated)
-            .array("vertical_angles_deg", std::span<const double>(model_.angles.elevation_deg));
+        line_["rpm"] = difop_rpm(f);
+        line_["mot_spd"] = uint32_t{f.mot_spd_rpm};
+        line_["cur_rpm"] = uint32_t{f.cur_rpm};
+        line_["fov_start_deg"] = f.fov_start_cdeg * 0.01;
+        line_["fov_end_deg"] = f.fov_end_cdeg * 0.01;
+        line_["motor_phase_deg"] = uint32_t{f.motor_phase_deg};
+        line_["top_firmware"] = to_hex(f.top_frm);
+        line_["bottom_firmware"] = to_hex(f.bot_frm);
+        line_["serial"] = to_hex(f.serial);
+        line_["return_mode"] = return_mode_name(model_.mode);
+        line_["resolution_m"] = model_.range_resolution_m;
+        line_["lidar_ip"] = ip_string(e.lidar_ip);
+        line_["dest_ip"] = ip_string(e.dest_ip);
+        line_["mac"] = to_hex(e.mac);
+        line_["ports"] = json_array(std::span<const uint16_t>(e.ports));
+        line_["angles_flashed"] = model_.angles.calibrated;
+        line_["vertical_angles_deg"] =
+            json_array(std::span<const double>(model_.angles.elevation_deg));
         const auto t = ymd_to_utc_ns(f.utc_time);
-        if (t) line_.num("utc_ns", *t).str("utc_time", iso_time(f.utc_time));
+        if (t) {
+            line_["utc_ns"] = *t;
+            line_["utc_time"] = iso_time(f.utc_time);
+        }
         return st;
     }
 
@@ -236,15 +284,15 @@ class Printer {
         if (st != DecodeStatus::kOk) return st;
         ++c_.ucwp;
         const EthConfig e = parse_eth(u.eth_raw);
-        line_.num("rpm", uint32_t{u.rpm})
-            .boolean("rpm_legal", is_legal_rpm(u.rpm))
-            .str("lidar_ip", ip_string(e.lidar_ip))
-            .str("dest_ip", ip_string(e.dest_ip))
-            .array("ports", std::span<const uint16_t>(e.ports))
-            .num("fov_start_deg", u.fov_start_cdeg * 0.01)
-            .num("fov_end_deg", u.fov_end_cdeg * 0.01)
-            .num("motor_phase_deg", uint32_t{u.motor_phase_deg});
-        if (u.time) line_.str("time", iso_time(*u.time));
+        line_["rpm"] = uint32_t{u.rpm};
+        line_["rpm_legal"] = is_legal_rpm(u.rpm);
+        line_["lidar_ip"] = ip_string(e.lidar_ip);
+        line_["dest_ip"] = ip_string(e.dest_ip);
+        line_["ports"] = json_array(std::span<const uint16_t>(e.ports));
+        line_["fov_start_deg"] = u.fov_start_cdeg * 0.01;
+        line_["fov_end_deg"] = u.fov_end_cdeg * 0.01;
+        line_["motor_phase_deg"] = uint32_t{u.motor_phase_deg};
+        if (u.time) line_["time"] = iso_time(*u.time);
         return st;
     }
 
@@ -256,7 +304,8 @@ class Printer {
     uint64_t scans_ = 0;
     MsopRaw raw_;
     std::unique_ptr<MsopPoints> pts_ = std::make_unique<MsopPoints>();
-    JsonLine line_;
+    Json line_;
+    PointLine point_;
     Counts c_;
 };
 
@@ -265,7 +314,7 @@ class Printer {
 int decode_rs16(std::span<const uint8_t> file,
                 const Options& opt,
                 std::FILE* out,
-                JsonLine& summary,
+                Json& summary,
                 std::string& error) {
     pcap::Reader reader;
     if (!reader.open(file)) {
@@ -280,7 +329,7 @@ int decode_rs16(std::span<const uint8_t> file,
         if (st == pcap::ReadStatus::kTruncated) {
             // A capture cut short keeps every whole record before the cut.
             std::fprintf(stderr, "rigdecode: warning: %s\n", reader.error().c_str());
-            summary.str("warning", reader.error());
+            summary["warning"] = reader.error();
             break;
         }
         if (st == pcap::ReadStatus::kError) {
@@ -296,7 +345,7 @@ int decode_rs16(std::span<const uint8_t> file,
         }
         printer.datagram(pkt, d);
     }
-    summary.str("format", reader.format() == pcap::Format::kPcapng ? "pcapng" : "pcap");
+    summary["format"] = reader.format() == pcap::Format::kPcapng ? "pcapng" : "pcap";
     printer.summary(summary, reader);
     return 0;
 }

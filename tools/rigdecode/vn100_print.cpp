@@ -36,45 +36,45 @@ struct Stats {
     uint64_t errors = 0;       // $VNERR replies
 };
 
-void put_part(JsonLine& j, const FieldPart& part, Packet& p) {
+void put_part(Json& j, const FieldPart& part, Packet& p) {
     const std::string key = std::string(group_prefix(part.group)) + part.key;
     const void* v = part.at(p);
     switch (part.kind) {
         case PartKind::kU8:
-            j.str(key, to_hex({static_cast<const uint8_t*>(v), part.count}));
+            j[key] = to_hex({static_cast<const uint8_t*>(v), part.count});
             break;
         case PartKind::kU16:
-            j.num(key, uint32_t{*static_cast<const uint16_t*>(v)});
+            j[key] = uint32_t{*static_cast<const uint16_t*>(v)};
             break;
         case PartKind::kU32:
-            j.num(key, *static_cast<const uint32_t*>(v));
+            j[key] = *static_cast<const uint32_t*>(v);
             break;
         case PartKind::kU64:
-            j.num(key, *static_cast<const uint64_t*>(v));
+            j[key] = *static_cast<const uint64_t*>(v);
             break;
         case PartKind::kF32: {
             const auto* f = static_cast<const float*>(v);
             if (part.count == 1)
-                j.num(key, *f);
+                j[key] = float_shortest(*f);
             else
-                j.array(key, std::span<const float>(f, part.count));
+                j[key] = json_array(std::span<const float>(f, part.count));
             break;
         }
     }
 }
 
-void put_binary(JsonLine& j, const Frame& fr, Stats& st) {
+void put_binary(Json& j, const Frame& fr, Stats& st) {
     ++st.binary_frames;
     Header h;
     // The framer verified this header; no cap is needed to read it again.
     parse_header(fr.bytes, SIZE_MAX, h);
-    j.num("length", uint64_t{fr.bytes.size()});
-    j.num("groups", uint32_t{h.sel.groups});
+    j["length"] = uint64_t{fr.bytes.size()};
+    j["groups"] = uint32_t{h.sel.groups};
     uint32_t words[kNumGroups];
     size_t n = 0;
     for (int g = 0; g < kNumGroups; ++g)
         if (h.sel.groups & group_bit(g)) words[n++] = h.sel.fields[static_cast<size_t>(g)];
-    j.array("group_fields", std::span<const uint32_t>(words, n));
+    j["group_fields"] = json_array(std::span<const uint32_t>(words, n));
 
     Packet p;
     const DecodeStatus s = decode_packet(fr.bytes, p);
@@ -83,7 +83,7 @@ void put_binary(JsonLine& j, const Frame& fr, Stats& st) {
             if (p.sel.has(part.group, part.field)) put_part(j, part, p);
     } else {
         ++st.unsupported;
-        j.str("error", s == DecodeStatus::kUnsupported ? "unsupported" : "undecodable");
+        j["error"] = s == DecodeStatus::kUnsupported ? "unsupported" : "undecodable";
     }
 }
 
@@ -99,23 +99,23 @@ const char* checksum_name(ChecksumKind k) {
     return "?";
 }
 
-void put_ascii(JsonLine& j, const Frame& fr, Stats& st) {
+void put_ascii(Json& j, const Frame& fr, Stats& st) {
     // The sentence without its "\r\n".
     const std::string_view text(reinterpret_cast<const char*>(fr.bytes.data()),
                                 fr.bytes.size() - 2);
-    j.str("sentence", text);
-    j.str("checksum", checksum_name(fr.sentence.kind));
-    j.boolean("checksum_ok", fr.sentence.checksum_ok);
+    j["sentence"] = text;
+    j["checksum"] = checksum_name(fr.sentence.kind);
+    j["checksum_ok"] = fr.sentence.checksum_ok;
     Reply r;
     if (!parse_reply(fr.sentence.body, r)) return;
-    j.str("talker", r.talker);
-    j.str("command", r.command);
-    if (r.reg >= 0) j.num("register", int32_t{r.reg});
+    j["talker"] = r.talker;
+    j["command"] = r.command;
+    if (r.reg >= 0) j["register"] = int32_t{r.reg};
     if (r.is_error()) {
         ++st.errors;
-        j.num("error_code", int32_t{r.error_code});
+        j["error_code"] = int32_t{r.error_code};
         const char* name = error_name(r.error_code);
-        j.str("error_name", name ? name : "unknown");
+        j["error_name"] = name ? name : "unknown";
     }
 }
 
@@ -123,47 +123,48 @@ void print_frame(const Frame& fr,
                  const std::optional<int64_t>& recv_ns,
                  std::FILE* out,
                  Stats& st) {
-    JsonLine j;
-    j.str("type", fr.kind == FrameKind::kBinary ? "binary" : "ascii");
+    Json j;
+    j["type"] = fr.kind == FrameKind::kBinary ? "binary" : "ascii";
     // A frame is stamped with the chunk that completed it: when it became available.
-    if (recv_ns) j.num("recv_ns", *recv_ns);
+    if (recv_ns) j["recv_ns"] = *recv_ns;
     if (fr.kind == FrameKind::kBinary) {
         put_binary(j, fr, st);
-        j.str("hex", to_hex(fr.bytes));
+        j["hex"] = to_hex(fr.bytes);
     } else {
         put_ascii(j, fr, st);
     }
-    std::fputs(j.finish().c_str(), out);
+    std::fputs(json_line(j).c_str(), out);
     std::fputc('\n', out);
 }
 
 }  // namespace
 
-int decode_vn100(std::span<const SerialChunk> chunks, std::FILE* out, JsonLine& summary) {
+int decode_vn100(std::span<const SerialChunk> chunks, std::FILE* out, Json& summary) {
     Framer framer;
     Stats st;
     std::optional<int64_t> last_ns;
     for (const SerialChunk& c : chunks) {
         last_ns = c.recv_ns;
-        framer.feed(c.bytes, [&](const Frame& fr) { print_frame(fr, c.recv_ns, out, st); });
+        tumble::feed_all(
+            framer, c.bytes, [&](const Frame& fr) { print_frame(fr, c.recv_ns, out, st); });
     }
-    framer.finish([&](const Frame& fr) { print_frame(fr, last_ns, out, st); });
+    tumble::finish_all(framer, [&](const Frame& fr) { print_frame(fr, last_ns, out, st); });
 
     const FramerCounters& k = framer.counters();
     const FramerStats& fs = framer.stats();
-    summary.num("frames", k.frames)
-        .num("binary_frames", st.binary_frames)
-        .num("ascii_lines", k.ascii_lines)
-        .num("checksum_errors", k.checksum_errors)
-        .num("length_errors", k.length_errors)
-        .num("resync_bytes", k.resync_bytes)
-        .num("bytes_in", k.bytes_in)
-        .num("overflow_bytes", k.overflow_bytes)
-        .num("ascii_checksum_errors", fs.ascii_checksum_errors)
-        .num("bad_sentences", fs.bad_sentences)
-        .num("truncated_at_end", fs.truncated_at_end)
-        .num("unsupported_packets", st.unsupported)
-        .num("vnerr_replies", st.errors);
+    summary["frames"] = k.frames;
+    summary["binary_frames"] = st.binary_frames;
+    summary["ascii_lines"] = k.ascii_lines;
+    summary["checksum_errors"] = k.checksum_errors;
+    summary["length_errors"] = k.length_errors;
+    summary["resync_bytes"] = k.resync_bytes;
+    summary["bytes_in"] = k.bytes_in;
+    summary["overflow_bytes"] = k.overflow_bytes;
+    summary["ascii_checksum_errors"] = fs.ascii_checksum_errors;
+    summary["bad_sentences"] = fs.bad_sentences;
+    summary["truncated_at_end"] = framer.counters().truncated_at_end;
+    summary["unsupported_packets"] = st.unsupported;
+    summary["vnerr_replies"] = st.errors;
     return 0;
 }
 

@@ -26,7 +26,7 @@ std::string_view frame_name(CoordFrame f) {
     return "?";
 }
 
-// The orientation and velocity groups carry a coordinate frame (imu.md §1.4).
+// The orientation and velocity groups carry a coordinate frame (docs/protocols/xbus.md §1.4).
 bool has_frame(Field f) {
     return f == Field::kQuaternion || f == Field::kRotationMatrix || f == Field::kEulerAngles ||
            f == Field::kVelocityXyz;
@@ -40,16 +40,16 @@ struct Stats {
     std::array<size_t, 256> last_len{};  // for the Set/Req name of the per-MID count
 };
 
-void put_status_word(JsonLine& j, uint32_t w) {
+void put_status_word(Json& j, uint32_t w) {
     const StatusFlags f = decode_status_word(w);
-    j.num("status_word", w);
-    j.array("accel_clip", std::span<const bool>(f.accel_clip));
-    j.array("gyro_clip", std::span<const bool>(f.gyro_clip));
-    j.array("mag_clip", std::span<const bool>(f.mag_clip));
-    j.boolean("clipping", f.clipping);
+    j["status_word"] = w;
+    j["accel_clip"] = json_array(std::span<const bool>(f.accel_clip));
+    j["gyro_clip"] = json_array(std::span<const bool>(f.gyro_clip));
+    j["mag_clip"] = json_array(std::span<const bool>(f.mag_clip));
+    j["clipping"] = f.clipping;
 }
 
-void put_mtdata2(JsonLine& j, std::span<const uint8_t> payload, Stats& st) {
+void put_mtdata2(Json& j, std::span<const uint8_t> payload, Stats& st) {
     MtData2 m;
     size_t err_at = 0;
     const Mtdata2Status status = decode_mtdata2(payload, m, &err_at);
@@ -57,25 +57,25 @@ void put_mtdata2(JsonLine& j, std::span<const uint8_t> payload, Stats& st) {
         if (!m.has(fi.field)) continue;
         switch (fi.field) {
             case Field::kPacketCounter:
-                j.num("packet_counter", uint32_t{m.packet_counter});
+                j["packet_counter"] = uint32_t{m.packet_counter};
                 break;
             case Field::kSampleTimeFine:
-                j.num("sample_time_fine", m.sample_time_fine);
+                j["sample_time_fine"] = m.sample_time_fine;
                 break;
             case Field::kSampleTimeCoarse:
-                j.num("sample_time_coarse", m.sample_time_coarse);
+                j["sample_time_coarse"] = m.sample_time_coarse;
                 break;
             case Field::kUtcTime: {
                 std::array<char, kUtcIsoBytes> buf{};
-                j.str("utc_time", format_utc_iso(m.utc, buf));
-                j.num("utc_flags", uint32_t{m.utc.flags});
+                j["utc_time"] = format_utc_iso(m.utc, buf);
+                j["utc_flags"] = uint32_t{m.utc.flags};
                 break;
             }
             case Field::kBaroPressure:
-                j.num("baro_pressure_pa", m.baro_pressure_pa);
+                j["baro_pressure_pa"] = m.baro_pressure_pa;
                 break;
             case Field::kStatusByte:
-                j.num("status_byte", uint32_t{m.status_byte});
+                j["status_byte"] = uint32_t{m.status_byte};
                 break;
             case Field::kStatusWord:
                 put_status_word(j, m.status_word);
@@ -86,7 +86,7 @@ void put_mtdata2(JsonLine& j, std::span<const uint8_t> payload, Stats& st) {
                 std::string key;
                 for (size_t k = 0; k < kGnssPvtFieldCount; ++k) {
                     key.assign("gnss_pvt_").append(names[k]);
-                    j.num(key, values[k]);
+                    j[key] = values[k];
                 }
                 break;
             }
@@ -94,29 +94,29 @@ void put_mtdata2(JsonLine& j, std::span<const uint8_t> payload, Stats& st) {
                 // Real-valued: float32 values are printed widened to double, exactly.
                 const RealField& rf = m.r(fi.field);
                 if (fi.reals == 1)
-                    j.num(fi.key, rf.v[0]);
+                    j[std::string(fi.key)] = rf.v[0];
                 else
-                    j.array(fi.key, std::span<const double>(rf.v.data(), fi.reals));
-                if (has_frame(fi.field))
-                    j.str(std::string(fi.key) + "_frame", frame_name(rf.frame));
+                    j[std::string(fi.key)] =
+                        json_array(std::span<const double>(rf.v.data(), fi.reals));
+                if (has_frame(fi.field)) j[std::string(fi.key) + "_frame"] = frame_name(rf.frame);
                 break;
             }
         }
     }
-    if (m.unknown_ids) j.num("unknown_ids", uint32_t{m.unknown_ids});
+    if (m.unknown_ids) j["unknown_ids"] = uint32_t{m.unknown_ids};
     st.unknown_ids += m.unknown_ids;
     if (status != Mtdata2Status::kOk) {
         ++st.mtdata2_errors;
-        j.str("error", to_string(status));
-        j.num("error_offset", uint64_t{err_at});
+        j["error"] = to_string(status);
+        j["error_offset"] = uint64_t{err_at};
     }
 }
 
-void put_output_config(JsonLine& j, std::span<const uint8_t> payload, Stats& st) {
+void put_output_config(Json& j, std::span<const uint8_t> payload, Stats& st) {
     OutputConfiguration cfg;
     if (!decode_output_configuration(payload, cfg)) {
         ++st.payload_errors;
-        j.str("error", "bad_payload");
+        j["error"] = "bad_payload";
         return;
     }
     std::array<uint32_t, kMaxOutputConfigEntries> ids{}, rates{};
@@ -124,11 +124,11 @@ void put_output_config(JsonLine& j, std::span<const uint8_t> payload, Stats& st)
         ids[i] = cfg.entries[i].data_id;
         rates[i] = cfg.entries[i].rate_hz;
     }
-    j.array("data_ids", std::span<const uint32_t>(ids.data(), cfg.count));
-    j.array("rates_hz", std::span<const uint32_t>(rates.data(), cfg.count));
+    j["data_ids"] = json_array(std::span<const uint32_t>(ids.data(), cfg.count));
+    j["rates_hz"] = json_array(std::span<const uint32_t>(rates.data(), cfg.count));
 }
 
-void put_payload(JsonLine& j, const FrameView& v, Stats& st) {
+void put_payload(Json& j, const FrameView& v, Stats& st) {
     switch (v.mid) {
         case mid::kMtData2:
             put_mtdata2(j, v.payload, st);
@@ -136,11 +136,11 @@ void put_payload(JsonLine& j, const FrameView& v, Stats& st) {
         case mid::kDeviceId: {
             uint64_t id = 0;
             if (decode_device_id(v.payload, id)) {
-                j.num("device_id", id);
-                j.str("device_id_hex", to_hex(v.payload));
+                j["device_id"] = id;
+                j["device_id_hex"] = to_hex(v.payload);
             } else {
                 ++st.payload_errors;
-                j.str("error", "bad_payload");
+                j["error"] = "bad_payload";
             }
             return;
         }
@@ -149,9 +149,9 @@ void put_payload(JsonLine& j, const FrameView& v, Stats& st) {
             if (v.payload.empty()) return;
             uint32_t bps = 0;
             if (decode_baudrate(v.payload, bps))
-                j.num("baud_bps", bps);
+                j["baud_bps"] = bps;
             else
-                j.num("baud_code", uint32_t{v.payload[0]});
+                j["baud_code"] = uint32_t{v.payload[0]};
             return;
         }
         case mid::kSetOutputConfiguration:
@@ -161,17 +161,17 @@ void put_payload(JsonLine& j, const FrameView& v, Stats& st) {
         case mid::kError: {
             ErrorMessage e;
             if (decode_error(v.payload, e)) {
-                j.num("error_code", uint32_t{e.code});
-                j.str("error_name", error_name(e.code));
-                if (!e.extra.empty()) j.str("error_extra_hex", to_hex(e.extra));
+                j["error_code"] = uint32_t{e.code};
+                j["error_name"] = error_name(e.code);
+                if (!e.extra.empty()) j["error_extra_hex"] = to_hex(e.extra);
             } else {
                 ++st.payload_errors;
-                j.str("error", "bad_payload");
+                j["error"] = "bad_payload";
             }
             return;
         }
         default:
-            if (!v.payload.empty()) j.str("payload_hex", to_hex(v.payload));
+            if (!v.payload.empty()) j["payload_hex"] = to_hex(v.payload);
             return;
     }
 }
@@ -180,24 +180,24 @@ void print_frame(const FrameView& v,
                  const std::optional<int64_t>& recv_ns,
                  std::FILE* out,
                  Stats& st) {
-    JsonLine j;
-    j.num("mid", uint32_t{v.mid});
-    j.str("message", message_name(v.mid, v.payload.size()));
+    Json j;
+    j["mid"] = uint32_t{v.mid};
+    j["message"] = message_name(v.mid, v.payload.size());
     // A frame is stamped with the chunk that completed it: when it became available.
-    if (recv_ns) j.num("recv_ns", *recv_ns);
-    j.num("bid", uint32_t{v.bid});
-    j.num("length", uint64_t{v.payload.size()});
+    if (recv_ns) j["recv_ns"] = *recv_ns;
+    j["bid"] = uint32_t{v.bid};
+    j["length"] = uint64_t{v.payload.size()};
     put_payload(j, v, st);
-    j.str("hex", to_hex(v.frame));
+    j["hex"] = to_hex(v.frame);
     ++st.per_mid[v.mid];
     st.last_len[v.mid] = v.payload.size();
-    std::fputs(j.finish().c_str(), out);
+    std::fputs(json_line(j).c_str(), out);
     std::fputc('\n', out);
 }
 
 }  // namespace
 
-int decode_xbus(std::span<const SerialChunk> chunks, std::FILE* out, JsonLine& summary) {
+int decode_xbus(std::span<const SerialChunk> chunks, std::FILE* out, Json& summary) {
     Framer framer;
     FrameView v;
     Stats st;
@@ -211,20 +211,20 @@ int decode_xbus(std::span<const SerialChunk> chunks, std::FILE* out, JsonLine& s
     while (framer.next(v)) print_frame(v, last_ns, out, st);
 
     const FramerCounters& k = framer.counters();
-    summary.num("frames", k.frames)
-        .num("checksum_errors", k.checksum_errors)
-        .num("length_errors", k.length_errors)
-        .num("resync_bytes", k.resync_bytes)
-        .num("overflow_bytes", k.overflow_bytes)
-        .num("truncated", framer.truncated())
-        .num("unknown_ids", st.unknown_ids)
-        .num("mtdata2_errors", st.mtdata2_errors)
-        .num("payload_errors", st.payload_errors);
+    summary["frames"] = k.frames;
+    summary["checksum_errors"] = k.checksum_errors;
+    summary["length_errors"] = k.length_errors;
+    summary["resync_bytes"] = k.resync_bytes;
+    summary["overflow_bytes"] = k.overflow_bytes;
+    summary["truncated"] = framer.counters().truncated_at_end;
+    summary["unknown_ids"] = st.unknown_ids;
+    summary["mtdata2_errors"] = st.mtdata2_errors;
+    summary["payload_errors"] = st.payload_errors;
     for (size_t m = 0; m < st.per_mid.size(); ++m) {
         if (!st.per_mid[m]) continue;
         const auto name = message_name(static_cast<uint8_t>(m), st.last_len[m]);
-        summary.num("count_" + std::string(name == "Unknown" ? "mid_" + std::to_string(m) : name),
-                    st.per_mid[m]);
+        summary["count_" + std::string(name == "Unknown" ? "mid_" + std::to_string(m) : name)] =
+            st.per_mid[m];
     }
     return 0;
 }

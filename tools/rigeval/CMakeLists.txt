@@ -3,15 +3,14 @@
 # rigsaave_core, the code of the rigsaave tool (docs/saave-evaluation.md).
 add_executable(rigeval_saave saave_main.cpp saave_eval.cpp)
 target_include_directories(rigeval_saave PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(rigeval_saave PRIVATE rigsaave_core)
+target_link_libraries(rigeval_saave PRIVATE rigsaave_core tumble_cli)
 tumble_set_warnings(rigeval_saave)
 tumble_apply_sanitizers(rigeval_saave)
 
 # rigeval_scans: an LCM log's RS-16 scans with per-point times, cut by rigmap's ScanAssembler,
 # for KISS-ICP in `rigeval slam` (slam.py, kiss.py; docs/slam-evaluation.md).
 if(TARGET rigmap_core)
-  add_executable(rigeval_scans scans.cpp ${PROJECT_SOURCE_DIR}/host/app/lcm_log.cpp)
-  target_include_directories(rigeval_scans PRIVATE ${PROJECT_SOURCE_DIR}/host/app)
-  target_link_libraries(rigeval_scans PRIVATE rigmap_core)
+  add_executable(rigeval_scans scans.cpp)
+  target_link_libraries(rigeval_scans PRIVATE rigmap_core tumble_io tumble_cli)
   tumble_set_warnings(rigeval_scans)
 endif()

@@ -8,6 +8,7 @@ Each scan goes to KissICP.register_frame(points, per-point times) with deskewing
 deskews to the frame of the scan's latest point (checked: a point of the scan's first instant
 moves by the whole predicted motion), so each pose is T_map_lidar at that time.
 """
+import argparse
 import json
 import os
 import sys
@@ -37,9 +38,13 @@ def read_scans(path):
 
 
 def main(argv):
-    if len(argv) != 2:
-        print(__doc__.strip(), file=sys.stderr)
-        return 1
+    ap = argparse.ArgumentParser(prog="kiss.py", description=__doc__,
+                                 epilog="Exit status: 0 ok, 1 failure, 2 usage or bad input.",
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("scans", metavar="SCANS.bin", help="rigeval_scans output")
+    ap.add_argument("outdir", metavar="OUTDIR")
+    o = ap.parse_args(argv)
+    argv = [o.scans, o.outdir]
     from kiss_icp.config import load_config
     from kiss_icp.kiss_icp import KissICP
     cfg = load_config(None)

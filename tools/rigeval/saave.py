@@ -13,8 +13,9 @@ its --dump files:
   DIR/saave_variants.png         median error per variant (options a-d, both variances)
   DIR/saave_com_sensitivity.png  median error against the centre-of-mass error
 --binary: rigeval_saave (default: build/tools/rigeval/rigeval_saave beside this repository,
-or $RIGEVAL_SAAVE). Exit status: rigeval_saave's (0 ok, 1 input, 2 usage).
+or $RIGEVAL_SAAVE). Exit status: rigeval_saave's; 1 also when it is not built.
 """
+import argparse
 import csv
 import json
 import os
@@ -27,14 +28,22 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.dirname(os.path.dirname(HERE))
 
 
-def _binary(argv):
-    if "--binary" in argv:
-        i = argv.index("--binary")
-        if i + 1 >= len(argv):
-            return None, argv
-        return argv[i + 1], argv[:i] + argv[i + 2:]
-    return os.environ.get("RIGEVAL_SAAVE",
-                          os.path.join(REPO, "build", "tools", "rigeval", "rigeval_saave")), argv
+EXIT_RULE = "Exit status: 0 ok, 1 failure, 2 usage or bad input."  # util/exit_codes.hpp
+
+
+def parse_args(argv):
+    ap = argparse.ArgumentParser(prog="rigeval saave", description=__doc__, epilog=EXIT_RULE,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("runs", nargs="+", metavar="RUNS",
+                    help="run folders or folders of runs (rigsim ... --lcm)")
+    ap.add_argument("--json", action="store_true", help="print the result as one JSON object")
+    ap.add_argument("--quick", action="store_true", help="the paper's set-up only")
+    ap.add_argument("--figures", metavar="DIR", help="draw the figures into DIR")
+    ap.add_argument("--plot-run", metavar="NAME", help="the run of Fig. 10 left")
+    ap.add_argument("--binary", metavar="PATH", default=os.environ.get(
+        "RIGEVAL_SAAVE", os.path.join(REPO, "build", "tools", "rigeval", "rigeval_saave")),
+        help="rigeval_saave (default: build/tools/rigeval/rigeval_saave, or $RIGEVAL_SAAVE)")
+    return ap.parse_args(argv)
 
 
 def _read_csv(path):
@@ -173,21 +182,11 @@ def figures(dump, out):
 
 
 def main(argv):
-    if any(a in ("-h", "--help") for a in argv):
-        print(__doc__.strip())
-        return 0
-    binary, argv = _binary(argv)
-    if binary is None:
-        print("rigeval saave: --binary needs a path", file=sys.stderr)
-        return 2
-    fig_dir = None
-    if "--figures" in argv:
-        i = argv.index("--figures")
-        if i + 1 >= len(argv):
-            print("rigeval saave: --figures needs a folder", file=sys.stderr)
-            return 2
-        fig_dir = argv[i + 1]
-        argv = argv[:i] + argv[i + 2:]
+    o = parse_args(argv)
+    binary, fig_dir = o.binary, o.figures
+    argv = list(o.runs) + (["--json"] if o.json else []) + (["--quick"] if o.quick else [])
+    if o.plot_run is not None:
+        argv += ["--plot-run", o.plot_run]
     if not os.path.exists(binary):
         print(f"rigeval saave: {binary} is not built (cmake --build build --target rigeval_saave)",
               file=sys.stderr)

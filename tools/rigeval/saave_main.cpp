@@ -1,7 +1,8 @@
 // rigeval_saave RUNS... [--json] [--quick] [--dump DIR] [--plot-run NAME]: the compiled half of
 // `rigeval saave` (tools/rigeval/saave.py runs it and draws the figures from --dump).
 // The SAAVE angular-speed evaluation of docs/saave-evaluation.md (paper §6.2, Fig. 10).
-// Exit 0: evaluated; 1: a run could not be read; 2: usage.
+// Exit status (util/exit_codes.hpp): 0 evaluated; 1 the --dump folder could not be written;
+// 2 usage, or a run that could not be read.
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -12,33 +13,24 @@
 #include <string>
 #include <vector>
 
+#include "cli.hpp"
 #include "saave_eval.hpp"
-#include "util/json_line.hpp"
+#include "util/json.hpp"
 
 namespace {
 
 using namespace tumble;
 using namespace tumble::rigeval;
 
-constexpr const char* kHelp =
-    "usage: rigeval_saave RUNS... [--json] [--quick] [--dump DIR] [--plot-run NAME]\n"
-    "\n"
-    "SAAVE angular-speed error over the saturated MTi-30 samples of rigsim run folders\n"
-    "(run.lcm from `rigsim ... --lcm`, truth_omega.csv), paper §6.2: the median of\n"
+constexpr const char* kAbout =
+    "rigeval_saave: SAAVE angular-speed error over the saturated MTi-30 samples of rigsim run\n"
+    "folders (run.lcm from `rigsim ... --lcm`, truth_omega.csv), paper §6.2: the median of\n"
     "| |w_MTi-30| - |w_ref| | without SAAVE (clipped gyro) and with it (RTS smoothed), and the\n"
     "reduction in percent, against the VN-100 (interpolated at the MTi-30 sample times, as in\n"
     "the paper) and against the simulator's true rate; per run and over all runs; for the\n"
     "options beyond the paper (a-d) and both estimate variances (3.65, 0.274); and for the\n"
-    "centre of mass moved by +-1 and +-2 cm along each axis. RUNS are run folders or folders of\n"
-    "run folders.\n"
-    "Usually run as `rigeval saave` (tools/rigeval/saave.py), which adds --figures DIR.\n"
-    "  --json          print the result as one JSON object instead of the tables\n"
-    "  --quick         the paper's set-up only (no options, no centre-of-mass sweep)\n"
-    "  --dump DIR      write DIR/errors.csv, DIR/series.csv (one run, for Fig. 10 left),\n"
-    "                  DIR/variants.csv, DIR/com.csv and DIR/summary.json for the plots\n"
-    "                  (tools/rigeval/saave_figures.py)\n"
-    "  --plot-run NAME the run of series.csv (default: the one with most saturated samples)\n"
-    "Exit status: 0 evaluated, 1 a run could not be read, 2 usage error.\n";
+    "centre of mass moved by +-1 and +-2 cm along each axis.\n"
+    "Usually run as `rigeval saave` (tools/rigeval/saave.py), which adds --figures DIR.";
 
 int fail(int code, const std::string& what) {
     std::fprintf(stderr, "rigeval_saave: %s\n", what.c_str());
@@ -51,18 +43,32 @@ struct Args {
     std::string dump, plot_run;
 };
 
-JsonLine& put(JsonLine& j, const std::string& key, double v) {
-    if (std::isfinite(v)) return j.num(key, v);
-    return j.raw(key, "null");
+void add_options(CLI::App& app, Args& a) {
+    app.add_option("RUNS", a.runs, "run folders or folders of run folders")->required();
+    app.add_flag("--json", a.json, "print the result as one JSON object instead of the tables");
+    app.add_flag(
+        "--quick", a.quick, "the paper's set-up only (no options, no centre-of-mass sweep)");
+    app.add_option("--dump",
+                   a.dump,
+                   "write DIR/errors.csv, DIR/series.csv (one run, for Fig. 10 left), "
+                   "DIR/variants.csv, DIR/com.csv and DIR/summary.json for the plots "
+                   "(tools/rigeval/saave.py --figures)")
+        ->type_name("DIR");
+    app.add_option("--plot-run",
+                   a.plot_run,
+                   "the run of series.csv (default: the one with most saturated samples)")
+        ->type_name("NAME");
+    app.footer("A run that cannot be read exits 2; a --dump DIR that cannot be created, 1.");
 }
 
-std::string summary_json(const ErrorSummary& s) {
-    JsonLine j;
-    j.num("saturated_samples", static_cast<uint64_t>(s.samples));
-    put(j, "median_error_without_radps", s.median_without_radps);
-    put(j, "median_error_with_radps", s.median_with_radps);
-    put(j, "reduction_pct", s.reduction_pct);
-    return j.finish();
+// NaN (no saturated sample) is printed as null.
+Json summary_json(const ErrorSummary& s) {
+    Json j;
+    j["saturated_samples"] = static_cast<uint64_t>(s.samples);
+    j["median_error_without_radps"] = s.median_without_radps;
+    j["median_error_with_radps"] = s.median_with_radps;
+    j["reduction_pct"] = s.reduction_pct;
+    return j;
 }
 
 std::string fmt(double v, const char* f = "%.3f") {
@@ -101,12 +107,6 @@ struct RunSummary {
     std::size_t near_impact = 0;
 };
 
-std::string join(const std::vector<std::string>& items) {
-    std::string s = "[";
-    for (std::size_t i = 0; i < items.size(); ++i) s += (i ? ", " : "") + items[i];
-    return s + "]";
-}
-
 void write_series(const std::string& path, const EvalRun& run, const RunResult& res) {
     std::ofstream f(path);
     f << "t_s,gyro_x,gyro_y,gyro_z,saave_x,saave_y,saave_z,sigma_x,sigma_y,sigma_z,sat_x,sat_y,"
@@ -140,7 +140,7 @@ int run(const Args& a) {
     try {
         dirs = find_runs(a.runs);
     } catch (const std::exception& e) {
-        return fail(1, e.what());
+        return fail(kUsage, e.what());
     }
     const std::vector<Variant> variants =
         a.quick ? std::vector<Variant>{option_variants().front()} : option_variants();
@@ -158,7 +158,7 @@ int run(const Args& a) {
         try {
             r = load_run(d);
         } catch (const std::exception& e) {
-            return fail(1, e.what());
+            return fail(kUsage, e.what());
         }
         if (r.log.truncated)
             std::fprintf(stderr, "rigeval_saave: warning: %s/run.lcm is truncated\n", d.c_str());
@@ -168,7 +168,7 @@ int run(const Args& a) {
             try {
                 res = evaluate(r, variants[v].config, false);
             } catch (const rigsaave::ConfigError& e) {
-                return fail(1, r.name + ": " + (e.lines.empty() ? "" : e.lines.front()));
+                return fail(kUsage, r.name + ": " + (e.lines.empty() ? "" : e.lines.front()));
             }
             by_variant[v].add(res);
             if (v != 0) continue;
@@ -208,55 +208,57 @@ int run(const Args& a) {
 
     const ErrorSummary all_vn = summarize(by_variant[0].vn),
                        all_truth = summarize(by_variant[0].truth);
-    JsonLine j;
-    j.str("reference", "vn100");
-    j.num("runs", static_cast<uint64_t>(dirs.size()));
-    j.num("mti30_samples", static_cast<uint64_t>(total_samples));
-    j.num("saturated_samples", static_cast<uint64_t>(total_sat));
-    j.num("estimated_samples", static_cast<uint64_t>(total_est));
-    put(j, "median_error_without_radps", all_vn.median_without_radps);
-    put(j, "median_error_with_radps", all_vn.median_with_radps);
-    put(j, "reduction_pct", all_vn.reduction_pct);
-    j.raw("vn100", summary_json(all_vn));
-    j.raw("truth", summary_json(all_truth));
-    j.num("near_impact_samples", static_cast<uint64_t>(total_near_impact));
-    j.raw("vn100_away_from_impacts", summary_json(summarize(by_variant[0].vn_clear)));
-    j.raw("truth_away_from_impacts", summary_json(summarize(by_variant[0].truth_clear)));
-    std::vector<std::string> runs_json, var_json, com_json;
+    Json j;
+    j["reference"] = "vn100";
+    j["runs"] = static_cast<uint64_t>(dirs.size());
+    j["mti30_samples"] = static_cast<uint64_t>(total_samples);
+    j["saturated_samples"] = static_cast<uint64_t>(total_sat);
+    j["estimated_samples"] = static_cast<uint64_t>(total_est);
+    j["median_error_without_radps"] = all_vn.median_without_radps;
+    j["median_error_with_radps"] = all_vn.median_with_radps;
+    j["reduction_pct"] = all_vn.reduction_pct;
+    j["vn100"] = summary_json(all_vn);
+    j["truth"] = summary_json(all_truth);
+    j["near_impact_samples"] = static_cast<uint64_t>(total_near_impact);
+    j["vn100_away_from_impacts"] = summary_json(summarize(by_variant[0].vn_clear));
+    j["truth_away_from_impacts"] = summary_json(summarize(by_variant[0].truth_clear));
+    Json& runs_json = j["per_run"] = Json::array();
     for (std::size_t i = 0; i < names.size(); ++i) {
-        JsonLine r;
-        r.str("run", names[i]).raw("vn100", summary_json(per_run[i].vn));
-        r.raw("truth", summary_json(per_run[i].truth));
-        r.num("near_impact_samples", static_cast<uint64_t>(per_run[i].near_impact));
-        r.raw("vn100_away_from_impacts", summary_json(per_run[i].vn_clear));
-        r.raw("truth_away_from_impacts", summary_json(per_run[i].truth_clear));
-        runs_json.push_back(r.finish());
+        Json r;
+        r["run"] = names[i];
+        r["vn100"] = summary_json(per_run[i].vn);
+        r["truth"] = summary_json(per_run[i].truth);
+        r["near_impact_samples"] = static_cast<uint64_t>(per_run[i].near_impact);
+        r["vn100_away_from_impacts"] = summary_json(per_run[i].vn_clear);
+        r["truth_away_from_impacts"] = summary_json(per_run[i].truth_clear);
+        runs_json.push_back(std::move(r));
     }
+    Json& var_json = j["variants"] = Json::array();
     for (std::size_t v = 0; v < variants.size(); ++v) {
-        JsonLine r;
-        r.str("variant", variants[v].name)
-            .raw("vn100", summary_json(summarize(by_variant[v].vn)))
-            .raw("truth", summary_json(summarize(by_variant[v].truth)));
-        var_json.push_back(r.finish());
+        Json r;
+        r["variant"] = variants[v].name;
+        r["vn100"] = summary_json(summarize(by_variant[v].vn));
+        r["truth"] = summary_json(summarize(by_variant[v].truth));
+        var_json.push_back(std::move(r));
     }
     const char* axes = "xyz";
+    Json& com_json = j["com_sensitivity"] = Json::array();
     for (std::size_t s = 0; s < shifts.size(); ++s) {
-        JsonLine r;
-        r.str("axis", std::string(1, axes[shifts[s].axis])).num("shift_m", shifts[s].shift_m);
-        r.raw("vn100", summary_json(summarize(by_shift[s].vn)));
-        r.raw("truth", summary_json(summarize(by_shift[s].truth)));
-        com_json.push_back(r.finish());
+        Json r;
+        r["axis"] = std::string(1, axes[shifts[s].axis]);
+        r["shift_m"] = shifts[s].shift_m;
+        r["vn100"] = summary_json(summarize(by_shift[s].vn));
+        r["truth"] = summary_json(summarize(by_shift[s].truth));
+        com_json.push_back(std::move(r));
     }
-    j.raw("per_run", join(runs_json))
-        .raw("variants", join(var_json))
-        .raw("com_sensitivity", join(com_json));
-    const std::string json = j.finish();
+    // Indented: read by people and by saave.py (json.load), one object either way.
+    const std::string json = json_pretty(j);
 
     if (!a.dump.empty()) {
         std::error_code ec;
         std::filesystem::create_directories(a.dump, ec);
-        if (ec) return fail(1, a.dump + ": cannot create: " + ec.message());
-        std::ofstream(a.dump + "/summary.json") << json << '\n';
+        if (ec) return fail(kFailure, a.dump + ": cannot create: " + ec.message());
+        std::ofstream(a.dump + "/summary.json") << json;
         std::ofstream ef(a.dump + "/errors.csv");
         ef << "run,t_ns,near_impact,err_without_vn,err_with_vn,err_without_truth,err_with_truth\n";
         for (const std::string& row : error_rows) ef << row;
@@ -288,7 +290,7 @@ int run(const Args& a) {
     }
 
     if (a.json) {
-        std::printf("%s\n", json.c_str());
+        std::fputs(json.c_str(), stdout);
         return 0;
     }
     std::printf(
@@ -375,29 +377,13 @@ int run(const Args& a) {
 }  // namespace
 
 int main(int argc, char** argv) {
+    CLI::App app{kAbout, "rigeval_saave"};
     Args a;
-    for (int i = 1; i < argc; ++i) {
-        const std::string s = argv[i];
-        if (s == "--help" || s == "-h") {
-            std::fputs(kHelp, stdout);
-            return 0;
-        } else if (s == "--json") {
-            a.json = true;
-        } else if (s == "--quick") {
-            a.quick = true;
-        } else if (s == "--dump" || s == "--plot-run") {
-            if (i + 1 >= argc) return fail(2, s + " needs a value (see rigeval_saave --help)");
-            (s == "--dump" ? a.dump : a.plot_run) = argv[++i];
-        } else if (!s.empty() && s[0] == '-') {
-            return fail(2, "unknown option " + s + " (see rigeval_saave --help)");
-        } else {
-            a.runs.push_back(s);
-        }
-    }
-    if (a.runs.empty()) return fail(2, "no run folders given (see rigeval_saave --help)");
+    add_options(app, a);
+    if (const auto rc = cli::parse(app, argc, argv)) return *rc;
     try {
         return run(a);
     } catch (const std::exception& e) {
-        return fail(1, e.what());
+        return fail(kFailure, e.what());
     }
 }

@@ -1,4 +1,4 @@
-// The SAAVE rate-error metric (paper §6.2; DESIGN.md "Metrics"): over saturated samples, the
+// The SAAVE rate-error metric (paper §6.2; docs/design.md "Metrics"): over saturated samples, the
 // absolute error of the angular SPEED |ω| (frame-invariant, so each IMU stays in its own
 // frame) against a reference interpolated at the MTi-30 sample times, with and without SAAVE.
 // Header-only and without I/O so that test/unit can check it directly.

@@ -1,17 +1,21 @@
 // rigeval_scans: the RS-16 scans of an LCM log as point clouds with per-point times, for
 // feeding another odometry (KISS-ICP) the same scans rigmap sees (docs/slam-evaluation.md
-// "KISS-ICP"). Scans are cut and timed by rigmap's own ScanAssembler (rs16.md §2.2, the
-// firing schedule of §2), so both methods get identical points and stamps.
+// "KISS-ICP"). Scans are cut and timed by rigmap's own ScanAssembler (docs/protocols/rs16.md §2.2,
+// the firing schedule of §2), so both methods get identical points and stamps.
 //
 //   rigeval_scans LOG OUT.bin
 // OUT.bin: "RGSCANS1", then per scan: uint64 index, uint64 point count n, n × float64
-// (x, y, z [m] in the lidar frame, t [s] CLOCK_MONOTONIC); little-endian.
+// (x, y, z [m] in the lidar frame, t [s] CLOCK_MONOTONIC); little-endian. Exit status
+// (util/exit_codes.hpp): 0 done, 1 OUT.bin not writable, 2 usage, or a log that cannot be read
+// or holds no scan.
 #include <cstdio>
 #include <string>
 #include <vector>
 
+#include "cli.hpp"
+#include "io/lcm_log.hpp"
 #include "lcm/channels.hpp"
-#include "lcm_log.hpp"
+#include "lcm/decode.hpp"
 #include "pipeline/scan_assembler.hpp"
 #include "rig/lidar_packet_t.hpp"
 #include "rs16/difop.hpp"
@@ -21,15 +25,15 @@ namespace {
 using namespace tumble;
 
 bool decode(const std::vector<uint8_t>& data, rig::lidar_packet_t& m) {
-    return m.decode(data.data(), 0, static_cast<int>(data.size())) >= 0;
+    return lcmmsg::decode_exact(std::span<const uint8_t>(data), m);
 }
 
 // The first DIFOP of the log gives the sensor model (vertical angles, resolution), as rigmap
 // waits for one before cutting scans.
 bool first_difop(const std::string& path, rs16::Difop& d) {
-    rigmap::LogReader r;
+    io::LogReader r;
     if (!r.open(path)) return false;
-    rigmap::LogEvent ev;
+    io::LogEvent ev;
     rig::lidar_packet_t m{};
     while (r.next(ev)) {
         if (ev.channel != channels::kRs16Difop || !decode(ev.data, m)) continue;
@@ -58,11 +62,15 @@ bool write_scan(std::FILE* f, const pipeline::RawScan& s) {
 }  // namespace
 
 int main(int argc, char** argv) {
-    if (argc != 3) {
-        std::fprintf(stderr, "usage: rigeval_scans LOG OUT.bin\n");
-        return 1;
-    }
-    const std::string log = argv[1];
+    CLI::App app{
+        "rigeval_scans: the RS-16 scans of an LCM log, cut and timed by rigmap's ScanAssembler,\n"
+        "as OUT.bin for KISS-ICP in `rigeval slam` (docs/slam-evaluation.md)",
+        "rigeval_scans"};
+    std::string log, out_path;
+    app.add_option("LOG", log, "LCM log")->required();
+    app.add_option("OUT", out_path, "scans file (RGSCANS1)")->required()->type_name("OUT.bin");
+    app.footer("A log that cannot be read or holds no scan exits 2; OUT not writable, 1.");
+    if (const auto rc = cli::parse(app, argc, argv)) return *rc;
     pipeline::ScanAssembler assembler;
     rs16::Difop difop;
     if (first_difop(log, difop)) {
@@ -70,17 +78,17 @@ int main(int argc, char** argv) {
     } else {
         std::fprintf(stderr, "rigeval_scans: %s: no DIFOP, nominal sensor model\n", log.c_str());
     }
-    rigmap::LogReader reader;
+    io::LogReader reader;
     if (!reader.open(log)) {
         std::fprintf(stderr, "rigeval_scans: %s\n", reader.error().c_str());
-        return 2;
+        return kUsage;
     }
-    std::FILE* out = std::fopen(argv[2], "wb");
+    std::FILE* out = std::fopen(out_path.c_str(), "wb");
     if (!out || std::fwrite("RGSCANS1", 8, 1, out) != 1) {
-        std::fprintf(stderr, "rigeval_scans: cannot write %s\n", argv[2]);
-        return 3;
+        std::fprintf(stderr, "rigeval_scans: cannot write %s\n", out_path.c_str());
+        return kFailure;
     }
-    rigmap::LogEvent ev;
+    io::LogEvent ev;
     rig::lidar_packet_t m{};
     pipeline::RawScan done;
     uint64_t scans = 0;
@@ -99,9 +107,9 @@ int main(int argc, char** argv) {
         }
     }
     if (std::fclose(out) != 0 || !ok) {
-        std::fprintf(stderr, "rigeval_scans: write error in %s\n", argv[2]);
-        return 3;
+        std::fprintf(stderr, "rigeval_scans: write error in %s\n", out_path.c_str());
+        return kFailure;
     }
     std::fprintf(stderr, "rigeval_scans: %llu scans\n", static_cast<unsigned long long>(scans));
-    return scans > 0 ? 0 : 2;
+    return scans > 0 ? kOk : kUsage;  // a log without a whole scan is bad input
 }

@@ -22,6 +22,7 @@ import subprocess
 import sys
 
 import numpy as np
+import yaml
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.dirname(os.path.dirname(HERE))
@@ -30,7 +31,7 @@ REPO = os.path.dirname(os.path.dirname(HERE))
 OVERLAP_THRESHOLD_M = 0.25   # paper §6.3 (Chung et al. used 1 m at DARPA SubT scale)
 FAILURE_OUTLIER_FRACTION = 0.15  # paper §6.3
 DENSITY_VOXEL_M = 0.15       # density filter on the map before measuring (rigmap's own voxel)
-ALONG_RUN_RATE_HZ = 100.0    # DESIGN.md "speed error along the run at >= 100 Hz"
+ALONG_RUN_RATE_HZ = 100.0    # docs/design.md "speed error along the run at >= 100 Hz"
 LARGE_LINEAR_ERROR_MPS = 3.0  # paper §6.4, Fig. 14
 REPEATED_TIME_S = 1e-9      # times closer than this are one instant (printed with 1 ns)
 SCENE_MARGIN_M = 1.0         # map points this close to the scene's coverage edge are not judged
@@ -369,15 +370,19 @@ def binned(x, y, width, x_max=None):
 # ---------------------------------------------------------------------------------------------
 # One run, one config
 
-def run_suite_name(run_dir):
+def read_run_yaml(run_dir):
+    """A rigsim run folder's run.yaml (docs/rigsim.md) as a dict; empty when missing or not
+    YAML."""
     try:
         with open(os.path.join(run_dir, "run.yaml")) as f:
-            for line in f:
-                if line.startswith("suite:"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return "unknown"
+            doc = yaml.safe_load(f)
+    except (OSError, yaml.YAMLError):
+        return {}
+    return doc if isinstance(doc, dict) else {}
+
+
+def run_suite_name(run_dir):
+    return str(read_run_yaml(run_dir).get("suite", "unknown"))
 
 
 def evaluate_output(run_dir, out_dir, scene=None, along_samples=True):
@@ -736,8 +741,12 @@ def expand_runs(paths):
     return runs
 
 
+EXIT_RULE = "Exit status: 0 ok, 1 failure, 2 usage or bad input."  # util/exit_codes.hpp
+
+
 def parse_args(argv):
-    ap = argparse.ArgumentParser(prog="rigeval slam", description=__doc__.split("\n")[0])
+    ap = argparse.ArgumentParser(prog="rigeval slam", description=__doc__.split("\n")[0],
+                                 epilog=EXIT_RULE)
     ap.add_argument("runs", nargs="*", help="run folders or folders of runs (rigsim suite)")
     ap.add_argument("--out", required=True, help="output folder (mapper outputs are reused)")
     ap.add_argument("--configs", default=",".join(DEFAULT_CONFIGS),

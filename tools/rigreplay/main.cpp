@@ -13,6 +13,7 @@
 #include <string_view>
 #include <vector>
 
+#include "cli.hpp"
 #include "emulate/fault_plan.hpp"
 #include "emulate/replay_source.hpp"
 #include "replay.hpp"
@@ -21,43 +22,156 @@ namespace {
 
 using namespace tumble;
 using rigreplay::Options;
+using rigreplay::Rs16Options;
+using rigreplay::SerialOptions;
 
-constexpr const char* kUsage =
-    R"(rigreplay: packet-replay fakes of the RS-16, MTi-30 and VN-100 (docs/rigreplay.md)
+constexpr const char* kAbout =
+    "rigreplay: packet-replay fakes of the RS-16, MTi-30 and VN-100 (docs/rigreplay.md)\n"
+    "  rigreplay RUNDIR [options]          play RUNDIR/rs16.pcap, mti30.cap, vn100.cap\n"
+    "  rigreplay --mti30-raw FILE ... [options]   bench mode: raw device streams without stamps";
 
-usage:
-  rigreplay RUNDIR [options]          play RUNDIR/rs16.pcap, mti30.cap, vn100.cap
-  rigreplay --mti30-raw FILE ... [options]   bench mode: raw device streams without stamps
+struct RawInput {
+    std::string path;
+    double hz = 0.0;
+};
 
-pace:
-  --rate X             recorded pace times X (default 1); 0 = as fast as the readers take it
-  --fast               the same as --rate 0
-  --start-delay S      devices answer configuration S seconds before the data starts
-  --linger S           keep the devices up S seconds after the data ends
-  --bench              count what arrives at in-process readers (UDP on loopback, the ptys)
-                       and print the achieved rate and whether anything was lost
-rs16 (UDP):
-  --rs16-dest ADDR     destination address (default 127.0.0.1)
-  --msop-port P        (default 6699)      --difop-port P   (default 7788)
-  --rs16-src ADDR      send from this local address (e.g. 127.0.0.2); UCWP is received there
-  --ucwp-port P        listen for UCWP here (default 7789; 0 = do not listen)
-  --rs16-rpm R         rpm before a recorded DIFOP / of synthesised DIFOPs (default 600)
-  --no-rs16            do not play the lidar
-mti30 / vn100 (serial; DEV is mti30 or vn100):
-  --DEV-link PATH      a pseudo-terminal behind the symlink PATH
-  --DEV-port TTY       a real serial port instead (bench: e.g. /dev/ttyUSB0)
-  --DEV-baud BPS       the device's rate at power-up (default 115200)
-  --DEV-raw FILE       a raw byte stream without stamps instead of RUNDIR/DEV.cap
-  --DEV-hz HZ          nominal sample rate of the raw stream (default 100 mti30, 10 vn100)
-  --mti30-id HEX       device id the fake MTi reports (default 03680042, an MTi-30)
-faults:
-  --fault KIND:DEVICE[:rate=P][:at=T][:for=D][:count=N][:seed=S]   (repeatable)
-      KIND drop | dup | reorder (rs16) | corrupt | stall | unplug (serial) | mute
-  --fault-log FILE     fault events as JSON lines (default OUT/faults.jsonl with --out)
-  --out DIR            write faults.jsonl and summary.json there
-  --quiet              no progress lines on stderr (fault events still go to the log)
-The JSON summary is the last line on stderr.
-)";
+struct Args {
+    Options opt;
+    std::string run_dir;
+    RawInput mti_raw, vn_raw;
+    bool no_rs16 = false;
+    std::vector<std::string> fault_texts;
+};
+
+void add_pace_options(CLI::App& app, Options& opt) {
+    const char* g = "pace";
+    app.add_option("--rate", opt.rate, "recorded pace times X; 0 = as fast as the readers take it")
+        ->type_name("X")
+        ->capture_default_str()
+        ->check(tumble::cli::non_negative())
+        ->group(g);
+    app.add_flag_callback(
+           "--fast", [&opt] { opt.rate = 0; }, "the same as --rate 0")
+        ->group(g);
+    app.add_option("--start-delay",
+                   opt.start_delay_s,
+                   "devices answer configuration S seconds "
+                   "before the data starts")
+        ->type_name("S")
+        ->check(tumble::cli::non_negative())
+        ->group(g);
+    app.add_option("--linger", opt.linger_s, "keep the devices up S seconds after the data ends")
+        ->type_name("S")
+        ->check(tumble::cli::non_negative())
+        ->group(g);
+    app.add_flag("--bench",
+                 opt.bench,
+                 "count what arrives at in-process readers (UDP on loopback, the ptys) and print "
+                 "the achieved rate and whether anything was lost")
+        ->group(g);
+}
+
+void add_rs16_options(CLI::App& app, Args& a) {
+    const char* g = "rs16 (UDP)";
+    Rs16Options& o = a.opt.rs16;
+    app.add_option("--rs16-dest", o.dest_address, "destination address")
+        ->type_name("ADDR")
+        ->capture_default_str()
+        ->group(g);
+    app.add_option("--msop-port", o.msop_port, "MSOP destination port")
+        ->type_name("P")
+        ->capture_default_str()
+        ->group(g);
+    app.add_option("--difop-port", o.difop_port, "DIFOP destination port")
+        ->type_name("P")
+        ->capture_default_str()
+        ->group(g);
+    app.add_option("--rs16-src",
+                   o.source_address,
+                   "send from this local address (e.g. "
+                   "127.0.0.2); UCWP is received there")
+        ->type_name("ADDR")
+        ->group(g);
+    app.add_option("--ucwp-port", o.ucwp_port, "listen for UCWP here (0 = do not listen)")
+        ->type_name("P")
+        ->capture_default_str()
+        ->group(g);
+    app.add_option("--rs16-rpm", o.rpm, "rpm before a recorded DIFOP / of synthesised DIFOPs")
+        ->type_name("R")
+        ->capture_default_str()
+        ->group(g);
+    app.add_flag("--no-rs16", a.no_rs16, "do not play the lidar")->group(g);
+}
+
+// The same options for each serial device, named --DEV-...
+void add_serial_options(
+    CLI::App& app, const std::string& dev, double default_hz, SerialOptions& o, RawInput& raw) {
+    const std::string g = dev + " (serial)", f = "--" + dev + "-";
+    app.add_option(f + "link", o.link, "a pseudo-terminal behind the symlink PATH")
+        ->type_name("PATH")
+        ->group(g);
+    app.add_option(f + "port", o.port, "a real serial port instead (bench: e.g. /dev/ttyUSB0)")
+        ->type_name("TTY")
+        ->group(g);
+    app.add_option(f + "baud", o.baud_bps, "the device's rate at power-up")
+        ->type_name("BPS")
+        ->capture_default_str()
+        ->group(g);
+    app.add_option(f + "raw",
+                   raw.path,
+                   "a raw byte stream without stamps instead of RUNDIR/" + dev + ".cap")
+        ->type_name("FILE")
+        ->group(g);
+    app.add_option(f + "hz",
+                   raw.hz,
+                   "nominal sample rate of the raw stream (default " +
+                       std::to_string(static_cast<int>(default_hz)) + ")")
+        ->type_name("HZ")
+        ->check(tumble::cli::positive())
+        ->group(g);
+}
+
+void add_options(CLI::App& app, Args& a) {
+    app.add_option("RUNDIR", a.run_dir, "run folder (rigsim's, or real captures)");
+    add_pace_options(app, a.opt);
+    add_rs16_options(app, a);
+    add_serial_options(app, "mti30", 100.0, a.opt.mti30, a.mti_raw);
+    add_serial_options(app, "vn100", 10.0, a.opt.vn100, a.vn_raw);
+    app.add_option_function<std::string>(
+           "--mti30-id",
+           [&a](const std::string& hex) {
+               const auto r =
+                   std::from_chars(hex.data(), hex.data() + hex.size(), a.opt.mti30.device_id, 16);
+               if (r.ec != std::errc() || r.ptr != hex.data() + hex.size())
+                   throw CLI::ValidationError("--mti30-id", "not a hex number: " + hex);
+           },
+           "device id the fake MTi reports (default 03680042, an MTi-30)")
+        ->type_name("HEX")
+        ->group("mti30 (serial)");
+    const char* g = "faults";
+    app.add_option("--fault",
+                   a.fault_texts,
+                   "KIND:DEVICE[:rate=P][:at=T][:for=D][:count=N][:seed=S] (repeatable); KIND "
+                   "drop | dup | reorder (rs16) | corrupt | stall | unplug (serial) | mute")
+        ->type_name("SPEC")
+        ->group(g);
+    app.add_option("--fault-log",
+                   a.opt.fault_log,
+                   "fault events as JSON lines (default "
+                   "OUT/faults.jsonl with --out)")
+        ->type_name("FILE")
+        ->group(g);
+    app.add_option("--out", a.opt.out_dir, "write faults.jsonl and summary.json there")
+        ->type_name("DIR")
+        ->group(g);
+    app.add_flag(
+           "--quiet", a.opt.quiet, "no progress lines on stderr (fault events still go to the log)")
+        ->group(g);
+    app.footer(
+        "The JSON summary is the last line on stderr. Exit 0 also when stopped by SIGINT or\n"
+        "SIGTERM (the summary's recorded_left says what was not played); an input that cannot\n"
+        "be read exits 2; ptys or sockets that cannot be opened, 1.");
+}
 
 bool read_file(const std::string& path, std::vector<uint8_t>* out) {
     std::ifstream f(path, std::ios::binary);
@@ -66,116 +180,26 @@ bool read_file(const std::string& path, std::vector<uint8_t>* out) {
     return true;
 }
 
-template <typename T>
-bool parse_num(std::string_view s, T* v, int base = 10) {
-    if constexpr (std::is_floating_point_v<T>) {
-        const auto r = std::from_chars(s.data(), s.data() + s.size(), *v);
-        return r.ec == std::errc() && r.ptr == s.data() + s.size();
-    } else {
-        const auto r = std::from_chars(s.data(), s.data() + s.size(), *v, base);
-        return r.ec == std::errc() && r.ptr == s.data() + s.size();
-    }
-}
-
-struct RawInput {
-    std::string path;
-    double hz = 0.0;
-};
-
+// A usage or input error found after parsing, in the format of every parse error.
 int usage_error(const std::string& msg) {
-    std::fprintf(stderr, "rigreplay: %s (see --help)\n", msg.c_str());
-    return 2;
+    std::fprintf(stderr, "rigreplay: %s (see rigreplay --help)\n", msg.c_str());
+    return tumble::kUsage;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-    Options opt;
-    std::string run_dir;
-    RawInput mti_raw, vn_raw;
-    bool no_rs16 = false;
-    std::vector<std::string> fault_texts;
-    opt.mti30.source_rate_hz = 100.0;
-    opt.vn100.source_rate_hz = 100.0;
-    for (int i = 1; i < argc; ++i) {
-        const std::string a = argv[i];
-        const auto value = [&](std::string_view name) -> const char* {
-            if (i + 1 >= argc) return nullptr;
-            (void)name;
-            return argv[++i];
-        };
-        const auto need = [&](const char* v) { return v != nullptr; };
-        if (a == "--help" || a == "-h") {
-            std::fputs(kUsage, stdout);
-            return 0;
-        }
-        const char* v = nullptr;
-        bool ok = true;
-        if (a == "--fast")
-            opt.rate = 0;
-        else if (a == "--bench")
-            opt.bench = true;
-        else if (a == "--quiet")
-            opt.quiet = true;
-        else if (a == "--no-rs16")
-            no_rs16 = true;
-        else if (a == "--rate")
-            ok = need(v = value(a)) && parse_num(std::string_view(v), &opt.rate) && opt.rate >= 0;
-        else if (a == "--start-delay")
-            ok = need(v = value(a)) && parse_num(std::string_view(v), &opt.start_delay_s) &&
-                 opt.start_delay_s >= 0;
-        else if (a == "--linger")
-            ok = need(v = value(a)) && parse_num(std::string_view(v), &opt.linger_s) &&
-                 opt.linger_s >= 0;
-        else if (a == "--rs16-dest")
-            ok = need(v = value(a)) && (opt.rs16.dest_address = v, true);
-        else if (a == "--rs16-src")
-            ok = need(v = value(a)) && (opt.rs16.source_address = v, true);
-        else if (a == "--msop-port")
-            ok = need(v = value(a)) && parse_num(std::string_view(v), &opt.rs16.msop_port);
-        else if (a == "--difop-port")
-            ok = need(v = value(a)) && parse_num(std::string_view(v), &opt.rs16.difop_port);
-        else if (a == "--ucwp-port")
-            ok = need(v = value(a)) && parse_num(std::string_view(v), &opt.rs16.ucwp_port);
-        else if (a == "--rs16-rpm")
-            ok = need(v = value(a)) && parse_num(std::string_view(v), &opt.rs16.rpm);
-        else if (a == "--mti30-link")
-            ok = need(v = value(a)) && (opt.mti30.link = v, true);
-        else if (a == "--vn100-link")
-            ok = need(v = value(a)) && (opt.vn100.link = v, true);
-        else if (a == "--mti30-port")
-            ok = need(v = value(a)) && (opt.mti30.port = v, true);
-        else if (a == "--vn100-port")
-            ok = need(v = value(a)) && (opt.vn100.port = v, true);
-        else if (a == "--mti30-baud")
-            ok = need(v = value(a)) && parse_num(std::string_view(v), &opt.mti30.baud_bps);
-        else if (a == "--vn100-baud")
-            ok = need(v = value(a)) && parse_num(std::string_view(v), &opt.vn100.baud_bps);
-        else if (a == "--mti30-raw")
-            ok = need(v = value(a)) && (mti_raw.path = v, true);
-        else if (a == "--vn100-raw")
-            ok = need(v = value(a)) && (vn_raw.path = v, true);
-        else if (a == "--mti30-hz")
-            ok =
-                need(v = value(a)) && parse_num(std::string_view(v), &mti_raw.hz) && mti_raw.hz > 0;
-        else if (a == "--vn100-hz")
-            ok = need(v = value(a)) && parse_num(std::string_view(v), &vn_raw.hz) && vn_raw.hz > 0;
-        else if (a == "--mti30-id")
-            ok = need(v = value(a)) && parse_num(std::string_view(v), &opt.mti30.device_id, 16);
-        else if (a == "--fault")
-            ok = need(v = value(a)) && (fault_texts.emplace_back(v), true);
-        else if (a == "--fault-log")
-            ok = need(v = value(a)) && (opt.fault_log = v, true);
-        else if (a == "--out")
-            ok = need(v = value(a)) && (opt.out_dir = v, true);
-        else if (!a.empty() && a[0] == '-')
-            return usage_error("unknown option " + a);
-        else if (run_dir.empty())
-            run_dir = a;
-        else
-            return usage_error("more than one RUNDIR: " + a);
-        if (!ok) return usage_error(v ? "bad value for " + a + ": " + v : a + " needs a value");
-    }
+    CLI::App app{kAbout, "rigreplay"};
+    Args args;
+    args.opt.mti30.source_rate_hz = 100.0;
+    args.opt.vn100.source_rate_hz = 100.0;
+    add_options(app, args);
+    if (const auto rc = tumble::cli::parse(app, argc, argv)) return *rc;
+    Options& opt = args.opt;
+    const std::string& run_dir = args.run_dir;
+    const RawInput &mti_raw = args.mti_raw, &vn_raw = args.vn_raw;
+    const bool no_rs16 = args.no_rs16;
+    const std::vector<std::string>& fault_texts = args.fault_texts;
     for (size_t k = 0; k < fault_texts.size(); ++k) {
         std::string err;
         auto f = emulate::parse_fault(fault_texts[k], k, &err);

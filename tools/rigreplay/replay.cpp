@@ -20,7 +20,8 @@
 #include "emulate/vn100_emulator.hpp"
 #include "emulate/xsens_emulator.hpp"
 #include "lines.hpp"
-#include "util/json_line.hpp"
+#include "util/exit_codes.hpp"
+#include "util/json.hpp"
 
 namespace tumble::rigreplay {
 namespace {
@@ -57,13 +58,13 @@ class FaultLog {
                const char* device,
                const char* what,
                int64_t detail = -1) {
-        JsonLine j;
-        j.num("t_s", static_cast<double>(r_ns) * 1e-9)
-            .str("fault", fault)
-            .str("device", device)
-            .str("event", what);
-        if (detail >= 0) j.num("detail", detail);
-        const std::string& s = j.finish();
+        Json j;
+        j["t_s"] = static_cast<double>(r_ns) * 1e-9;
+        j["fault"] = fault;
+        j["device"] = device;
+        j["event"] = what;
+        if (detail >= 0) j["detail"] = detail;
+        const std::string s = json_line(j);
         if (!quiet_) std::fprintf(stderr, "rigreplay: fault %s\n", s.c_str());
         if (file_) std::fprintf(file_, "%s\n", s.c_str());
         ++events_;
@@ -198,7 +199,10 @@ class Replay {
         if (!o.out_dir.empty()) return o.out_dir + "/faults.jsonl";
         return {};
     }
+    // false: a pty, port or socket could not be opened.
     bool setup(std::string* error);
+    // false: a --fault names a device that is not played.
+    bool faults_have_devices(std::string* error) const;
     std::unique_ptr<SerialEmu> make_emu(const SerialDevice& d) const;
     void update_windows(SerialDevice& d, int64_t r);
     void update_windows(Rs16Device& d, int64_t r);
@@ -376,6 +380,10 @@ bool Replay::setup(std::string* error) {
                          ro.ucwp_port,
                          rs16_->synth_difop ? " (no recorded DIFOP: synthesised at 1 Hz)" : "");
     }
+    return true;
+}
+
+bool Replay::faults_have_devices(std::string* error) const {
     for (const auto& f : opt_.faults) {
         const bool present = f.device == FaultDevice::kRs16
                                  ? rs16_ != nullptr
@@ -631,7 +639,8 @@ int Replay::play_rs16(int64_t r, int budget) {
     while (d.next < d.stream->size() && n < budget) {
         const emulate::Rs16Datagram& dg = (*d.stream)[d.next];
         const int64_t t = dg.t_ns - rec_t0_;
-        // A lidar without recorded DIFOPs still reports its state once a second (rs16.md §4).
+        // A lidar without recorded DIFOPs still reports its state once a second
+        // (docs/protocols/rs16.md §4).
         if (d.synth_difop && d.next_synth_ns <= t && d.next_synth_ns <= r) {
             d.emu.make_difop(difop);
             send_rs16(true, difop, r);
@@ -690,86 +699,90 @@ int64_t Replay::next_event_r() const {
 }
 
 std::string Replay::summary(int64_t wall_ns, int64_t r_ns) const {
-    JsonLine j;
+    Json j;
     const double wall_s = static_cast<double>(wall_ns) * 1e-9;
     const double replay_s = static_cast<double>(std::max<int64_t>(r_ns, 0)) * 1e-9;
-    j.str("summary", "rigreplay")
-        .num("rate_requested", opt_.rate)
-        .num("wall_s", wall_s)
-        .num("replay_s", replay_s)
-        .num("achieved_rate", wall_s > 0 ? replay_s / wall_s : 0.0)
-        .boolean("interrupted", g_stop != 0)
-        .num("fault_events", log_.events());
+    j["summary"] = "rigreplay";
+    j["rate_requested"] = opt_.rate;
+    j["wall_s"] = wall_s;
+    j["replay_s"] = replay_s;
+    j["achieved_rate"] = wall_s > 0 ? replay_s / wall_s : 0.0;
+    j["interrupted"] = g_stop != 0;
+    j["fault_events"] = log_.events();
     if (rs16_) {
         const Rs16Stats& s = rs16_->st;
         const auto& c = rs16_->emu.counters();
-        JsonLine r;
-        r.num("datagrams", s.msop + s.difop)
-            .num("msop", s.msop)
-            .num("difop", s.difop)
-            .num("bytes", s.bytes)
-            .num("dropped", s.dropped)
-            .num("duplicated", s.duplicated)
-            .num("reordered", s.reordered)
-            .num("corrupted", s.corrupted)
-            .num("stalled", s.stalled)
-            .num("send_errors", s.send_errors)
-            .num("ucwp_received", c.ucwp_received)
-            .num("ucwp_applied", c.ucwp_applied)
-            .num("ucwp_rejected", c.ucwp_rejected)
-            .num("ucwp_ignored", c.ucwp_ignored)
-            .num("config_answered", c.ucwp_applied)
-            .num("rpm", uint64_t{rs16_->emu.rpm()})
-            .num("recorded_left", static_cast<uint64_t>(rs16_->stream->size() - rs16_->next));
-        j.raw("rs16", r.finish());
+        Json r;
+        r["datagrams"] = s.msop + s.difop;
+        r["msop"] = s.msop;
+        r["difop"] = s.difop;
+        r["bytes"] = s.bytes;
+        r["dropped"] = s.dropped;
+        r["duplicated"] = s.duplicated;
+        r["reordered"] = s.reordered;
+        r["corrupted"] = s.corrupted;
+        r["stalled"] = s.stalled;
+        r["send_errors"] = s.send_errors;
+        r["ucwp_received"] = c.ucwp_received;
+        r["ucwp_applied"] = c.ucwp_applied;
+        r["ucwp_rejected"] = c.ucwp_rejected;
+        r["ucwp_ignored"] = c.ucwp_ignored;
+        r["config_answered"] = c.ucwp_applied;
+        r["rpm"] = uint64_t{rs16_->emu.rpm()};
+        r["recorded_left"] = static_cast<uint64_t>(rs16_->stream->size() - rs16_->next);
+        j["rs16"] = r;
     }
     for (const auto& d : serial_) {
         const SerialStats& s = d->st;
-        JsonLine r;
-        r.num("frames", s.frames + d->emu->frames())
-            .num("writes", s.writes)
-            .num("bytes", s.bytes)
-            .num("dropped", s.dropped)
-            .num("duplicated", s.duplicated)
-            .num("corrupted", s.corrupted)
-            .num("stalled", s.stalled)
-            .num("stalled_bytes", s.stalled_bytes)
-            .num("unplugged_lost", s.unplugged_lost)
-            .num("unplugs", s.unplugs)
-            .num("replugs", s.replugs)
-            .num("garbled_in_bytes", s.garbled_in)
-            .num("garbled_out_bytes", s.garbled_out)
-            .num("overflow_bytes", s.overflow_bytes)
-            .num("config_answered", s.answered + d->emu->answered())
-            .num("config_ignored", s.ignored + d->emu->ignored())
-            .num("baud_switches", s.baud_switches)
-            .num("line_baud", d->line_baud)
-            .num("recorded_left", static_cast<uint64_t>(d->stream->size() - d->next));
-        j.raw(d->name, r.finish());
+        Json r;
+        r["frames"] = s.frames + d->emu->frames();
+        r["writes"] = s.writes;
+        r["bytes"] = s.bytes;
+        r["dropped"] = s.dropped;
+        r["duplicated"] = s.duplicated;
+        r["corrupted"] = s.corrupted;
+        r["stalled"] = s.stalled;
+        r["stalled_bytes"] = s.stalled_bytes;
+        r["unplugged_lost"] = s.unplugged_lost;
+        r["unplugs"] = s.unplugs;
+        r["replugs"] = s.replugs;
+        r["garbled_in_bytes"] = s.garbled_in;
+        r["garbled_out_bytes"] = s.garbled_out;
+        r["overflow_bytes"] = s.overflow_bytes;
+        r["config_answered"] = s.answered + d->emu->answered();
+        r["config_ignored"] = s.ignored + d->emu->ignored();
+        r["baud_switches"] = s.baud_switches;
+        r["line_baud"] = d->line_baud;
+        r["recorded_left"] = static_cast<uint64_t>(d->stream->size() - d->next);
+        j[d->name] = r;
     }
     if (opt_.bench) {
-        JsonLine b;
+        Json b;
         uint64_t serial_sent = 0, serial_got = 0;
         for (const auto& d : serial_) {
             serial_sent += d->st.bytes;
             serial_got += bench_.serial_bytes[d->id == FaultDevice::kMti30 ? 0 : 1];
         }
         const uint64_t udp_sent = rs16_ ? rs16_->st.msop + rs16_->st.difop : 0;
-        b.num("udp_sent", udp_sent)
-            .num("udp_received", bench_.udp_datagrams)
-            .num("serial_bytes_sent", serial_sent)
-            .num("serial_bytes_received", serial_got)
-            .boolean("lossless", udp_sent == bench_.udp_datagrams && serial_sent == serial_got);
-        j.raw("bench", b.finish());
+        b["udp_sent"] = udp_sent;
+        b["udp_received"] = bench_.udp_datagrams;
+        b["serial_bytes_sent"] = serial_sent;
+        b["serial_bytes_received"] = serial_got;
+        b["lossless"] = udp_sent == bench_.udp_datagrams && serial_sent == serial_got;
+        j["bench"] = b;
     }
-    return j.finish();
+    return json_line(j);
 }
 
 int Replay::run() {
     std::string error;
     if (!setup(&error)) {
         std::fprintf(stderr, "rigreplay: %s\n", error.c_str());
-        return 2;
+        return kFailure;
+    }
+    if (!faults_have_devices(&error)) {
+        std::fprintf(stderr, "rigreplay: %s\n", error.c_str());
+        return kUsage;
     }
     struct sigaction sa {};
     sa.sa_handler = on_signal;
@@ -872,7 +885,8 @@ int Replay::run() {
         std::error_code ec;
         std::filesystem::remove_all(bench_.dir, ec);
     }
-    return g_stop ? 130 : 0;
+    // A stop asked for (SIGINT, SIGTERM) is a clean end: the summary's recorded_left tells.
+    return kOk;
 }
 
 }  // namespace

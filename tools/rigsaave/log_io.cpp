@@ -1,12 +1,12 @@
 // LCM log reading and writing for rigsaave (docs/lcm.md): the edge where files are touched.
-#include <sys/stat.h>
-
 #include <cstdio>
 #include <lcm/lcm-cpp.hpp>
 #include <map>
 #include <stdexcept>
 
+#include "io/lcm_log.hpp"
 #include "lcm/channels.hpp"
+#include "lcm/decode.hpp"
 #include "rig/saave_state_t.hpp"
 #include "rigsaave.hpp"
 
@@ -14,56 +14,43 @@ namespace tumble::rigsaave {
 
 namespace {
 
-std::uint64_t file_size(const std::string& path) {
-    struct stat st {};
-    if (::stat(path.c_str(), &st) != 0) return 0;
-    return static_cast<std::uint64_t>(st.st_size);
-}
-
-std::uint64_t position(lcm::LogFile& log) {
-    const long p = std::ftell(log.getFilePtr());
-    return p < 0 ? 0 : static_cast<std::uint64_t>(p);
-}
-
 template <class T>
-bool decode(const lcm::LogEvent& e, T& out) {
-    return out.decode(e.data, 0, e.datalen) == e.datalen;
+bool decode(const io::LogEvent& e, T& out) {
+    return lcmmsg::decode_exact(std::span<const std::uint8_t>(e.data), out);
 }
 
 }  // namespace
 
 LogData read_log(const std::string& path) {
     LogData d;
-    {
-        std::FILE* probe = std::fopen(path.c_str(), "rb");
-        if (probe == nullptr) throw std::runtime_error(path + ": cannot open");
-        std::fclose(probe);
-    }
-    lcm::LogFile log(path, "r");
-    if (!log.good()) throw std::runtime_error(path + ": cannot open as an LCM log");
-    d.file_bytes = file_size(path);
+    io::LogReader log;
+    if (!log.open(path)) throw std::runtime_error(path + ": cannot open");
+    d.file_bytes = log.bytes();
     const std::string mti = channels::kImuMti30, vn = channels::kImuVn100,
                       cal = channels::kCalibration;
-    while (const lcm::LogEvent* e = log.readNextEvent()) {
+    io::LogEvent e;
+    while (log.next(e)) {
+        for (const std::string& w : log.warnings()) d.warnings.push_back(w);
         ++d.events;
-        d.bytes_read = position(log);
-        if (e->channel == mti || e->channel == vn) {
+        d.bytes_read = log.position();
+        if (e.channel == mti || e.channel == vn) {
             rig::imu_sample_t s{};
-            if (!decode(*e, s)) {
+            if (!decode(e, s)) {
                 ++d.decode_errors;
                 continue;
             }
-            (e->channel == mti ? d.mti30 : d.vn100).push_back(std::move(s));
-        } else if (e->channel == cal && !d.calibration) {
+            (e.channel == mti ? d.mti30 : d.vn100).push_back(std::move(s));
+        } else if (e.channel == cal && !d.calibration) {
             rig::calibration_t c{};
-            if (decode(*e, c))
+            if (decode(e, c))
                 d.calibration = std::move(c);
             else
                 ++d.decode_errors;
         }
     }
+    for (const std::string& w : log.warnings()) d.warnings.push_back(w);
     if (d.events == 0) throw std::runtime_error(path + ": not an LCM log (no complete event)");
-    d.truncated = d.bytes_read < d.file_bytes;
+    d.truncated = log.truncated();
     return d;
 }
 
@@ -72,8 +59,8 @@ WriteCounts write_lcm(const std::string& in_path,
                       const SmoothResult& result,
                       std::uint64_t bytes_limit) {
     WriteCounts n;
-    lcm::LogFile in(in_path, "r");
-    if (!in.good()) throw std::runtime_error(in_path + ": cannot open as an LCM log");
+    io::LogReader in;
+    if (!in.open(in_path)) throw std::runtime_error(in_path + ": cannot open as an LCM log");
     std::remove(out_path.c_str());  // LogFile "w" refuses nothing, but start clean
     lcm::LogFile out(out_path, "w");
     if (!out.good()) throw std::runtime_error(out_path + ": cannot write");
@@ -85,19 +72,24 @@ WriteCounts write_lcm(const std::string& in_path,
     const std::string mti = channels::kImuMti30, smoothed = channels::kSaaveSmoothed;
     std::size_t mti_index = 0;
     std::vector<std::uint8_t> buf;
-    while (const lcm::LogEvent* e = in.readNextEvent()) {
-        if (position(in) > bytes_limit) break;
-        if (e->channel == smoothed) {
+    io::LogEvent ev;
+    while (in.next(ev)) {
+        if (in.position() > bytes_limit) break;
+        if (ev.channel == smoothed) {
             ++n.replaced;
             continue;
         }
-        lcm::LogEvent copy = *e;
+        lcm::LogEvent copy{};
         copy.eventnum = 0;  // renumbered by the writer
+        copy.timestamp = ev.timestamp_us;
+        copy.channel = ev.channel;
+        copy.datalen = static_cast<std::int32_t>(ev.data.size());
+        copy.data = ev.data.data();
         if (out.writeEvent(&copy) != 0) throw std::runtime_error(out_path + ": write error");
         ++n.copied;
-        if (e->channel != mti) continue;
+        if (ev.channel != mti) continue;
         rig::imu_sample_t probe{};
-        if (probe.decode(e->data, 0, e->datalen) != e->datalen) continue;
+        if (!decode(ev, probe)) continue;
         const auto it = by_input.find(mti_index++);
         if (it == by_input.end()) continue;
         const SmoothedSample& s = *it->second;
@@ -117,7 +109,7 @@ WriteCounts write_lcm(const std::string& in_path,
         m.encode(buf.data(), 0, static_cast<int>(buf.size()));
         lcm::LogEvent se;
         se.eventnum = 0;
-        se.timestamp = e->timestamp;
+        se.timestamp = ev.timestamp_us;
         se.channel = smoothed;
         se.datalen = static_cast<std::int32_t>(buf.size());
         se.data = buf.data();

@@ -1,7 +1,8 @@
 // rigsaave LOG --out DIR [--config FILE]: the MTi-30 stream of an LCM log corrected through
 // gyro saturation by SAAVE with the full RTS smoother (docs/saave-evaluation.md).
-// Exit 0: done (also on a truncated log, with a warning); 1: the input cannot be read or has no
-// MTi-30 stream, or an output cannot be written; 2: usage or config error.
+// Exit status (util/exit_codes.hpp): 0 done (also on a truncated log, with a warning); 1 an
+// output cannot be written; 2 usage or config error, or an input that cannot be read or has no
+// MTi-30 stream.
 #include <cerrno>
 #include <cinttypes>
 #include <cstdio>
@@ -12,6 +13,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "cli.hpp"
 #include "lcm/channels.hpp"
 #include "rigsaave.hpp"
 
@@ -19,11 +21,9 @@ namespace {
 
 using namespace tumble;
 
-constexpr const char* kHelp =
-    "usage: rigsaave LOG --out DIR [--config FILE]\n"
-    "\n"
-    "Runs SAAVE (paper §3: saturation detector, centripetal estimator, RTS smoother over the\n"
-    "whole run) on the MTi-30 stream (IMU_MTI30) of the LCM log LOG and writes\n"
+constexpr const char* kAbout =
+    "rigsaave: runs SAAVE (paper §3: saturation detector, centripetal estimator, RTS smoother\n"
+    "over the whole run) on the MTi-30 stream (IMU_MTI30) of the LCM log LOG and writes\n"
     "  DIR/saave.csv  one row per sample: t_ns,recv_ns,packet_counter,wx,wy,wz (rad/s, IMU\n"
     "                 frame), cov_xx..cov_zz (rad^2/s^2, row-major), sat_x,sat_y,sat_z\n"
     "  DIR/saave.lcm  every event of LOG, plus one rig.saave_state_t on SAAVE_MTI30_SMOOTHED\n"
@@ -37,9 +37,7 @@ constexpr const char* kHelp =
     "          accel_margin_mps2, min_lever_arm_m, min_axis_rate_radps, min_axis_share,\n"
     "          max_tangential_ratio, tangential_slack_mps2, multi_axis_from_prior,\n"
     "          flight_gate, tangential_check, axis_from_reading_when_none,\n"
-    "          lower_bound_when_rejected\n"
-    "Exit status: 0 done (a truncated log is used as far as it goes, with a warning),\n"
-    "1 LOG unreadable, without MTi-30 samples, or an output not writable, 2 usage or config.\n";
+    "          lower_bound_when_rejected";
 
 int fail(int code, const std::string& what) {
     std::fprintf(stderr, "rigsaave: %s\n", what.c_str());
@@ -50,28 +48,14 @@ struct Args {
     std::string log, out, config;
 };
 
-// Returns 0 to go on, else the exit code.
-int parse(int argc, char** argv, Args& a) {
-    for (int i = 1; i < argc; ++i) {
-        const std::string s = argv[i];
-        const bool has_next = i + 1 < argc;
-        if (s == "--help" || s == "-h") {
-            std::fputs(kHelp, stdout);
-            return -1;
-        } else if (s == "--out" || s == "--config") {
-            if (!has_next) return fail(2, s + " needs a value (see rigsaave --help)");
-            (s == "--out" ? a.out : a.config) = argv[++i];
-        } else if (!s.empty() && s[0] == '-') {
-            return fail(2, "unknown option " + s + " (see rigsaave --help)");
-        } else if (a.log.empty()) {
-            a.log = s;
-        } else {
-            return fail(2, "unexpected argument " + s + " (see rigsaave --help)");
-        }
-    }
-    if (a.log.empty()) return fail(2, "no LOG given (see rigsaave --help)");
-    if (a.out.empty()) return fail(2, "--out DIR is required (see rigsaave --help)");
-    return 0;
+void add_options(CLI::App& app, Args& a) {
+    app.add_option("LOG", a.log, "LCM log with an MTi-30 stream")->required();
+    app.add_option("--out", a.out, "output folder (created)")->type_name("DIR")->required();
+    app.add_option("--config", a.config, "TOML overrides of the rig and of SAAVE")
+        ->type_name("FILE");
+    app.footer(
+        "A truncated log is used as far as it goes, with a warning. A LOG that cannot be read\n"
+        "or has no MTi-30 samples, or a bad FILE, exits 2; an output not writable, 1.");
 }
 
 bool read_text(const std::string& path, std::string& out) {
@@ -84,13 +68,13 @@ bool read_text(const std::string& path, std::string& out) {
 int run(const Args& a) {
     std::string config_text;
     if (!a.config.empty() && !read_text(a.config, config_text))
-        return fail(2, a.config + ": cannot read config: " + std::strerror(errno));
+        return fail(kUsage, a.config + ": cannot read config: " + std::strerror(errno));
 
     rigsaave::LogData log;
     try {
         log = rigsaave::read_log(a.log);
     } catch (const std::exception& e) {
-        return fail(1, e.what());
+        return fail(kUsage, e.what());  // unreadable or not an LCM log
     }
     if (log.truncated)
         std::fprintf(stderr,
@@ -106,7 +90,7 @@ int run(const Args& a) {
                      a.log.c_str(),
                      log.decode_errors);
     if (log.mti30.empty())
-        return fail(1,
+        return fail(kUsage,
                     a.log + ": no MTi-30 samples on channel " + std::string(channels::kImuMti30));
 
     rigsaave::Setup setup;
@@ -117,7 +101,7 @@ int run(const Args& a) {
     } catch (const rigsaave::ConfigError& e) {
         for (const std::string& line : e.lines)
             std::fprintf(stderr, "rigsaave: %s\n", line.c_str());
-        return 2;
+        return kUsage;
     }
     for (const std::string& w : setup.warnings)
         std::fprintf(stderr, "rigsaave: warning: %s\n", w.c_str());
@@ -138,19 +122,19 @@ int run(const Args& a) {
 
     std::error_code ec;
     std::filesystem::create_directories(a.out, ec);
-    if (ec) return fail(1, a.out + ": cannot create: " + ec.message());
+    if (ec) return fail(kFailure, a.out + ": cannot create: " + ec.message());
     const std::string csv_path = a.out + "/saave.csv", lcm_path = a.out + "/saave.lcm";
     {
         std::ofstream f(csv_path, std::ios::binary | std::ios::trunc);
         f << rigsaave::csv_header();
         for (const rigsaave::SmoothedSample& s : res.samples) f << rigsaave::csv_row(s);
-        if (!f) return fail(1, csv_path + ": write error");
+        if (!f) return fail(kFailure, csv_path + ": write error");
     }
     rigsaave::WriteCounts w;
     try {
         w = rigsaave::write_lcm(a.log, lcm_path, res, log.bytes_read);
     } catch (const std::exception& e) {
-        return fail(1, e.what());
+        return fail(kFailure, e.what());
     }
     if (w.replaced > 0)
         std::fprintf(stderr,
@@ -180,12 +164,13 @@ int run(const Args& a) {
 }  // namespace
 
 int main(int argc, char** argv) {
+    CLI::App app{kAbout, "rigsaave"};
     Args a;
-    const int rc = parse(argc, argv, a);
-    if (rc != 0) return rc < 0 ? 0 : rc;
+    add_options(app, a);
+    if (const auto rc = cli::parse(app, argc, argv)) return *rc;
     try {
         return run(a);
     } catch (const std::exception& e) {
-        return fail(1, e.what());
+        return fail(kFailure, e.what());
     }
 }

@@ -29,6 +29,7 @@ struct LogData {
     bool truncated = false;         // bytes after the last complete event
     std::uint64_t bytes_read = 0;   // end of the last complete event
     std::uint64_t file_bytes = 0;
+    std::vector<std::string> warnings;  // the reader's: corrupt spans skipped, a cut tail
 };
 
 /// Reads `path`. Throws std::runtime_error when the file cannot be opened or is not an LCM log
@@ -42,15 +43,10 @@ const char* lever_arm_source_name(LeverArmSource s);
 /// The SAAVE set-up of one run: parameters and the rig they came from.
 struct Setup {
     saave::PipelineParams params;
-    std::optional<rigspec::Rig> rig;  // when the log had a calibration message
+    std::optional<rigspec::Rig> rig;  // when the log or the config describes one
     LeverArmSource lever_arm_source = LeverArmSource::kCalibration;
     std::vector<std::string> warnings;
 };
-
-/// The SAAVE parameters of the MTi-30 from a rig: saturation point and accelerometer range,
-/// lever arm t = R_rig_imuᵀ (p_rig_imu − com_rig) (paper Eq. 3), gyro variance N²·f_s
-/// (docs/saave.md "Parameters"). The lever arm stays zero when the rig has no MTi-30 pose.
-saave::PipelineParams params_from_rig(const rigspec::Rig& rig);
 
 /// Builds the set-up from the calibration message (may be null) and the text of a TOML config
 /// file (may be empty; `file` names it in errors). Throws ConfigError with one line per
@@ -94,7 +90,7 @@ struct SmoothResult {
     SmoothCounters counters;
 };
 
-/// Detector → estimator → RTS smoother over the whole stream (DESIGN.md "SAAVE": the host runs
+/// Detector → estimator → RTS smoother over the whole stream (docs/design.md "SAAVE": the host runs
 /// the full smoother). The instant is t_ns (recv_ns when t_ns is 0); samples out of time order
 /// or with non-finite values are dropped and counted.
 SmoothResult smooth_stream(const std::vector<rig::imu_sample_t>& mti30,

@@ -1,5 +1,5 @@
 // SAAVE over a whole MTi-30 stream: detector → estimator (paper §3.1) → RTS smoother
-// (DESIGN.md "SAAVE": the host runs the full smoother), and the CSV rows of the result.
+// (docs/design.md "SAAVE": the host runs the full smoother), and the CSV rows of the result.
 #include <cinttypes>
 #include <cmath>
 #include <cstdio>

@@ -5,14 +5,14 @@
 namespace tumble::rigsim {
 
 ImuSpec ImuSpec::mti30(double gyro_clip_radps) {
-    ImuSpec s;  // imu.md §1.6; the clip point is configuration (paper §5: 10.5 rad/s)
+    ImuSpec s;  // xbus.md §1.6; the clip point is configuration (paper §5: 10.5 rad/s)
     s.name = "mti30";
     s.gyro_clip_radps = gyro_clip_radps;
     return s;
 }
 
 ImuSpec ImuSpec::vn100() {
-    ImuSpec s;  // imu.md §2.5 ranges (not confirmed there); noise from the VN-100 datasheet
+    ImuSpec s;  // vn100.md §2.5 ranges (not confirmed there); noise from the VN-100 datasheet
     s.name = "vn100";
     s.gyro_clip_radps = 34.9;
     s.accel_clip_mps2 = 16.0 * 9.80665;

@@ -1,8 +1,9 @@
-// IMU value models of the MTi-30 (imu.md §1.6) and VN-100 (§2.5), run at the physics rate:
+// IMU value models of the MTi-30 (docs/protocols/xbus.md §1.6) and VN-100 (docs/protocols/vn100.md
+// §2.5), run at the physics rate:
 //   truth + bias (turn-on + random walk) + white noise (density * sqrt(f_physics))
 //   -> 2nd-order Butterworth low-pass (the device's bandwidth) -> per-axis clip (flag)
 //   -> quantisation (LSB) -> boxcar mean over each output period -> output sample.
-// The boxcar makes the output's white-noise variance N^2 * f_out, the figure DESIGN.md uses
+// The boxcar makes the output's white-noise variance N^2 * f_out, the figure docs/design.md uses
 // for SAAVE (2.74e-5 rad^2/s^2 for the MTi-30 at 100 Hz). The output's device time marks the
 // centre of its averaging window; the low-pass adds its group delay on top (docs/rigsim.md).
 #pragma once

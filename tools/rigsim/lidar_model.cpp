@@ -10,8 +10,8 @@ LidarModel::LidarModel(const LidarParams& p, const Scenario& sc, uint64_t seed)
     t0_s_ = rng_.uniform(0.0, kPacketS);
     az0_deg_ = rng_.uniform(0.0, 360.0);
     drift_ = p.clock_drift_ppm_sigma * 1e-6 * rng_.normal();
-    // No GPS: the sensor's clock free-runs from its power-up default (rs16.md §1.1.1); here a
-    // fixed date plus the seconds since power-up.
+    // No GPS: the sensor's clock free-runs from its power-up default (docs/protocols/rs16.md
+    // §1.1.1); here a fixed date plus the seconds since power-up.
     utc0_ns_ = 1704067200LL * 1000000000LL + static_cast<int64_t>(rng_.uniform(30.0, 90.0) * 1e9);
     for (size_t l = 0; l < 16; ++l) {
         ce_[l] = std::cos(p.elevation_deg[l] * M_PI / 180.0);

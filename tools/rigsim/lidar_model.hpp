@@ -1,7 +1,7 @@
-// RS-16 model: every laser ray-cast at its own firing instant (rs16.md §2.1: 55.5 µs per
-// firing sequence, 2.8 µs per laser, 24 sequences per MSOP packet) from the true pose at that
-// instant, in the XYZ convention of rs16.md §1.5 inverted: laser l at azimuth a (clockwise
-// seen from above) and elevation w leaves the optical centre Rx (cos a, -sin a, 0) along
+// RS-16 model: every laser ray-cast at its own firing instant (docs/protocols/rs16.md §2.1: 55.5 µs
+// per firing sequence, 2.8 µs per laser, 24 sequences per MSOP packet) from the true pose at that
+// instant, in the XYZ convention of docs/protocols/rs16.md §1.5 inverted: laser l at azimuth a
+// (clockwise seen from above) and elevation w leaves the optical centre Rx (cos a, -sin a, 0) along
 // (cos w cos a, -cos w sin a, sin w) in the lidar frame; the packet carries the distance from
 // that centre. The rig's cage bars are in view.
 #pragma once
@@ -21,14 +21,14 @@ struct LidarParams {
     double min_range_m = 0.2;           // closer surfaces give no return
     double noise_halfwidth_m = 0.02;    // uniform range noise in +-2 cm (paper §5: "+-2 cm")
     double dropout = 0.002;             // probability that a return is lost
-    double range_resolution_m = 0.005;  // 0.5 cm firmware (rs16.md §1.3)
+    double range_resolution_m = 0.005;  // 0.5 cm firmware (docs/protocols/rs16.md §1.3)
     double clock_drift_ppm_sigma = 30.0;
-    double optical_rx_m = 0.03825;  // rs16.md §1.5
+    double optical_rx_m = 0.03825;  // docs/protocols/rs16.md §1.5
     std::array<double, 16> elevation_deg{
-        -15, -13, -11, -9, -7, -5, -3, -1, 15, 13, 11, 9, 7, 5, 3, 1};  // rs16.md §3
+        -15, -13, -11, -9, -7, -5, -3, -1, 15, 13, 11, 9, 7, 5, 3, 1};  // docs/protocols/rs16.md §3
 };
 
-inline constexpr double kSeqS = 55.5e-6;        // firing sequence (rs16.md §2.1)
+inline constexpr double kSeqS = 55.5e-6;        // firing sequence (docs/protocols/rs16.md §2.1)
 inline constexpr double kLaserS = 2.8e-6;       // between lasers
 inline constexpr double kPacketS = 24 * kSeqS;  // 1.332 ms
 

@@ -1,4 +1,5 @@
-// rigsim: the simulator of the rig and its world (docs/rigsim.md).
+// rigsim: the simulator of the rig and its world (docs/rigsim.md). Exit status
+// (util/exit_codes.hpp): 0 done, 1 a run could not be simulated or written, 2 usage or input.
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -9,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "cli.hpp"
 #include "run.hpp"
 #include "scenes.hpp"
 
@@ -16,116 +18,83 @@ using namespace tumble::rigsim;
 
 namespace {
 
-const char* kHelp =
-    "rigsim: simulated tumbling-rig runs with ground truth (docs/rigsim.md)\n"
-    "\n"
-    "usage:\n"
-    "  rigsim SUITE --seed N --out DIR [--duration S] [--lcm] [--mti-gyro-clip R] [--imu-rate HZ]\n"
-    "      one run of SUITE (tigs | hrmc) into DIR\n"
-    "  rigsim suite SUITE --runs 32 --out DIR [--first-seed N] [--lcm] [--duration S]\n"
-    "      a whole suite: DIR/run_000 ... (seeds first-seed ...), progress on stderr\n"
-    "  rigsim survey SUITE [--runs 32] [--first-seed N]\n"
-    "      the motion and IMU statistics of a suite's seeds without ray casting or files\n"
-    "      (fast), each against the suite's target range (docs/rigsim.md)\n"
-    "  rigsim stats DIR...\n"
-    "      statistics of run folders (or folders of runs) beside the paper's Table 1\n"
-    "  rigsim bench [SUITE] [--duration S]\n"
-    "      speed: simulated seconds per wall-clock second, per stage, one core\n"
-    "  rigsim --help\n"
-    "\n"
-    "run folder: rs16.pcap, mti30.cap, vn100.cap, truth.tum, truth_omega.csv, scene.pcd,\n"
-    "run.yaml (and run.lcm with --lcm). Same seed, same bytes.\n";
+constexpr const char* kAbout =
+    "rigsim: simulated tumbling-rig runs with ground truth (docs/rigsim.md)";
 
 struct Args {
     std::string cmd, suite, out;
     uint64_t seed = 0, first_seed = 0;
     int runs = 32;
     double duration = 0.0;
-    bool lcm = false;
     RunOptions opt;
     std::vector<std::string> dirs;
 };
 
-[[noreturn]] void usage_error(const std::string& msg) {
-    std::fprintf(stderr, "rigsim: %s\n(rigsim --help for usage)\n", msg.c_str());
-    std::exit(2);
+// The options of anything that simulates: length, LCM log, the sensor models' knobs.
+void add_run_options(CLI::App& cmd, Args& a) {
+    cmd.add_option("--duration", a.duration, "seconds simulated (default: the scenario's)")
+        ->type_name("S")
+        ->check(tumble::cli::non_negative());
+    cmd.add_flag("--lcm", a.opt.lcm, "also write run.lcm");
+    cmd.add_option("--mti-gyro-clip", a.opt.mti30_gyro_clip_radps, "MTi-30 gyro clip [rad/s]")
+        ->type_name("R")
+        ->capture_default_str()
+        ->check(tumble::cli::positive());
+    cmd.add_option("--imu-rate", a.opt.imu_rate_hz, "IMU sample rate")
+        ->type_name("HZ")
+        ->capture_default_str()
+        ->check(tumble::cli::positive());
 }
 
-double to_num(const std::string& flag, const char* v) {
-    if (v == nullptr) usage_error(flag + " needs a value");
-    char* end = nullptr;
-    const double x = std::strtod(v, &end);
-    if (end == v || *end != '\0') usage_error(flag + ": not a number: " + v);
-    return x;
+void add_suite_arg(CLI::App& cmd, Args& a) {
+    cmd.add_option("SUITE", a.suite, "tigs or hrmc")
+        ->required()
+        ->check(CLI::IsMember({"tigs", "hrmc"}));
 }
 
-Args parse(int argc, char** argv) {
-    Args a;
-    std::vector<std::string> pos;
-    for (int i = 1; i < argc; ++i) {
-        const std::string s = argv[i];
-        const char* nxt = i + 1 < argc ? argv[i + 1] : nullptr;
-        if (s == "--help" || s == "-h") {
-            std::fputs(kHelp, stdout);
-            std::exit(0);
-        } else if (s == "--seed") {
-            a.seed = static_cast<uint64_t>(to_num(s, nxt));
-            ++i;
-        } else if (s == "--first-seed") {
-            a.first_seed = static_cast<uint64_t>(to_num(s, nxt));
-            ++i;
-        } else if (s == "--runs") {
-            a.runs = static_cast<int>(to_num(s, nxt));
-            ++i;
-        } else if (s == "--duration") {
-            a.duration = to_num(s, nxt);
-            ++i;
-        } else if (s == "--mti-gyro-clip") {
-            a.opt.mti30_gyro_clip_radps = to_num(s, nxt);
-            ++i;
-        } else if (s == "--imu-rate") {
-            a.opt.imu_rate_hz = to_num(s, nxt);
-            ++i;
-        } else if (s == "--out") {
-            if (nxt == nullptr) usage_error("--out needs a folder");
-            a.out = nxt;
-            ++i;
-        } else if (s == "--lcm") {
-            a.opt.lcm = true;
-        } else if (!s.empty() && s[0] == '-') {
-            usage_error("unknown option " + s);
-        } else {
-            pos.push_back(s);
-        }
+void add_seeds(CLI::App& cmd, Args& a) {
+    cmd.add_option("--runs", a.runs, "number of runs")
+        ->type_name("N")
+        ->capture_default_str()
+        ->check(tumble::cli::positive());
+    cmd.add_option("--first-seed", a.first_seed, "seed of the first run (then +1 each)")
+        ->type_name("N")
+        ->capture_default_str();
+}
+
+void add_commands(CLI::App& app, Args& a) {
+    for (const char* suite : {"tigs", "hrmc"}) {
+        CLI::App* run = app.add_subcommand(suite, std::string("one run of ") + suite + " into DIR");
+        run->add_option("--seed", a.seed, "scenario seed")->type_name("N")->capture_default_str();
+        run->add_option("--out", a.out, "run folder")->type_name("DIR")->required();
+        add_run_options(*run, a);
     }
-    if (pos.empty()) usage_error("no command");
-    a.cmd = pos[0];
-    if (a.cmd == "tigs" || a.cmd == "hrmc") {
-        a.suite = a.cmd;
-        if (pos.size() > 1) usage_error("unexpected argument " + pos[1]);
-        if (a.out.empty()) usage_error("--out DIR is required");
-    } else if (a.cmd == "suite") {
-        if (pos.size() != 2 || (pos[1] != "tigs" && pos[1] != "hrmc"))
-            usage_error("suite needs SUITE (tigs or hrmc)");
-        a.suite = pos[1];
-        if (a.out.empty()) usage_error("--out DIR is required");
-        if (a.runs < 1) usage_error("--runs must be >= 1");
-    } else if (a.cmd == "survey") {
-        if (pos.size() != 2 || (pos[1] != "tigs" && pos[1] != "hrmc"))
-            usage_error("survey needs SUITE (tigs or hrmc)");
-        a.suite = pos[1];
-        if (a.runs < 1) usage_error("--runs must be >= 1");
-    } else if (a.cmd == "stats") {
-        a.dirs.assign(pos.begin() + 1, pos.end());
-        if (a.dirs.empty()) usage_error("stats needs run folders");
-    } else if (a.cmd == "bench") {
-        a.suite = pos.size() > 1 ? pos[1] : "tigs";
-        if (a.duration <= 0.0) a.duration = 5.0;
-    } else {
-        usage_error("unknown command " + a.cmd);
-    }
-    if (a.duration < 0.0) usage_error("--duration must be positive");
-    return a;
+    CLI::App* suite = app.add_subcommand(
+        "suite", "a whole suite: DIR/run_000 ... (seeds first-seed ...), progress on stderr");
+    add_suite_arg(*suite, a);
+    add_seeds(*suite, a);
+    suite->add_option("--out", a.out, "folder of the runs")->type_name("DIR")->required();
+    add_run_options(*suite, a);
+    CLI::App* survey = app.add_subcommand(
+        "survey",
+        "the motion and IMU statistics of a suite's seeds without ray casting or files (fast),\n"
+        "each against the suite's target range (docs/rigsim.md)");
+    add_suite_arg(*survey, a);
+    add_seeds(*survey, a);
+    add_run_options(*survey, a);
+    CLI::App* stats = app.add_subcommand(
+        "stats", "statistics of run folders (or folders of runs) beside the paper's Table 1");
+    stats->add_option("DIR", a.dirs, "run folders or folders of runs")->required();
+    CLI::App* bench = app.add_subcommand(
+        "bench", "speed: simulated seconds per wall-clock second, per stage, one core");
+    bench->add_option("SUITE", a.suite, "tigs (default) or hrmc")
+        ->check(CLI::IsMember({"tigs", "hrmc"}));
+    add_run_options(*bench, a);
+    app.require_subcommand(1);
+    app.footer(
+        "run folder: rs16.pcap, mti30.cap, vn100.cap, truth.tum, truth_omega.csv, scene.pcd,\n"
+        "run.yaml (and run.lcm with --lcm). Same seed, same bytes. No run.yaml under the\n"
+        "folders given to stats exits 2.");
 }
 
 Scenario make(const std::string& suite, uint64_t seed, double duration) {
@@ -157,7 +126,7 @@ int stats(const Args& a) {
     for (const std::string& d : a.dirs) collect(d, &runs);
     if (runs.empty()) {
         std::fprintf(stderr, "rigsim stats: no run.yaml under the folders given\n");
-        return 1;
+        return tumble::kUsage;
     }
     struct Agg {
         int n = 0, sat_runs = 0, episodes = 0;
@@ -179,10 +148,9 @@ int stats(const Args& a) {
         std::stringstream ss;
         ss << f.rdbuf();
         const std::string text = ss.str();
-        const auto m = read_run_stats(text);
-        std::string suite = "?";
-        const size_t p = text.find("suite: ");
-        if (p != std::string::npos) suite = text.substr(p + 7, text.find('\n', p) - p - 7);
+        const RunYaml run_yaml = read_run_yaml(text);
+        const auto& m = run_yaml.statistics;
+        const std::string suite = run_yaml.suite.empty() ? "?" : run_yaml.suite;
         const auto g = [&](const char* k) {
             const auto it = m.find(k);
             return it == m.end() ? 0.0 : it->second;
@@ -374,7 +342,16 @@ int bench(const Args& a) {
 }  // namespace
 
 int main(int argc, char** argv) {
-    const Args a = parse(argc, argv);
+    CLI::App app{kAbout, "rigsim"};
+    Args a;
+    add_commands(app, a);
+    if (const auto rc = tumble::cli::parse(app, argc, argv)) return *rc;
+    a.cmd = app.get_subcommands().front()->get_name();  // exactly one is required
+    if (a.cmd == "tigs" || a.cmd == "hrmc") a.suite = a.cmd;
+    if (a.cmd == "bench") {
+        if (a.suite.empty()) a.suite = "tigs";
+        if (a.duration <= 0.0) a.duration = 5.0;
+    }
     try {
         if (a.cmd == "stats") return stats(a);
         if (a.cmd == "bench") return bench(a);

@@ -1,6 +1,9 @@
 #include "run.hpp"
 
+#include <yaml-cpp/yaml.h>
+
 #include <algorithm>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -8,14 +11,19 @@
 #include <fstream>
 #include <lcm/lcm-cpp.hpp>
 #include <sstream>
+#include <stdexcept>
+#include <type_traits>
+#include <variant>
 
 #include "capture/serial_capture.hpp"
+#include "config/writer.hpp"
 #include "lcm/channels.hpp"
 #include "pcap/pcap.hpp"
 #include "rig/calibration_t.hpp"
 #include "rig/imu_sample_t.hpp"
 #include "rig/lidar_packet_t.hpp"
 #include "rig/rig.hpp"
+#include "rig/rig_file.hpp"
 #include "rig/rig_lcm.hpp"
 #include "rs16/difop.hpp"
 #include "rs16/msop.hpp"
@@ -100,8 +108,8 @@ std::vector<SerialChunkOut> deliver_serial(const SerialLink& L,
     return chunks;
 }
 
-// Xsens StatusWord (imu.md §1.5): self-test, filter valid (cleared while a sensor clips),
-// clip flags 8-13 and the clipping indication 19.
+// Xsens StatusWord (docs/protocols/xbus.md §1.5): self-test, filter valid (cleared while a sensor
+// clips), clip flags 8-13 and the clipping indication 19.
 uint32_t xsens_status(const ImuOutput& o) {
     uint32_t w = 0x1u;
     bool any = false;
@@ -117,7 +125,7 @@ uint32_t xsens_status(const ImuOutput& o) {
     return w;
 }
 
-uint16_t vn_senssat(const ImuOutput& o) {  // imu.md §2.3 SensSat: accel 3-5, gyro 6-8
+uint16_t vn_senssat(const ImuOutput& o) {  // vn100.md §2.3 SensSat: accel 3-5, gyro 6-8
     uint16_t s = 0;
     for (int a = 0; a < 3; ++a) {
         if (o.accel_clip[a]) s = static_cast<uint16_t>(s | (1u << (3 + a)));
@@ -131,7 +139,7 @@ std::vector<uint8_t> mti30_frame(const ImuOutput& o) {
     m.set(xbus::Field::kPacketCounter);
     m.packet_counter = static_cast<uint16_t>(o.index & 0xFFFF);
     m.set(xbus::Field::kSampleTimeFine);
-    // 10 kHz ticks, wrapping after a day on the 10-series (imu.md §1.4)
+    // 10 kHz ticks, wrapping after a day on the 10-series (docs/protocols/xbus.md §1.4)
     m.sample_time_fine = static_cast<uint32_t>(
         static_cast<int64_t>(std::floor(o.device_time_s * 1e4)) % 864000000LL);
     m.set(xbus::Field::kStatusWord);
@@ -165,12 +173,6 @@ std::vector<uint8_t> vn100_frame(const ImuOutput& o) {
     std::vector<uint8_t> frame(vn100::packet_size(p.sel));
     frame.resize(vn100::encode_packet(p, frame));
     return frame;
-}
-
-std::string fmt(const char* f, double v) {
-    char b[64];
-    std::snprintf(b, sizeof b, f, v);
-    return b;
 }
 
 void append(std::vector<uint8_t>* out, const std::string& s) {
@@ -237,79 +239,190 @@ rigspec::Rig rig_spec(const RigParams& rig, const ImuSpec& mti, const ImuSpec& v
     return r;
 }
 
-// Shortest decimal that reads back as the same double (from_chars in the TOML reader).
-std::string num(double v) {
-    char b[40];
-    for (int prec = 6; prec <= 17; ++prec) {
-        std::snprintf(b, sizeof b, "%.*g", prec, v);
-        if (std::strtod(b, nullptr) == v) break;
-    }
-    std::string out = b;
-    if (out.find_first_of(".eEn") == std::string::npos) out += ".0";  // a float, not an int
-    return out;
-}
-std::string toml_vec(const double* v, int n) {
-    std::string out = "[";
-    for (int i = 0; i < n; ++i) out += (i ? ", " : "") + num(v[i]);
-    return out + "]";
-}
-std::string toml_vec(const Eigen::Vector3d& v) { return toml_vec(v.data(), 3); }
-std::string toml_q(const Eigen::Quaterniond& q) {
-    const double w[4] = {q.w(), q.x(), q.y(), q.z()};
-    return toml_vec(w, 4);
-}
-
 // rigd's configuration for this simulated rig (firmware/daemon/config.hpp; docs/rigsim.md):
-// what rigd publishes from it is the calibration run.lcm starts with. The device paths,
-// the LCM URL and the log folder belong to whoever runs rigd against the replay.
+// the rig file's tables written by the code every reader shares (rigspec::rig_to_toml), then
+// the device tables. What rigd publishes from it is the calibration run.lcm starts with. The
+// device paths, the LCM URL and the log folder belong to whoever runs rigd against the replay.
 std::string rigd_toml(const rigspec::Rig& r, uint64_t seed, const std::string& suite) {
+    config::Writer w;
+    w.set("rs16.enabled", true);
+    w.set("rs16.lidar_address", std::string("127.0.0.1"));  // rigreplay sends from here
+    w.set("rs16.msop_port", int64_t{6699});
+    w.set("rs16.difop_port", int64_t{7788});
+    w.set("rs16.ucwp_port", int64_t{7789});  // where rigreplay's fake listens
+    for (const rigspec::ImuCalib& c : r.imus) {
+        // the simulated serial link runs at 115200 baud (run.cpp SerialLink); faster output
+        // needs rigd's baud check to pass (60 B a frame, 10 bits a byte, 90 %)
+        const int64_t baud = c.rate_hz * 600.0 <= 115200 * 0.9 ? 115200 : 460800;
+        w.set(c.name + ".enabled", true);
+        w.set(c.name + ".device", "/tmp/rigsim-" + c.name);
+        w.set(c.name + ".baud", baud);
+    }
+    w.set("lcm.url", std::string("udpm://239.255.76.67:7667?ttl=0"));
+    w.set("log.enabled", true);
+    w.set("log.dir", std::string("/tmp/rigd-logs"));
+    w.set("can.enabled", false);
     std::ostringstream t;
     t << "# rigd configuration of the simulated rig (rigsim " << suite << " seed " << seed
       << ", docs/rigsim.md).\n"
-         "# The rig, extrinsics, IMU calibration and rates are the simulation's: rigd\n"
-         "# publishes from them the calibration_t that run.lcm starts with.\n"
+         "# The rig tables ([rig], [rig.*]: docs/rig.md \"The rig file\") are the simulation's:\n"
+         "# rigd publishes from them the calibration_t that run.lcm starts with.\n"
          "# The caller sets: mti30.device, vn100.device (rigreplay's pty links), lcm.url,\n"
-         "# log.dir (defaults below are /tmp paths and the local multicast).\n"
-         "# Check: rigd --check-config rigd.toml\n\n";
-    t << "[rig]\nname = \"" << r.name << "\"\ncom_rig_m = " << toml_vec(r.com_rig_m)
-      << "\nmass_kg = " << num(r.mass_kg) << "\ncage_min_lidar_m = " << toml_vec(r.cage_min_lidar_m)
-      << "\ncage_max_lidar_m = " << toml_vec(r.cage_max_lidar_m) << "\n\n";
-    const rigspec::SensorPose* lidar = r.sensor("rs16");
-    t << "[rs16]\nenabled = true\nlidar_address = \"127.0.0.1\"  # rigreplay sends from here\n"
-         "msop_port = 6699\ndifop_port = 7788\nucwp_port = 7789  # where rigreplay's fake listens\n"
-         "rpm = "
-      << static_cast<int>(r.lidar_rpm)
-      << "\nrange_resolution_m = " << num(r.lidar_range_resolution_m)
-      << "\np_rig_m = " << toml_vec(lidar->p_rig_sensor_m)
-      << "\nq_rig_wxyz = " << toml_q(lidar->q_rig_sensor) << "\n";
-    for (const rigspec::ImuCalib& c : r.imus) {
-        const rigspec::SensorPose* p = r.sensor(c.name);
-        // the simulated serial link runs at 115200 baud (run.cpp SerialLink); faster output
-        // needs rigd's baud check to pass (60 B a frame, 10 bits a byte, 90 %)
-        const int baud = c.rate_hz * 600.0 <= 115200 * 0.9 ? 115200 : 460800;
-        t << "\n[" << c.name << "]\nenabled = true\ndevice = \"/tmp/rigsim-" << c.name
-          << "\"  # set by the caller\nbaud = " << baud << "\nrate_hz = " << num(c.rate_hz)
-          << "\ngyro_saturation_radps = " << num(c.gyro_saturation_radps)
-          << "\naccel_saturation_mps2 = " << num(c.accel_saturation_mps2)
-          << "\ngyro_noise_density = " << num(c.gyro_noise_density)
-          << "\naccel_noise_density = " << num(c.accel_noise_density)
-          << "\ngyro_bias_walk = " << num(c.gyro_bias_walk)
-          << "\naccel_bias_walk = " << num(c.accel_bias_walk)
-          << "\np_rig_m = " << toml_vec(p->p_rig_sensor_m)
-          << "\nq_rig_wxyz = " << toml_q(p->q_rig_sensor) << "\n";
-    }
-    t << "\n[lcm]\nurl = \"udpm://239.255.76.67:7667?ttl=0\"  # set by the caller\n"
-         "\n[log]\nenabled = true\ndir = \"/tmp/rigd-logs\"  # set by the caller\n"
-         "\n[can]\nenabled = false\n";
+         "# log.dir (the values below are /tmp paths and the local multicast).\n"
+         "# Check: rigd --check-config rigd.toml\n\n"
+      << rigspec::rig_to_toml(r) << "\n"
+      << w.str();
     return t.str();
 }
 
-std::string yaml_vec(const Vec3& v) {
-    return "[" + fmt("%.6f", v.x()) + ", " + fmt("%.6f", v.y()) + ", " + fmt("%.6f", v.z()) + "]";
+// ---- run.yaml, through yaml-cpp ----------------------------------------------------------
+// yaml-cpp 0.7 writes a double with 17 significant digits (0.1 as 0.10000000000000001), so
+// each float goes in as its text: the shortest that reads back as the same double, with a '.'
+// so that YAML 1.1 readers (PyYAML) also take it as a float (7 -> 7.0, 1e-05 -> 1.0e-05).
+std::string yaml_float(double v) {
+    if (std::isnan(v)) return ".nan";
+    if (std::isinf(v)) return v > 0 ? ".inf" : "-.inf";
+    // Plain digits in the range people read them (400000.0, not 4e+05), powers of ten beyond.
+    const double a = std::fabs(v);
+    const auto form = a == 0.0 || (a >= 1e-4 && a < 1e16) ? std::chars_format::fixed
+                                                          : std::chars_format::scientific;
+    char b[48];
+    const std::string text(b, std::to_chars(b, b + sizeof b, v, form).ptr);
+    const size_t e = std::min(text.find('e'), text.size());
+    std::string mantissa = text.substr(0, e);
+    if (mantissa.find('.') == std::string::npos) mantissa += ".0";
+    return mantissa + text.substr(e);
 }
-std::string yaml_pose(const Pose& T) {
-    return "{p_m: " + yaml_vec(T.t) + ", q_wxyz: [" + fmt("%.9f", T.q.w()) + ", " +
-           fmt("%.9f", T.q.x()) + ", " + fmt("%.9f", T.q.y()) + ", " + fmt("%.9f", T.q.z()) + "]}";
+
+void put_floats(YAML::Emitter& y, std::initializer_list<double> v) {
+    y << YAML::Flow << YAML::BeginSeq;
+    for (double x : v) y << yaml_float(x);
+    y << YAML::EndSeq;
+}
+void put_vec(YAML::Emitter& y, const Vec3& v) { put_floats(y, {v.x(), v.y(), v.z()}); }
+void put_float(YAML::Emitter& y, const char* key, double v) {
+    y << YAML::Key << key << YAML::Value << yaml_float(v);
+}
+void put_pose(YAML::Emitter& y, const char* key, const Pose& T) {
+    y << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginMap;
+    y << YAML::Key << "p_m" << YAML::Value;
+    put_vec(y, T.t);
+    y << YAML::Key << "q_wxyz" << YAML::Value;
+    put_floats(y, {T.q.w(), T.q.x(), T.q.y(), T.q.z()});
+    y << YAML::EndMap;
+}
+
+void put_rig(YAML::Emitter& y, const RigParams& rig) {
+    y << YAML::Key << "rig" << YAML::Value << YAML::BeginMap;
+    y << YAML::Key << "name" << YAML::Value << rig.name;
+    put_float(y, "mass_kg", rig.mass_kg);
+    y << YAML::Key << "com_rig_m" << YAML::Value;
+    put_vec(y, rig.com_rig_m);
+    const Mat3& I = rig.inertia_com_kgm2;
+    y << YAML::Key << "inertia_com_kgm2" << YAML::Value;
+    put_floats(y, {I(0, 0), I(0, 1), I(0, 2), I(1, 1), I(1, 2), I(2, 2)});
+    y << YAML::Comment("xx xy xz yy yz zz");
+    y << YAML::Key << "cage" << YAML::Value << (rig.cage == CageShape::kBox ? "box" : "sphere");
+    put_float(y, "cage_half_m", rig.cage_half_m);
+    Vec3 cmin, cmax;
+    cage_box_lidar(rig, &cmin, &cmax);
+    y << YAML::Key << "cage_box_lidar_m" << YAML::Value << YAML::Flow << YAML::BeginMap;
+    y << YAML::Key << "min" << YAML::Value;
+    put_vec(y, cmin);
+    y << YAML::Key << "max" << YAML::Value;
+    put_vec(y, cmax);
+    y << YAML::EndMap << YAML::EndMap;
+    y << YAML::Key << "extrinsics" << YAML::Comment("T_rig_sensor") << YAML::Value
+      << YAML::BeginMap;
+    put_pose(y, "rs16", rig.T_rig_lidar);
+    put_pose(y, "mti30", rig.T_rig_mti30);
+    put_pose(y, "vn100", rig.T_rig_vn100);
+    y << YAML::EndMap;
+}
+
+void put_imu(YAML::Emitter& y, const ImuModel& m) {
+    const ImuSpec& s = m.spec();
+    y << YAML::Key << s.name << YAML::Value << YAML::Flow << YAML::BeginMap;
+    put_float(y, "rate_hz", s.rate_hz);
+    put_float(y, "gyro_clip_radps", s.gyro_clip_radps);
+    put_float(y, "accel_clip_mps2", s.accel_clip_mps2);
+    put_float(y, "gyro_noise_density", s.gyro_noise_density);
+    put_float(y, "accel_noise_density", s.accel_noise_density);
+    put_float(y, "gyro_bw_hz", s.gyro_bw_hz);
+    put_float(y, "accel_bw_hz", s.accel_bw_hz);
+    put_float(y, "clock_drift_ppm", m.drift() * 1e6);
+    y << YAML::EndMap;
+}
+
+void put_sensors(YAML::Emitter& y, const ImuModel& mti, const ImuModel& vn) {
+    y << YAML::Key << "sensors" << YAML::Value << YAML::BeginMap;
+    put_imu(y, mti);
+    put_imu(y, vn);
+    y << YAML::Key << "rs16" << YAML::Value << YAML::Flow << YAML::BeginMap;
+    y << YAML::Key << "rpm" << YAML::Value << 600;
+    put_float(y, "range_resolution_m", 0.005);
+    put_float(y, "max_range_m", 150.0);
+    y << YAML::Key << "noise" << YAML::Value << "uniform +-0.02 m";
+    y << YAML::Key << "ip" << YAML::Value << "192.168.1.200 -> 192.168.1.102";
+    y << YAML::Key << "ports" << YAML::Value << YAML::Flow << YAML::BeginSeq << 6699 << 7788
+      << YAML::EndSeq;
+    y << YAML::EndMap << YAML::EndMap;
+}
+
+void put_scene(YAML::Emitter& y, const SceneFacts& facts) {
+    y << YAML::Key << "scene" << YAML::Value << YAML::BeginMap;
+    for (const SceneFact& f : facts) {
+        y << YAML::Key << f.key << YAML::Value;
+        std::visit(
+            [&y](const auto& v) {
+                using T = std::decay_t<decltype(v)>;
+                if constexpr (std::is_same_v<T, double>) {
+                    y << yaml_float(v);
+                } else if constexpr (std::is_same_v<T, std::vector<double>>) {
+                    y << YAML::Flow << YAML::BeginSeq;
+                    for (double x : v) y << yaml_float(x);
+                    y << YAML::EndSeq;
+                } else {
+                    y << v;
+                }
+            },
+            f.value);
+    }
+    y << YAML::EndMap;
+}
+
+void put_statistics(YAML::Emitter& y, const RunStats& st) {
+    y << YAML::Key << "statistics" << YAML::Value << YAML::BeginMap;
+    put_float(y, "duration_s", st.duration_s);
+    put_float(y, "max_accel_mps2", st.max_accel_mps2);
+    put_float(y, "max_accel_axis_mps2", st.max_accel_axis_mps2);
+    put_float(y, "max_accel_true_mps2", st.max_accel_true_mps2);
+    put_float(y, "max_omega_radps", st.max_omega_radps);
+    y << YAML::Key << "mti30_sat_episodes" << YAML::Value << st.mti30_sat_episodes;
+    put_float(y, "mti30_sat_time_s", st.mti30_sat_time_s);
+    y << YAML::Key << "vn100_accel_clip_samples" << YAML::Value << st.vn100_accel_clip_samples;
+    put_float(y, "rest_s", st.rest_s);
+    put_float(y, "displacement_m", st.displacement_m);
+    y << YAML::Key << "msop_packets" << YAML::Value << st.msop_packets;
+    y << YAML::EndMap;
+}
+
+// run.yaml (docs/rigsim.md): the seed, rig, sensors, scene parameters and statistics.
+std::string run_yaml(const Scenario& sc,
+                     const ImuModel& mti,
+                     const ImuModel& vn,
+                     const RunStats& st) {
+    YAML::Emitter y;
+    y << YAML::Comment("rigsim run (docs/rigsim.md)") << YAML::BeginMap;
+    y << YAML::Key << "suite" << YAML::Value << sc.suite;
+    y << YAML::Key << "seed" << YAML::Value << sc.seed;
+    y << YAML::Key << "clock_monotonic_start_s" << YAML::Value << kMonoStartNs / 1000000000LL;
+    put_rig(y, sc.rig);
+    put_sensors(y, mti, vn);
+    put_scene(y, sc.description);
+    put_statistics(y, st);
+    y << YAML::EndMap << YAML::Newline;
+    return y.c_str();
 }
 
 }  // namespace
@@ -545,48 +658,7 @@ RunOutput simulate_run(const Scenario& sc, const RunOptions& opt) {
     out.files["scene.pcd"] =
         pcd_binary(sc.world.sample_surfaces(0.1, keep, sc.suite == "tigs" ? 30.0 : 25.0));
 
-    Vec3 cmin, cmax;
-    cage_box_lidar(rig, &cmin, &cmax);
-    std::ostringstream y;
-    y << "# rigsim run (docs/rigsim.md)\nsuite: " << sc.suite << "\nseed: " << sc.seed
-      << "\nclock_monotonic_start_s: " << kMonoStartNs / 1000000000LL
-      << "\nrig:\n  name: " << rig.name << "\n  mass_kg: " << rig.mass_kg
-      << "\n  com_rig_m: " << yaml_vec(rig.com_rig_m) << "\n  inertia_com_kgm2: ["
-      << fmt("%.4f", rig.inertia_com_kgm2(0, 0)) << ", " << fmt("%.4f", rig.inertia_com_kgm2(0, 1))
-      << ", " << fmt("%.4f", rig.inertia_com_kgm2(0, 2)) << ", "
-      << fmt("%.4f", rig.inertia_com_kgm2(1, 1)) << ", " << fmt("%.4f", rig.inertia_com_kgm2(1, 2))
-      << ", " << fmt("%.4f", rig.inertia_com_kgm2(2, 2))
-      << "]  # xx xy xz yy yz zz\n  cage: " << (rig.cage == CageShape::kBox ? "box" : "sphere")
-      << "\n  cage_half_m: " << rig.cage_half_m << "\n  cage_box_lidar_m: {min: " << yaml_vec(cmin)
-      << ", max: " << yaml_vec(cmax)
-      << "}\nextrinsics:  # T_rig_sensor\n  rs16: " << yaml_pose(rig.T_rig_lidar)
-      << "\n  mti30: " << yaml_pose(rig.T_rig_mti30) << "\n  vn100: " << yaml_pose(rig.T_rig_vn100)
-      << "\nsensors:\n";
-    for (const ImuModel* m : {&mti, &vn}) {
-        const ImuSpec& s = m->spec();
-        y << "  " << s.name << ": {rate_hz: " << s.rate_hz
-          << ", gyro_clip_radps: " << s.gyro_clip_radps
-          << ", accel_clip_mps2: " << fmt("%.3f", s.accel_clip_mps2)
-          << ", gyro_noise_density: " << s.gyro_noise_density
-          << ", accel_noise_density: " << s.accel_noise_density << ", gyro_bw_hz: " << s.gyro_bw_hz
-          << ", accel_bw_hz: " << s.accel_bw_hz
-          << ", clock_drift_ppm: " << fmt("%.3f", m->drift() * 1e6) << "}\n";
-    }
-    y << "  rs16: {rpm: 600, range_resolution_m: 0.005, max_range_m: 150, noise: uniform +-0.02 m, "
-         "ip: 192.168.1.200 -> 192.168.1.102, ports: [6699, 7788]}\nscene:\n"
-      << sc.description << "statistics:\n"
-      << "  duration_s: " << fmt("%.4f", st.duration_s)
-      << "\n  max_accel_mps2: " << fmt("%.3f", st.max_accel_mps2)
-      << "\n  max_accel_axis_mps2: " << fmt("%.3f", st.max_accel_axis_mps2)
-      << "\n  max_accel_true_mps2: " << fmt("%.3f", st.max_accel_true_mps2)
-      << "\n  max_omega_radps: " << fmt("%.4f", st.max_omega_radps)
-      << "\n  mti30_sat_episodes: " << st.mti30_sat_episodes
-      << "\n  mti30_sat_time_s: " << fmt("%.3f", st.mti30_sat_time_s)
-      << "\n  vn100_accel_clip_samples: " << st.vn100_accel_clip_samples
-      << "\n  rest_s: " << fmt("%.4f", st.rest_s)
-      << "\n  displacement_m: " << fmt("%.3f", st.displacement_m)
-      << "\n  msop_packets: " << st.msop_packets << "\n";
-    const std::string ys = y.str();
+    const std::string ys = run_yaml(sc, mti, vn, st);
     out.files["run.yaml"].assign(ys.begin(), ys.end());
     const rigspec::Rig spec = rig_spec(rig, s_mti, s_vn);
     const std::string rt = rigd_toml(spec, sc.seed, sc.suite);
@@ -634,24 +706,23 @@ void write_run_folder(const std::string& dir,
     out.seconds_write = since(t0);
 }
 
-std::map<std::string, double> read_run_stats(const std::string& text) {
-    std::map<std::string, double> m;
-    std::istringstream in(text);
-    std::string line;
-    bool inside = false;
-    while (std::getline(in, line)) {
-        if (line.rfind("statistics:", 0) == 0) {
-            inside = true;
-            continue;
-        }
-        if (!inside) continue;
-        if (line.empty() || line[0] != ' ') break;
-        const size_t c = line.find(':');
-        if (c == std::string::npos) continue;
-        size_t b = line.find_first_not_of(' ');
-        m[line.substr(b, c - b)] = std::atof(line.c_str() + c + 1);
+RunYaml read_run_yaml(const std::string& text) {
+    RunYaml r;
+    YAML::Node doc;
+    try {
+        doc = YAML::Load(text);
+    } catch (const YAML::Exception& e) {
+        throw std::runtime_error("run.yaml: " + e.msg);
     }
-    return m;
+    if (!doc.IsMap()) return r;
+    if (doc["suite"].IsScalar()) r.suite = doc["suite"].as<std::string>();
+    const YAML::Node stats = doc["statistics"];
+    if (!stats.IsMap()) return r;
+    double v = 0.0;
+    for (const auto& kv : stats)
+        if (YAML::convert<double>::decode(kv.second, v))
+            r.statistics[kv.first.as<std::string>()] = v;
+    return r;
 }
 
 }  // namespace tumble::rigsim

@@ -64,7 +64,13 @@ void write_run_folder(const std::string& dir,
                       const RunOptions& opt,
                       RunOutput& out);
 
-// Parses the statistics block of a run.yaml (key -> value).
-std::map<std::string, double> read_run_stats(const std::string& run_yaml_text);
+// What `rigsim stats` reads of a run.yaml: the suite and the numbers of the statistics block
+// (key -> value; a value that is not a number is left out). Throws std::runtime_error when the
+// text is not YAML.
+struct RunYaml {
+    std::string suite;
+    std::map<std::string, double> statistics;
+};
+RunYaml read_run_yaml(const std::string& run_yaml_text);
 
 }  // namespace tumble::rigsim

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <sstream>
 
 #include "rng.hpp"
 
@@ -24,7 +23,7 @@ struct Wave {
     double kx, ky, amp, phase;
 };
 
-World build_tigs_world(const TigsParams& P, uint64_t seed, std::ostringstream& desc) {
+World build_tigs_world(const TigsParams& P, uint64_t seed, SceneFacts& desc) {
     Rng rng(seed, 2);
     World w;
     const double th = P.slope_deg * kDeg;
@@ -77,8 +76,10 @@ World build_tigs_world(const TigsParams& P, uint64_t seed, std::ostringstream& d
                        yaw});
     w.boxes.push_back({Vec3(bx - 2.0, by + 6.0, gz - 0.5 + 1.5), Vec3(2.5, 1.5, 2.0), yaw});
     w.finalize(2.0);
-    desc << "  hill_top_height_m: " << H << "\n  hill_foot_x_m: " << Lh << "\n  trees: " << ntrees
-         << "\n  building_centre_m: [" << bx << ", " << by << ", " << gz << "]\n";
+    desc.push_back({"hill_top_height_m", H});
+    desc.push_back({"hill_foot_x_m", Lh});
+    desc.push_back({"trees", int64_t{ntrees}});
+    desc.push_back({"building_centre_m", std::vector<double>{bx, by, gz}});
     return w;
 }
 
@@ -141,18 +142,21 @@ Scenario simulate_tigs(uint64_t seed, const TigsParams& P) {
     sc.seed = seed;
     sc.rig = RigParams::tigs();
     sc.dt_s = 1.0 / P.physics_hz;
-    std::ostringstream desc;
-    desc << "  slope_deg: " << P.slope_deg << "\n  slope_len_m: " << P.slope_len_m
-         << "\n  rough_amp_m: " << P.rough_amp_m << "\n  friction_mu: " << P.contact.mu
-         << "\n  contact_k_ground_Npm: " << P.contact.k_ground_Npm
-         << "\n  contact_k_cage_Npm: " << P.contact.k_cage_Npm
-         << "\n  contact_c_Nspm: " << P.contact.c_Nspm
-         << "\n  rolling_arm_m: " << P.contact.rolling_arm_m
-         << "\n  contact_damping_depth_m: " << P.contact.damping_depth_m
-         << "\n  runout_x_m: " << P.contact.runout_x_m
-         << "\n  runout_rolling_arm_m: " << P.contact.runout_rolling_arm_m
-         << "\n  push_N: " << P.push_N << "\n  push_s: " << P.push_s
-         << "\n  push_yaw_rad: " << P.push_yaw_rad << "\n  physics_hz: " << P.physics_hz << "\n";
+    SceneFacts desc = {{"slope_deg", P.slope_deg},
+                       {"slope_len_m", P.slope_len_m},
+                       {"rough_amp_m", P.rough_amp_m},
+                       {"friction_mu", P.contact.mu},
+                       {"contact_k_ground_Npm", P.contact.k_ground_Npm},
+                       {"contact_k_cage_Npm", P.contact.k_cage_Npm},
+                       {"contact_c_Nspm", P.contact.c_Nspm},
+                       {"rolling_arm_m", P.contact.rolling_arm_m},
+                       {"contact_damping_depth_m", P.contact.damping_depth_m},
+                       {"runout_x_m", P.contact.runout_x_m},
+                       {"runout_rolling_arm_m", P.contact.runout_rolling_arm_m},
+                       {"push_N", P.push_N},
+                       {"push_s", P.push_s},
+                       {"push_yaw_rad", P.push_yaw_rad},
+                       {"physics_hz", P.physics_hz}};
     sc.world = build_tigs_world(P, seed, desc);
 
     // Place the rig on the plateau behind the edge and let it settle (before t = 0). Where the
@@ -176,7 +180,7 @@ Scenario simulate_tigs(uint64_t seed, const TigsParams& P) {
     rest.v_mps.setZero();
     rest.w_radps.setZero();
     body.set_state(rest, 0.0, true);
-    desc << "  placed_behind_edge_m: " << back_m << "\n";
+    desc.push_back({"placed_behind_edge_m", back_m});
     sc.t_push_s = P.start_static_s;
     Push push;
     push.t0_s = P.start_static_s;
@@ -204,8 +208,9 @@ Scenario simulate_tigs(uint64_t seed, const TigsParams& P) {
         if (t_rest > 0.0 && k.t_s >= t_rest + P.end_static_s && k.t_s >= 10.0) break;
     }
     sc.t_rest_s = t_rest;
-    desc << "  start_static_s: " << P.start_static_s << "\n  rest_s: " << t_rest << "\n";
-    sc.description = desc.str();
+    desc.push_back({"start_static_s", P.start_static_s});
+    desc.push_back({"rest_s", t_rest});
+    sc.description = std::move(desc);
     return sc;
 }
 
@@ -234,8 +239,8 @@ Scenario make_tigs(uint64_t seed, double duration_s, const TigsEnvelope& envelop
     }
     const bool kept = draw < envelope.max_draws;
     sc.draws = std::min(draw + 1, envelope.max_draws);
-    sc.description += "  draws: " + std::to_string(std::min(draw + 1, envelope.max_draws)) +
-                      "\n  within_envelope: " + (kept ? "true" : "false") + "\n";
+    sc.description.push_back({"draws", int64_t{sc.draws}});
+    sc.description.push_back({"within_envelope", kept});
     if (duration_s > 0.0) {
         const size_t n = static_cast<size_t>(std::llround(duration_s / sc.dt_s)) + 1;
         if (sc.traj.size() > n) sc.traj.resize(n);
@@ -485,17 +490,16 @@ Scenario make_hrmc(uint64_t seed, double duration_s) {
     }
     sc.t_push_s = t0;
     sc.t_rest_s = t1;
-    std::ostringstream desc;
-    desc << "  room_m: [" << P.room_x_m << ", " << P.room_y_m << ", " << P.room_z_m
-         << "]\n  pattern: "
-         << (pat == 0   ? "figure-eight"
-             : pat == 1 ? "zig-zag"
-             : pat == 2 ? "straight-pulls"
-                        : "mixed")
-         << "\n  target_peak_w_radps: " << P.peak_w_radps
-         << "\n  target_peak_a_mps2: " << P.peak_a_mps2 << "\n  rope_jerks: " << njerk
-         << "\n  physics_hz: " << P.physics_hz << "\n";
-    sc.description = desc.str();
+    const char* pattern = pat == 0   ? "figure-eight"
+                          : pat == 1 ? "zig-zag"
+                          : pat == 2 ? "straight-pulls"
+                                     : "mixed";
+    sc.description = {{"room_m", std::vector<double>{P.room_x_m, P.room_y_m, P.room_z_m}},
+                      {"pattern", std::string(pattern)},
+                      {"target_peak_w_radps", P.peak_w_radps},
+                      {"target_peak_a_mps2", P.peak_a_mps2},
+                      {"rope_jerks", int64_t{njerk}},
+                      {"physics_hz", P.physics_hz}};
     return sc;
 }
 

@@ -1,10 +1,11 @@
-// The two suites' worlds and motions (DESIGN.md "Simulated world"): TIGS-like (pushed down a
+// The two suites' worlds and motions (docs/design.md "Simulated world"): TIGS-like (pushed down a
 // rough ~30 deg hill with trees and a building, tumbling to rest) and HRMC-like (a furnished
 // room, the rig pulled by two ropes along a prescribed smooth trajectory with rope jerks).
 #pragma once
 
 #include <cstdint>
 #include <string>
+#include <variant>
 #include <vector>
 
 #include "dynamics.hpp"
@@ -53,6 +54,13 @@ struct TigsEnvelope {
 };
 HrmcParams hrmc_params(uint64_t seed);
 
+// One parameter of the scene, as run.yaml's scene: block lists it (docs/rigsim.md).
+struct SceneFact {
+    std::string key;
+    std::variant<double, int64_t, bool, std::string, std::vector<double>> value;
+};
+using SceneFacts = std::vector<SceneFact>;  // in the order written
+
 struct Scenario {
     std::string suite;
     uint64_t seed = 0;
@@ -63,7 +71,7 @@ struct Scenario {
     double t_push_s = 0.0;         // TIGS: start of the push; HRMC: start of the motion
     double t_rest_s = 0.0;         // when the rig came to rest for good
     int draws = 1;                 // TIGS: parameter draws made until one met the envelope
-    std::string description;       // key: value lines for run.yaml
+    SceneFacts description;        // run.yaml's scene: block
 };
 
 // Simulates the whole motion; duration_s > 0 cuts it short.

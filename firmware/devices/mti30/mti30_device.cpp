@@ -6,7 +6,7 @@ namespace tumble::devices {
 
 namespace {
 
-// imu.md §1.4 data ids (float32 base) of the stream rigd asks for.
+// docs/protocols/xbus.md §1.4 data ids (float32 base) of the stream rigd asks for.
 constexpr uint16_t kIdPacketCounter = 0x1020;
 constexpr uint16_t kIdSampleTimeFine = 0x1060;
 constexpr uint16_t kIdStatusWord = 0xE020;
@@ -31,7 +31,7 @@ bool is_command_state(Mti30State s) {
     }
 }
 
-// MTi 10-series ids: 0368xxxx, 0369xxxx, 036Bxxxx (imu.md §1.3), a 4-byte id.
+// MTi 10-series ids: 0368xxxx, 0369xxxx, 036Bxxxx (docs/protocols/xbus.md §1.3), a 4-byte id.
 bool is_mti10_id(uint64_t id) {
     const uint64_t family = id >> 16;
     return id <= 0xFFFFFFFFu && (family == 0x0368 || family == 0x0369 || family == 0x036B);
@@ -85,10 +85,7 @@ void Mti30Device::on_open(int64_t now_ns) {
     restart_configuration(now_ns);
 }
 
-void Mti30Device::reset_framer() {
-    framer_history_ = framer_history_ + framer_.counters();
-    framer_.reset();
-}
+void Mti30Device::reset_framer() { framer_.reset(); }
 
 void Mti30Device::on_lost(int64_t now_ns) {
     reset_framer();
@@ -201,7 +198,7 @@ bool Mti30Device::output_matches(std::span<const uint8_t> payload) const {
     for (size_t i = 0; i < applied.count; ++i) {
         const auto& a = applied.entries[i];
         const auto& r = requested_.entries[i];
-        // 0 and 0xFFFF both mean "every message" (imu.md §1.3).
+        // 0 and 0xFFFF both mean "every message" (docs/protocols/xbus.md §1.3).
         const bool every_a = a.rate_hz == 0 || a.rate_hz == xbus::kRateMax;
         const bool every_r = r.rate_hz == 0 || r.rate_hz == xbus::kRateMax;
         if (a.data_id != r.data_id || (every_a != every_r) || (!every_a && a.rate_hz != r.rate_hz))
@@ -234,7 +231,7 @@ bool Mti30Device::reply_advances(const xbus::FrameView& f, int64_t now_ns) {
             return true;
         case Mti30State::kReset:
             if (f.mid != kResetAck) return false;
-            // The stored rate takes effect on the reset (imu.md §1.1): follow it.
+            // The stored rate takes effect on the reset (docs/protocols/xbus.md §1.1): follow it.
             line_baud_ = p_.baud_bps;
             io_.set_baud(line_baud_);
             enter(Mti30State::kGoToConfig, now_ns);
@@ -267,7 +264,8 @@ void Mti30Device::handle_frame(const xbus::FrameView& f, int64_t recv_ns, int64_
     }
     io_.on_other_frame(f, recv_ns);
     if (f.mid == xbus::mid::kWakeUp) {
-        // Answer within 500 ms to keep the device in Config (imu.md §1.3), then configure.
+        // Answer within 500 ms to keep the device in Config (docs/protocols/xbus.md §1.3), then
+        // configure.
         const size_t n = xbus::encode_wake_up_ack(tx_);
         if (!io_.write(std::span<const uint8_t>(tx_.data(), n))) ++counters_.write_failures;
         if (state_ != Mti30State::kClosed && state_ != Mti30State::kGoToConfig)

@@ -1,9 +1,10 @@
-// The MTi-30 over Xbus (imu.md §1): an explicit state machine that configures the device and
-// then streams. Configuration (issue "rigd", Devices): GoToConfig with retries (the device
-// keeps streaming until it acks), check the device id, switch the baud rate when the
-// configured one differs (SetBaudrate, then Reset: imu.md §1.1), SetOutputConfiguration
-// (packet counter, sample time fine, status word, rate of turn, acceleration), read it back,
-// GoToMeasurement. On loss of data (stale) or of the port it reconfigures.
+// The MTi-30 over Xbus (docs/protocols/xbus.md §1): an explicit state machine that configures the
+// device and then streams. Configuration (issue "rigd", Devices): GoToConfig with retries (the
+// device keeps streaming until it acks), check the device id, switch the baud rate when the
+// configured one differs (SetBaudrate, then Reset: docs/protocols/xbus.md §1.1),
+// SetOutputConfiguration (packet counter, sample time fine, status word, rate of turn,
+// acceleration), read it back, GoToMeasurement. On loss of data (stale) or of the port it
+// reconfigures.
 //
 // The device does no I/O itself: bytes come in through on_bytes(), commands go out through
 // Mti30Io, so the same code runs against a serial port, a pty fake or a test.
@@ -47,7 +48,7 @@ struct Mti30Params {
     int64_t partial_frame_timeout_ns = 50'000'000;
     RetryParams retry{};
     // Accept only MTi 10-series device ids (0368xxxx RS232+USB, 0369 RS422, 036B RS485:
-    // imu.md §1.3). Off for the MTi-G-710 captures and other families.
+    // docs/protocols/xbus.md §1.3). Off for the MTi-G-710 captures and other families.
     bool require_mti10_id = true;
 };
 
@@ -101,7 +102,7 @@ class Mti30Device {
     Mti30State state() const { return state_; }
     const Mti30Counters& counters() const { return counters_; }
     // Over the device's whole life: a reconnect resets the framer, not the history.
-    FramerCounters framer_counters() const { return framer_history_ + framer_.counters(); }
+    const FramerCounters& framer_counters() const { return framer_.counters(); }
     uint64_t device_id() const { return device_id_; }
     uint32_t line_baud_bps() const { return line_baud_; }
     int64_t last_sample_ns() const { return last_sample_ns_; }
@@ -123,7 +124,6 @@ class Mti30Device {
     Mti30Params p_;
     Mti30Io& io_;
     xbus::Framer framer_;
-    FramerCounters framer_history_;
     StepTimer timer_;
     Mti30State state_ = Mti30State::kClosed;
     xbus::OutputConfiguration requested_;

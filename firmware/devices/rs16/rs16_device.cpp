@@ -39,9 +39,9 @@ rs16::ReturnMode Rs16Device::return_mode() const {
     return difop_ ? rs16::return_mode(*difop_) : rs16::ReturnMode::kStrongest;
 }
 
-// Continuity from the header time (rs16.md §2.1: a packet spans 1332 us single, 666 us
-// dual): the same time is a duplicate, an earlier one a reorder, a later one by more than
-// 1.5 packets a gap of round(dt / packet) - 1 packets.
+// Continuity from the header time (docs/protocols/rs16.md §2.1: a packet spans 1332 us single, 666
+// us dual): the same time is a duplicate, an earlier one a reorder, a later one by more than 1.5
+// packets a gap of round(dt / packet) - 1 packets.
 void Rs16Device::check_continuity(int64_t t_ns) {
     if (prev_t_ns_) {
         const int64_t dt = t_ns - *prev_t_ns_;

@@ -1,5 +1,5 @@
-// The RS-16 as rigd drives it (rs16.md §1, §4): an explicit state machine over the DIFOP and
-// MSOP datagrams. It reads DIFOP (rpm, return mode, calibration angles, firmware -> range
+// The RS-16 as rigd drives it (docs/protocols/rs16.md §1, §4): an explicit state machine over the
+// DIFOP and MSOP datagrams. It reads DIFOP (rpm, return mode, calibration angles, firmware -> range
 // resolution), sets the rpm by UCWP when the configured one differs and verifies it through
 // DIFOP (the UCWP is built from the last DIFOP, never zero-filled: its network bytes would
 // otherwise change the lidar's address), and checks MSOP continuity from the header time:
@@ -31,7 +31,7 @@ struct Rs16Params {
     uint16_t rpm = 600;  // 0: keep the lidar's
     int64_t stale_ns = 500'000'000;
     RetryParams retry{.tries_per_step = 5, .retry_period_ns = 2'500'000'000};  // DIFOP ~1 Hz
-    double range_resolution_override_m = 0.0;  // 0: the DIFOP rule (rs16.md §1.3)
+    double range_resolution_override_m = 0.0;  // 0: the DIFOP rule (docs/protocols/rs16.md §1.3)
 };
 
 struct Rs16Counters {

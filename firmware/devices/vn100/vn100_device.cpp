@@ -47,7 +47,7 @@ const char* to_string(Vn100State s) {
 Vn100Device::Vn100Device(const Vn100Params& p, Vn100Io& io)
     : p_(p), io_(io), timer_(p.retry), line_baud_(p.initial_baud_bps) {
     requested_.async_mode = 1;  // port 1
-    // 800 Hz / divisor (imu.md §2.1); the config limits rate_hz to 1..400 Hz.
+    // 800 Hz / divisor (docs/protocols/vn100.md §2.1); the config limits rate_hz to 1..400 Hz.
     const double rate_hz = std::clamp(p.rate_hz, 1.0, 800.0);
     requested_.rate_divisor = static_cast<uint16_t>(std::lround(800.0 / rate_hz));
     requested_.sel.add(kCommon, vn100::common::kTimeStartup);
@@ -145,14 +145,16 @@ void Vn100Device::tick(int64_t now_ns) {
 void Vn100Device::on_bytes(std::span<const uint8_t> bytes, int64_t recv_ns, int64_t now_ns) {
     last_bytes_ns_ = now_ns;
     last_recv_ns_ = recv_ns;
-    framer_.feed(bytes, [&](const vn100::Frame& f) { handle_frame(f, recv_ns, now_ns); });
+    tumble::feed_all(
+        framer_, bytes, [&](const vn100::Frame& f) { handle_frame(f, recv_ns, now_ns); });
 }
 
 // Mti30Device::release_partial: a false start at the end of a burst gives up its hold.
 void Vn100Device::release_partial(int64_t now_ns) {
     if (framer_.buffered() == 0 || now_ns - last_bytes_ns_ < p_.partial_frame_timeout_ns) return;
     ++counters_.partial_timeouts;
-    framer_.finish([&](const vn100::Frame& f) { handle_frame(f, last_recv_ns_, now_ns); });
+    tumble::finish_all(framer_,
+                       [&](const vn100::Frame& f) { handle_frame(f, last_recv_ns_, now_ns); });
 }
 
 void Vn100Device::handle_frame(const vn100::Frame& f, int64_t recv_ns, int64_t now_ns) {
@@ -229,7 +231,8 @@ void Vn100Device::handle_reply(const vn100::Frame& f, int64_t recv_ns, int64_t n
             return;
         case Vn100State::kSetBaud:
             if (r.command != "WRG" || r.reg != vn100::kRegBaudRate) break;
-            // The reply leaves at the old rate; the device switches after it (imu.md §2.1).
+            // The reply leaves at the old rate; the device switches after it
+            // (docs/protocols/vn100.md §2.1).
             line_baud_ = p_.baud_bps;
             io_.set_baud(line_baud_);
             enter(Vn100State::kAdorOff, now_ns);

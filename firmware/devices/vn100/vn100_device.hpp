@@ -1,6 +1,6 @@
-// The VN-100 as rigd drives it (imu.md §2): pause async output, switch the baud rate when the
-// configured one differs (register 5; the reply comes before the switch), turn the ASCII
-// async output off (register 6), configure binary output 1 (register 75: time since startup,
+// The VN-100 as rigd drives it (docs/protocols/vn100.md §2): pause async output, switch the baud
+// rate when the configured one differs (register 5; the reply comes before the switch), turn the
+// ASCII async output off (register 6), configure binary output 1 (register 75: time since startup,
 // angular rate, acceleration, saturation flags at 800/divisor Hz), read it back, resume. Each
 // command is matched by the device's echo; $VNERR ends the try. On loss of data or of the
 // port it reconfigures. No I/O: bytes come in through on_bytes(), commands go out through
@@ -32,7 +32,7 @@ enum class Vn100State : uint8_t {
 const char* to_string(Vn100State s);
 
 struct Vn100Params {
-    double rate_hz = 100.0;  // 800 / RateDivisor (imu.md §2.1)
+    double rate_hz = 100.0;  // 800 / RateDivisor (docs/protocols/vn100.md §2.1)
     uint32_t baud_bps = 115200;
     uint32_t initial_baud_bps = 115200;
     int64_t stale_ns = 200'000'000;

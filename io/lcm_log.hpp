@@ -1,8 +1,8 @@
-// Reads an LCM log file directly (the LCM event log format: per event a 0xEDA1DA01 sync word,
-// event number, timestamp [µs], channel length, data length, channel, data; big-endian).
-// Unlike lcm::LogFile it says what went wrong and where: a corrupt header is skipped by
-// hunting for the next sync word (counted, with the byte offset), a truncated last event ends
-// the log with a warning.
+// The one LCM log reader of tumble (rigmap, rigsaave, rigeval): reads an LCM log file directly (the
+// LCM event log format: per event a 0xEDA1DA01 sync word, event number, timestamp [µs], channel
+// length, data length, channel, data; big-endian). Unlike lcm::LogFile it says what went wrong and
+// where: a corrupt header is skipped by hunting for the next sync word (counted, with the byte
+// offset), a truncated last event ends the log with a warning.
 #pragma once
 
 #include <cstdint>
@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-namespace tumble::rigmap {
+namespace tumble::io {
 
 struct LogEvent {
     int64_t event_num = 0;
@@ -53,4 +53,4 @@ class LogReader {
     bool truncated_ = false;
 };
 
-}  // namespace tumble::rigmap
+}  // namespace tumble::io

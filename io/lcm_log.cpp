@@ -1,10 +1,10 @@
-#include "lcm_log.hpp"
+#include "io/lcm_log.hpp"
 
 #include <array>
 
 #include "util/bytes.hpp"
 
-namespace tumble::rigmap {
+namespace tumble::io {
 
 namespace {
 constexpr uint32_t kSync = 0xEDA1DA01U;
@@ -113,4 +113,4 @@ bool LogReader::next(LogEvent& ev) {
     }
 }
 
-}  // namespace tumble::rigmap
+}  // namespace tumble::io

@@ -1,12 +1,14 @@
-#include "config/toml_lite.hpp"
-
 #include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "config/reader.hpp"
 
 namespace {
 
 using namespace tumble::config;
 
-TEST(TomlLite, ParsesTablesScalarsAndArrays) {
+TEST(ConfigReader, ParsesTablesScalarsAndArrays) {
     const char* text = R"(# rig
 name = "paper cage"   # trailing comment
 [rs16]
@@ -40,30 +42,47 @@ struct BadCase {
     const char* needle;
 };
 
-TEST(TomlLite, ErrorsNameTheLineAndTheProblem) {
+TEST(ConfigReader, ErrorsNameTheLineAndTheProblem) {
+    // toml++'s own messages for the syntax; tumble's for what its configurations do not use.
     const BadCase cases[] = {
-        {"a = 1\nb = \n", 2, "missing value"},
-        {"a = 1\na = 2\n", 2, "defined twice"},
-        {"[x]\n[x]\n", 2, "defined twice"},
-        {"a = hello\n", 1, "strings need quotes"},
-        {"a = \"open\n", 1, "unterminated string"},
-        {"a = [1, 2\n", 1, "unterminated array"},
-        {"a = 1 2\n", 1, "unexpected text"},
-        {"[[t]]\n", 1, "not supported"},
-        {"= 3\n", 1, "expected a key"},
-        {"k 3\n", 1, "expected '='"},
-        {"\n\na = [[1]]\n", 3, "nested arrays"},
+        {"a = 1\nb = \n", 2, ""},
+        {"a = 1\na = 2\n", 2, ""},
+        {"[x]\n[x]\n", 2, ""},
+        {"a = hello\n", 1, ""},
+        {"a = \"open\n", 1, ""},
+        {"a = 1 2\n", 1, ""},
+        {"= 3\n", 1, ""},
+        {"k 3\n", 1, ""},
+        {"\n[[t]]\nx = 1\n", 2, "tables in arrays are not used"},
+        {"\n\nwhen = 1979-05-27\n", 3, "dates and times are not used"},
     };
     for (const auto& c : cases) {
         Document d;
         const auto e = parse(c.text, d);
         ASSERT_TRUE(e.has_value()) << c.text;
-        EXPECT_EQ(e->line, c.line) << c.text;
+        EXPECT_EQ(e->line, c.line) << c.text << " -> " << e->message;
+        EXPECT_FALSE(e->message.empty()) << c.text;
         EXPECT_NE(e->message.find(c.needle), std::string::npos) << c.text << " -> " << e->message;
     }
 }
 
-TEST(TomlLite, ReaderChecksTypesRangesAndUnknownKeys) {
+// What the hand-written subset refused and TOML 1.0 allows.
+TEST(ConfigReader, AcceptsLiteralStringsInlineTablesAndInfinity) {
+    Document d;
+    ASSERT_FALSE(
+        parse("name = 'C:\\no\\escapes'\nrig = { mass_kg = 6.0, mti30 = { rate_hz = 400 } }\n"
+              "limit = inf\nneg = -inf\n",
+              d));
+    EXPECT_EQ(d.values.at("name").str, "C:\\no\\escapes");
+    EXPECT_DOUBLE_EQ(d.values.at("rig.mass_kg").f, 6.0);
+    EXPECT_EQ(d.values.at("rig.mti30.rate_hz").i, 400);
+    EXPECT_TRUE(d.tables.count("rig.mti30"));
+    EXPECT_TRUE(std::isinf(d.values.at("limit").f));
+    EXPECT_LT(d.values.at("neg").f, 0.0);
+    EXPECT_EQ(d.values.at("rig.mti30.rate_hz").line, 2);
+}
+
+TEST(ConfigReader, ReaderChecksTypesRangesAndUnknownKeys) {
     Document d;
     ASSERT_FALSE(
         parse("[mti30]\nbaud = 115200\nrate_hz = 5000\nlever = [1, 2]\ntypo_key = 1\n"

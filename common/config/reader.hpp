@@ -1,7 +1,6 @@
-// A strict subset of TOML for configuration files (rigd, rigmap, rigsaave): tables
-// `[a.b]`, `key = value` with bare or dotted keys, strings, integers, floats, booleans and
-// arrays of those (one line or several). Parsing works on text (no I/O); every value keeps
-// its line so that errors name the file, the line and the key.
+// Configuration files (rigd, rigmap, rigsaave, the rig file) as TOML, parsed by toml++ into a
+// flat document: every value under its dotted key path ("rig.mti30.p_rig_m") with the line it
+// stands on, so that every problem is one `file:line: key` line. Parsing works on text (no I/O).
 #pragma once
 
 #include <cstdint>
@@ -33,14 +32,15 @@ struct ParseError {
     std::string message;
 };
 
-// Key path ("rs16.msop_port") -> value. Table headers also appear, as kArray-free markers,
-// in `tables` so that an empty table is still known.
+// Key path ("rs16.msop_port") -> value; `tables` has every table path with its line, so that
+// an empty table is still known.
 struct Document {
     std::map<std::string, Value> values;
-    std::map<std::string, int> tables;  // table path -> line
+    std::map<std::string, int> tables;
 };
 
-// Parses `text` into `out`. Returns the first error, if any.
+// Parses `text` (any TOML 1.0) into `out`. Returns the error, if any. TOML values that no
+// configuration of tumble uses (dates, times, arrays of tables) are errors naming their line.
 std::optional<ParseError> parse(std::string_view text, Document& out);
 
 // Typed access that collects every problem as one line naming the file, line and key, and
@@ -60,16 +60,13 @@ class Reader {
                     std::string& out,
                     const std::vector<std::string>& allowed);
     bool get_vec(const std::string& key, double* out, size_t n);
-    bool has(const std::string& key) const;
-    bool has_table(const std::string& table) const;
-    // Marks every key under `table` as known (a section handled elsewhere).
-    void accept_table(const std::string& table);
 
     void error(const std::string& key, const std::string& what);
     // Adds an error for each key never read; call after every get.
     void check_unknown();
     const std::vector<std::string>& errors() const { return errors_; }
     const std::string& file() const { return file_; }
+    const Document& document() const { return doc_; }
 
   private:
     const Value* find(const std::string& key);
