@@ -287,7 +287,6 @@ void Mapper::on_imu(std::span<const uint8_t> data, int64_t event, const std::str
         case ImuStatus::kOk:
             break;
     }
-    (void)at;
     see_time(s.t_s);
 }
 
@@ -467,17 +466,8 @@ void Mapper::process(RawScan& scan) {
         return;
     }
     rep.time_register_s = thread_cpu_s() - t_reg;
-    rep.time_deskew_s = reg_out_.time_deskew_s;
     const double t_map = thread_cpu_s();
-    rep.ran_icp = reg_out_.ran_icp;
-    rep.accepted = reg_out_.accepted;
-    rep.failure = reg_out_.failure;
-    rep.icp = reg_out_.icp;
-    rep.stretch_solves = reg_out_.stretch_solves;
-    rep.stretch_iterations = reg_out_.stretch_iterations;
-    rep.stretch_time_s = reg_out_.stretch_time_s;
-    rep.max_stretch_end_error_m = reg_out_.max_stretch_end_error_m;
-    rep.stretch_fallback = reg_out_.stretch_fallback;
+    static_cast<RegistrationSummary&>(rep) = reg_out_;
     if (!rep.accepted && !empty) {
         ++totals_.scans_failed;
         diag_.warn("registration",

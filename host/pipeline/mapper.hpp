@@ -39,7 +39,8 @@ struct LidarState {
     Eigen::Matrix3d cov_omega_rad2ps2 = Eigen::Matrix3d::Zero();
 };
 
-struct ScanReport {
+/// One scan's report: the registration's own summary (ICP, stretch, acceptance) and the rest.
+struct ScanReport : RegistrationSummary {
     uint64_t scan = 0;               ///< index among processed scans, from 0
     uint64_t lidar_scan = 0;         ///< index from the scan assembler (counts dropped scans too)
     double t_start_s = 0.0;          ///< the previous scan's end (the first: its first point)
@@ -48,22 +49,13 @@ struct ScanReport {
     std::size_t points_raw = 0;
     filters::PreprocessCounts filter;
     uint32_t missing_packets = 0;
-    bool ran_icp = false;
-    bool accepted = true;
-    std::string failure;  ///< empty when accepted
-    icp::IcpResult icp;
-    int stretch_solves = 0;
-    int stretch_iterations = 0;
-    double stretch_time_s = 0.0;
-    double max_stretch_end_error_m = 0.0;
-    bool stretch_fallback = false;  ///< the stretch was unsound: the rigid result was kept
     std::size_t map_points = 0;
     std::size_t imu_samples = 0;
     // Thread CPU time per stage [s] (docs/rigmap.md "summary.json"). register includes
     // deskew and icp.time_{match,minimise,place}_s; map includes map_insert (the new points,
     // their normals and far-cell removal) and the output states.
     double time_preprocess_s = 0.0, time_imu_s = 0.0, time_register_s = 0.0, time_map_s = 0.0;
-    double time_deskew_s = 0.0, time_map_insert_s = 0.0;
+    double time_map_insert_s = 0.0;
 };
 
 struct MapperTotals {

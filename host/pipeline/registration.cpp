@@ -69,6 +69,59 @@ imu::NavState prior_start(const imu::NavState& prev_end, std::optional<imu::NavS
     return start;
 }
 
+// S1 of both registrations: the reading deskewed on `states` into the map (`in_map`) and into
+// the frame of the lidar at the states' predicted end pose (`deskewed`), where the rigid ICP
+// starts. Returns that end pose of the lidar.
+Eigen::Isometry3d deskew_to_end(const RegistrationInput& in,
+                                std::span<const stretch::NodeState> states,
+                                const Eigen::Isometry3d& T_imu_lidar,
+                                std::vector<Eigen::Vector3d>& in_map,
+                                std::vector<filters::LidarPoint>& deskewed) {
+    const Eigen::Isometry3d T_end = lidar_pose(states.back().pose(), T_imu_lidar);
+    in_map.resize(in.points.size());
+    deskew_to_map(in.points, in.prev_end.t_s, states, T_imu_lidar, in_map);
+    const Eigen::Isometry3d T_end_inv = T_end.inverse();
+    deskewed.resize(in.points.size());
+    for (std::size_t i = 0; i < in.points.size(); ++i) {
+        deskewed[i] = in.points[i];
+        deskewed[i].p_m = T_end_inv * in_map[i];
+    }
+    return T_end;
+}
+
+// The rigid ICP of the deskewed reading from T_end; false (the failure in `out`) when the ICP
+// did not converge.
+bool rigid_icp(icp::Icp& icp,
+               const RegistrationInput& in,
+               const std::vector<filters::LidarPoint>& deskewed,
+               const map::VoxelMap& map,
+               const Eigen::Isometry3d& T_end,
+               RegistrationOutput& out) {
+    out.icp = icp.register_scan(icp::Reading{deskewed, in.t_end_s - in.prev_end.t_s}, map, T_end);
+    out.ran_icp = true;
+    if (accepted_reason(out.icp.reason)) return true;
+    out.accepted = false;
+    out.failure = icp::to_string(out.icp.reason);
+    return false;
+}
+
+// The state the next prior starts from: the registered end pose with carried_velocity().
+imu::NavState carried_end(const RegistrationInput& in,
+                          const stretch::BodyPose& Lambda,
+                          const stretch::NodeState& prior_end,
+                          double gain) {
+    const stretch::BodyPose target = Lambda * prior_end.pose();
+    return imu::NavState{in.t_end_s,
+                         target.q_w_b,
+                         target.p_w_m,
+                         carried_velocity(Lambda,
+                                          prior_end.v_w_mps,
+                                          prior_end.pose(),
+                                          target,
+                                          in.t_end_s - in.prev_end.t_s,
+                                          gain)};
+}
+
 icp::IcpParams with_time_weights(icp::IcpParams p, bool on) {
     p.quadratic_time_weights = on;  // (t_i/T)^2: Stretch-ICP only (paper §5.2)
     return p;
@@ -91,44 +144,21 @@ class IcpRegistration final : public Registration {
         out.ran_icp = false;
         out.accepted = true;
         out.failure.clear();
-        // Deskew into the frame of the predicted end pose of the lidar (S1).
-        const Eigen::Isometry3d T_end = lidar_pose(prior.states.back().pose(), p_.T_imu_lidar);
-        out.points_map_m.resize(in.points.size());
         const double t_deskew = icp::thread_cpu_s();
-        deskew_to_map(in.points, in.prev_end.t_s, prior.states, p_.T_imu_lidar, out.points_map_m);
+        const Eigen::Isometry3d T_end =
+            deskew_to_end(in, prior.states, p_.T_imu_lidar, out.points_map_m, deskewed_);
         out.time_deskew_s = icp::thread_cpu_s() - t_deskew;
         if (map.size() == 0) {
             out.states = prior.states;
             return;
         }
-        const Eigen::Isometry3d T_end_inv = T_end.inverse();
-        deskewed_.resize(in.points.size());
-        for (std::size_t i = 0; i < in.points.size(); ++i) {
-            deskewed_[i] = in.points[i];
-            deskewed_[i].p_m = T_end_inv * out.points_map_m[i];
-        }
-        icp::Reading reading{deskewed_, in.t_end_s - in.prev_end.t_s};
-        out.icp = icp_.register_scan(reading, map, T_end);
-        out.ran_icp = true;
-        if (!accepted_reason(out.icp.reason)) {
-            out.accepted = false;
-            out.failure = icp::to_string(out.icp.reason);
+        if (!rigid_icp(icp_, in, deskewed_, map, T_end, out)) {
             out.states = prior.states;
             return;
         }
         const stretch::BodyPose Lambda = stretch::BodyPose::from(out.icp.correction);
         out.states = stretch::moved_rigidly(prior.states, Lambda);
-        const stretch::BodyPose prior_end = prior.states.back().pose();
-        const stretch::BodyPose target = Lambda * prior_end;
-        carry_ = imu::NavState{in.t_end_s,
-                               target.q_w_b,
-                               target.p_w_m,
-                               carried_velocity(Lambda,
-                                                prior.states.back().v_w_mps,
-                                                prior_end,
-                                                target,
-                                                in.t_end_s - in.prev_end.t_s,
-                                                p_.velocity_feedback_gain)};
+        carry_ = carried_end(in, Lambda, prior.states.back(), p_.velocity_feedback_gain);
         const auto pm = icp_.points_map();
         out.points_map_m.assign(pm.begin(), pm.end());
     }
@@ -208,41 +238,19 @@ class StretchRegistration final : public Registration {
     void rigid_then_stretch(const RegistrationInput& in,
                             const map::VoxelMap& map,
                             RegistrationOutput& out) {
-        const double t0 = in.prev_end.t_s;
         const stretch::PriorTrajectory& prior = ds_.prior();
-        const stretch::BodyPose prior_end = ds_.prior_end_pose();
-        const Eigen::Isometry3d T_end = lidar_pose(prior_end, p_.T_imu_lidar);
         const double t_deskew = icp::thread_cpu_s();
-        pts_.resize(in.points.size());
-        deskew_to_map(in.points, t0, prior.states, p_.T_imu_lidar, pts_);
-        const Eigen::Isometry3d T_end_inv = T_end.inverse();
-        deskewed_.resize(in.points.size());
-        for (std::size_t i = 0; i < in.points.size(); ++i) {
-            deskewed_[i] = in.points[i];
-            deskewed_[i].p_m = T_end_inv * pts_[i];
-        }
+        const Eigen::Isometry3d T_end =
+            deskew_to_end(in, prior.states, p_.T_imu_lidar, pts_, deskewed_);
         out.time_deskew_s = icp::thread_cpu_s() - t_deskew;
-        out.icp = rigid_.register_scan(icp::Reading{deskewed_, in.t_end_s - t0}, map, T_end);
-        out.ran_icp = true;
-        if (!accepted_reason(out.icp.reason)) {
-            out.accepted = false;
-            out.failure = icp::to_string(out.icp.reason);
+        if (!rigid_icp(rigid_, in, deskewed_, map, T_end, out)) {
             place(in, prior.states, out);
             return;
         }
         const stretch::BodyPose Lambda = stretch::BodyPose::from(out.icp.correction);
-        const stretch::BodyPose target = Lambda * prior_end;
-        const stretch::StretchReport rep = ds_.stretch(target);
+        const stretch::StretchReport rep = ds_.stretch(Lambda * ds_.prior_end_pose());
         record(rep, out);
-        carry_ = imu::NavState{in.t_end_s,
-                               target.q_w_b,
-                               target.p_w_m,
-                               carried_velocity(Lambda,
-                                                prior.states.back().v_w_mps,
-                                                prior_end,
-                                                target,
-                                                in.t_end_s - t0,
-                                                p_.velocity_feedback_gain)};
+        carry_ = carried_end(in, Lambda, prior.states.back(), p_.velocity_feedback_gain);
         if (!sound(rep)) {
             // The rigid result for this scan (with its boundary jump) rather than a bad stretch.
             out.stretch_fallback = true;

@@ -33,9 +33,8 @@ struct RegistrationInput {
     Eigen::Vector3d g_w_mps2 = Eigen::Vector3d(0.0, 0.0, -9.80665);
 };
 
-struct RegistrationOutput {
-    std::vector<stretch::NodeState> states;     ///< body states, first = prev_end bit for bit
-    std::vector<Eigen::Vector3d> points_map_m;  ///< the reading placed in the map
+/// What a registration reports of itself; the mapper's per-scan report carries it whole.
+struct RegistrationSummary {
     icp::IcpResult icp;
     bool ran_icp = false;  ///< false for the first scan (empty map): the prior is taken
     bool accepted = true;  ///< false: ICP failed, the prior trajectory is kept
@@ -50,6 +49,11 @@ struct RegistrationOutput {
     /// Thread CPU time of the deskew outside the ICP loop (ICP-SLAM's S1 deskew; the first
     /// scan's) [s]. Stretch-ICP's per-iteration re-deskew is in icp.time_place_s.
     double time_deskew_s = 0.0;
+};
+
+struct RegistrationOutput : RegistrationSummary {
+    std::vector<stretch::NodeState> states;     ///< body states, first = prev_end bit for bit
+    std::vector<Eigen::Vector3d> points_map_m;  ///< the reading placed in the map
     /// Prior covariance of each state's velocity, world frame [m^2/s^2] (docs/rigmap.md).
     std::vector<Eigen::Matrix3d> cov_v_m2ps2;
 };

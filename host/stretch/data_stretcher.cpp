@@ -99,9 +99,6 @@ StretchReport DataStretcher::stretch(const BodyPose& T_w_b_end_target) {
         case LinearSolver::kSparseNormalCholesky:
             o.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
             break;
-        case LinearSolver::kDenseNormalCholesky:
-            o.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
-            break;
         case LinearSolver::kDenseQr:
             o.linear_solver_type = ceres::DENSE_QR;
             break;

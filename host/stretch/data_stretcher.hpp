@@ -20,7 +20,7 @@
 
 namespace tumble::stretch {
 
-enum class LinearSolver { kSparseNormalCholesky, kDenseNormalCholesky, kDenseQr };
+enum class LinearSolver { kSparseNormalCholesky, kDenseQr };
 
 struct StretcherParams {
     PriorParams prior;  // noise densities, biases, node spacing

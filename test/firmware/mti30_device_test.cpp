@@ -95,7 +95,7 @@ TEST(Mti30Device, ConfiguresAStreamingDeviceAndGetsWhatItAsked) {
     EXPECT_TRUE(s.gyro_clip[2]);
     EXPECT_FALSE(s.gyro_clip[0]);
     EXPECT_FLOAT_EQ(static_cast<float>(s.rate_of_turn_radps[2]), 10.5f);
-    EXPECT_EQ(b.mti.counters().gaps, 0u);
+    EXPECT_EQ(b.mti.counters().missing, 0u);
 }
 
 TEST(Mti30Device, SwitchesTheBaudRateWithSetBaudrateThenReset) {
@@ -155,7 +155,8 @@ TEST(Mti30Device, PacketCounterGapsAreCounted) {
         b.emu.consume(b.emu.output().size());
     }
     b.run(100'000'000);
-    EXPECT_EQ(b.mti.counters().gaps, 3u);
+    EXPECT_EQ(b.mti.counters().missing, 3u);
+    EXPECT_EQ(b.mti.counters().gap_events, 1u);
 }
 
 }  // namespace
@@ -197,7 +198,7 @@ TEST(Mti30Device, CounterRestartIsNotCountedAsReorders) {
     b.run(1'000'000'000);
     ASSERT_EQ(b.mti.state(), Mti30State::kStreaming);
     EXPECT_EQ(b.mti.counters().reorders, 0u);
-    EXPECT_EQ(b.mti.counters().gaps, 0u);
+    EXPECT_EQ(b.mti.counters().missing, 0u);
 }
 
 }  // namespace

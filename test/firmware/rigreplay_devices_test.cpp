@@ -15,6 +15,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <string>
 #include <vector>
@@ -166,15 +167,23 @@ struct Replayer {
 };
 
 // A number from the summary: `key` inside the object of `device` ("" for the top level).
-double field(const std::string& s, const std::string& device, const std::string& key) {
-    size_t from = 0;
-    if (!device.empty()) {
-        from = s.find("\"" + device + "\": {");
-        if (from == std::string::npos) return -1;
+// The first number named `key` in the summary object (depth first, in the order written),
+// under `device` when one is named; -1 when there is none.
+double find_number(const nlohmann::ordered_json& j, const std::string& key) {
+    if (!j.is_object()) return -1;
+    for (const auto& [k, v] : j.items()) {
+        if (k == key && v.is_number()) return v.get<double>();
+        const double x = find_number(v, key);
+        if (x != -1) return x;
     }
-    const size_t p = s.find("\"" + key + "\": ", from);
-    if (p == std::string::npos) return -1;
-    return std::strtod(s.c_str() + p + key.size() + 4, nullptr);
+    return -1;
+}
+
+double field(const std::string& s, const std::string& device, const std::string& key) {
+    const nlohmann::ordered_json j = nlohmann::ordered_json::parse(s, nullptr, false);
+    if (j.is_discarded()) return -1;
+    if (device.empty()) return find_number(j, key);
+    return j.contains(device) ? find_number(j[device], key) : -1;
 }
 
 bool wait_for_path(const std::string& p, int64_t limit_ns = 3000 * kMs) {
@@ -272,7 +281,7 @@ TEST(RigreplayDevices, ImusAreConfiguredThroughPtysIncludingTheBaudSwitch) {
     EXPECT_EQ(field(s, "mti30", "line_baud"), 460800);
     EXPECT_EQ(field(s, "mti30", "baud_switches"), 1);
     EXPECT_EQ(mti.dev.counters().samples, 400u);
-    EXPECT_EQ(mti.dev.counters().gaps, 0u);
+    EXPECT_EQ(mti.dev.counters().missing, 0u);
     EXPECT_EQ(vn.dev.counters().configured, 1u);
     EXPECT_EQ(vn.port.baud_bps(), 230400u);
     EXPECT_EQ(field(s, "vn100", "line_baud"), 230400);
@@ -387,7 +396,7 @@ TEST(RigreplayDevices, AUcwpRpmChangeShowsInDifopAndTheSourceAddressIsTheOneAske
     // Every datagram came from 127.0.0.2: the filter refused none, and all MSOP arrived.
     EXPECT_EQ(host.msop.counters().foreign_source, 0u);
     EXPECT_EQ(host.got.size(), run.msop.size());
-    EXPECT_EQ(host.dev.counters().gaps, 0u);
+    EXPECT_EQ(host.dev.counters().missing, 0u);
 }
 
 TEST(RigreplayDevices, AForeignSourceIsFilteredByTheReceiver) {
@@ -520,7 +529,7 @@ TEST(RigreplayDevices, MuteAnswersNothingAndStallStopsTheStream) {
     // A corrupted frame fails its checksum or its length, or loses its preamble: either way
     // the host's framer throws it away and the packet counter shows the hole.
     EXPECT_GE(bad_peak, 3u);
-    EXPECT_GE(mti.dev.counters().gaps, 1u);
+    EXPECT_GE(mti.dev.counters().missing, 1u);
 }
 
 // The real captures (test/data/imu) through the ptys arrive byte-exact when not reconfigured.

@@ -88,7 +88,7 @@ TEST(Rs16Device, CountsGapsDuplicatesReordersAndStaleness) {
     const auto& c = dev.counters();
     EXPECT_EQ(c.msop, 8u);
     EXPECT_EQ(c.duplicates, 1u);
-    EXPECT_EQ(c.gaps, 1u);
+    EXPECT_EQ(c.gap_events, 1u);
     EXPECT_EQ(c.missing, 2u);  // 3 and 4 missing at the jump 2 -> 5
     EXPECT_EQ(c.reorders, 1u);
     dev.tick(now + 600'000'000);
@@ -131,7 +131,7 @@ TEST(Rs16Device, ClockSetIsAJumpNotReordersOrGaps) {
     const auto& c = dev.counters();
     EXPECT_EQ(c.time_jumps, 2u);
     EXPECT_EQ(c.reorders, 0u);
-    EXPECT_EQ(c.gaps, 0u);
+    EXPECT_EQ(c.gap_events, 0u);
     EXPECT_EQ(c.missing, 0u);
 }
 

@@ -83,7 +83,7 @@ TEST(Vn100Device, ConfiguresBinaryOutputAndStreamsIt) {
     EXPECT_TRUE(s.gyro_sat[0]);
     EXPECT_FALSE(s.gyro_sat[1]);
     EXPECT_EQ(s.angular_rate_radps[0], 12.5f);
-    EXPECT_EQ(b.vn.counters().gaps, 0u);
+    EXPECT_EQ(b.vn.counters().gap_events, 0u);
     EXPECT_EQ(b.vn.counters().vn_errors, 0u);
 }
 
@@ -124,7 +124,7 @@ TEST(Vn100Device, StaleDataReconfiguresAndTimeGapsAreCounted) {
     ASSERT_EQ(b.vn.state(), Vn100State::kStreaming);
     for (int i = 0; i < 2; ++i) b.recorded();  // two samples never sent: a gap of 2
     b.run(50'000'000);
-    EXPECT_EQ(b.vn.counters().gaps, 1u);
+    EXPECT_EQ(b.vn.counters().gap_events, 1u);
     EXPECT_EQ(b.vn.counters().missing, 2u);
     b.source_on = false;
     b.run(400'000'000);
@@ -148,7 +148,7 @@ TEST(Vn100Device, TimeStartupGoingFarBackIsARestart) {
     b.run(500'000'000);
     EXPECT_EQ(b.vn.counters().time_restarts, 1u);
     EXPECT_EQ(b.vn.counters().reorders, 0u);
-    EXPECT_EQ(b.vn.counters().gaps, 0u);
+    EXPECT_EQ(b.vn.counters().gap_events, 0u);
 }
 
 }  // namespace

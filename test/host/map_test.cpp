@@ -235,8 +235,8 @@ TEST(VoxelMap, RemoveFarDropsOnlyDistantCells) {
     const std::size_t before = m.size();
     std::size_t expected_left = 0;
     m.for_each([&](const MapPoint& pt) {
-        filters::VoxelCoord c;
-        filters::voxel_coord(pt.p_m, 2.0, c);
+        filters::VoxelCoord c = filters::VoxelCoord::Zero();
+        EXPECT_TRUE(filters::voxel_coord(pt.p_m, 2.0, c));
         const Eigen::Vector3d centre = (c.cast<double>().array() + 0.5) * 0.5;
         if (centre.norm() <= 8.0) ++expected_left;
     });

@@ -5,6 +5,9 @@
 // casting): `rigsim survey tigs` prints all 32.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <variant>
+
 #include "run.hpp"
 #include "scenes.hpp"
 
@@ -19,7 +22,12 @@ TEST(TigsScenario, RunsTumbleSaturateAndComeToRestWithinTheHillsReach) {
         SCOPED_TRACE("seed " + std::to_string(seed));
         // make_tigs keeps a draw only within the envelope (redrawing up to 8 times): these
         // seeds found one, and the statistics the envelope does not select on stay in range.
-        EXPECT_NE(sc.description.find("within_envelope: true"), std::string::npos);
+        const auto kept =
+            std::find_if(sc.description.begin(), sc.description.end(), [](const SceneFact& f) {
+                return f.key == "within_envelope";
+            });
+        ASSERT_NE(kept, sc.description.end());
+        EXPECT_TRUE(std::get<bool>(kept->value));
         EXPECT_GE(st.max_omega_radps, 12.0);
         EXPECT_LE(st.max_omega_radps, 19.0);
         EXPECT_GE(st.mti30_sat_episodes, 1);

@@ -26,17 +26,18 @@ Result run(const std::string& cmd) {
     return r;
 }
 
-const char* kPython = "/usr/bin/python3";  // Debian's, with numpy, scipy and matplotlib
+const char* kPython = "/usr/bin/python3";  // Debian's, with numpy, scipy, matplotlib, yaml
 
 bool python_ready(std::string& why) {
-    const Result r = run(std::string(kPython) + " -c 'import numpy, scipy, matplotlib'");
+    const Result r = run(std::string(kPython) + " -c 'import numpy, scipy, matplotlib, yaml'");
     why = r.output;
     return r.status == 0;
 }
 
 void run_class(const std::string& cls) {
     std::string why;
-    if (!python_ready(why)) GTEST_SKIP() << "Debian python3 with numpy/scipy/matplotlib: " << why;
+    if (!python_ready(why))
+        GTEST_SKIP() << "Debian python3 with numpy/scipy/matplotlib/yaml: " << why;
     const std::string script = std::string(TUMBLE_TEST_DATA) + "/../tools/rigeval_slam_test.py";
     const Result r = run("TUMBLE_BINARY_DIR='" + std::string(TUMBLE_BINARY_DIR) + "' " + kPython +
                          " '" + script + "' -v " + cls);

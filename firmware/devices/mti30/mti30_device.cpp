@@ -16,6 +16,13 @@ constexpr uint16_t kIdAcceleration = 0x4020;
 // Frames this many counts behind the newest are late (reordered); further back, a restart.
 constexpr unsigned kMaxReorder = 256;
 
+// A forward step of the packet counter by `lost` + 1: that many samples missing.
+void count_missing(Mti30Counters& c, unsigned lost) {
+    if (lost == 0) return;
+    ++c.gap_events;
+    c.missing += lost;
+}
+
 bool is_command_state(Mti30State s) {
     switch (s) {
         case Mti30State::kGoToConfig:
@@ -304,7 +311,7 @@ void Mti30Device::handle_mtdata2(const xbus::FrameView& f, int64_t recv_ns) {
             if (d == 0)
                 ++counters_.duplicates;
             else if (d < 0x8000)
-                counters_.gaps += d - 1u;
+                count_missing(counters_, d - 1u);
             else if (d >= 0x10000 - kMaxReorder)
                 ++counters_.reorders;
             else

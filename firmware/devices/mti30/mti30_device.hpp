@@ -55,7 +55,8 @@ struct Mti30Params {
 struct Mti30Counters {
     uint64_t samples = 0;           // MTData2 messages decoded
     uint64_t decode_errors = 0;     // MTData2 whose payload did not decode
-    uint64_t gaps = 0;              // packet counter jumps forward (missing samples)
+    uint64_t gap_events = 0;        // packet counter jumped forward by more than one
+    uint64_t missing = 0;           // samples missing, summed over the gap events
     uint64_t duplicates = 0;        // the same packet counter twice
     uint64_t reorders = 0;          // packet counter went back a little (<= 256)
     uint64_t counter_restarts = 0;  // packet counter went far back: the device restarted it

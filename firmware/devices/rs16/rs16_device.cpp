@@ -63,7 +63,7 @@ void Rs16Device::check_continuity(int64_t t_ns) {
         if (dt > kSecondNs) {  // set forward: not a second of lost packets
             ++counters_.time_jumps;
         } else if (dt * 2 > pkt * 3) {
-            ++counters_.gaps;
+            ++counters_.gap_events;
             counters_.missing += static_cast<uint64_t>(std::llround(static_cast<double>(dt) /
                                                                     static_cast<double>(pkt))) -
                                  1u;

@@ -39,8 +39,8 @@ struct Rs16Counters {
     uint64_t difop = 0;
     uint64_t bad_msop = 0;  // failed decode (magic, block flag, tail, azimuth)
     uint64_t bad_difop = 0;
-    uint64_t gaps = 0;        // gap events (header time jumped by more than a packet)
-    uint64_t missing = 0;     // packets missing, summed over the gaps
+    uint64_t gap_events = 0;  // header time jumped by more than a packet
+    uint64_t missing = 0;     // packets missing, summed over the gap events
     uint64_t duplicates = 0;  // same header time twice
     uint64_t reorders = 0;    // header time went back
     uint64_t stale = 0;       // times the stream stopped

@@ -189,7 +189,7 @@ void Vn100Device::handle_binary(const vn100::Frame& f, int64_t recv_ns) {
             } else {
                 const double dt = static_cast<double>(t - last_time_ns_);
                 if (dt > 1.5 * period_ns) {
-                    ++counters_.gaps;
+                    ++counters_.gap_events;
                     counters_.missing += static_cast<uint64_t>(std::llround(dt / period_ns)) - 1u;
                 }
                 last_time_ns_ = t;

@@ -45,8 +45,8 @@ struct Vn100Params {
 struct Vn100Counters {
     uint64_t samples = 0;
     uint64_t decode_errors = 0;
-    uint64_t gaps = 0;        // TimeStartup jumped by more than 1.5 periods
-    uint64_t missing = 0;     // samples missing, summed
+    uint64_t gap_events = 0;  // TimeStartup jumped by more than 1.5 periods
+    uint64_t missing = 0;     // samples missing, summed over the gap events
     uint64_t duplicates = 0;  // the same TimeStartup twice
     uint64_t reorders = 0;
     uint64_t time_restarts = 0;   // TimeStartup went back by more than 1 s (device restart)
