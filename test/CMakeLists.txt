@@ -80,6 +80,10 @@ if(Python3_Interpreter_FOUND)
   set_tests_properties(doc_refs PROPERTIES LABELS docs WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
 endif()
 
+# tools/bench's own checks (its TOML writer, config merge, loss accounting; label "tools").
+add_test(NAME bench_self_test COMMAND ${PROJECT_SOURCE_DIR}/tools/bench --self-test)
+set_tests_properties(bench_self_test PROPERTIES LABELS tools)
+
 # The tree is formatted as .clang-format says (label "format"). Required where warnings are
 # errors (tools/test, CI); elsewhere only when clang-format is installed.
 find_program(TUMBLE_CLANG_FORMAT NAMES clang-format-14 clang-format)

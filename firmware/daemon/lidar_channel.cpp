@@ -8,6 +8,7 @@
 #include "daemon/seconds.hpp"
 #include "drivers/mono_clock.hpp"
 #include "lcm/channels.hpp"
+#include "rs16/scan.hpp"
 
 namespace tumble::rigd {
 
@@ -143,7 +144,9 @@ void LidarChannel::build_message(const drivers::UdpDatagram& dg, int64_t seq, in
     m.recv_ns = dg.recv_mono_ns;
     m.recv_user_ns = dg.user_mono_ns;
     m.device_time_ns = 0;
-    m.t_ns = dg.recv_mono_ns - kRs16FloorNs;
+    // Without a synced header time: receipt less the packet's span (docs/protocols/rs16.md
+    // §2.1: 24 sequences single return, 12 dual), the same rule rigmap applies to old logs.
+    m.t_ns = dg.recv_mono_ns - rs16::packet_duration_ns(dev_.return_mode());
     m.seq = seq;
     m.src_port = static_cast<int16_t>(dg.source_port);
     m.dst_port = static_cast<int16_t>(dst_port);

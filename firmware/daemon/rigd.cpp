@@ -214,8 +214,14 @@ void Daemon::publish_clock(int64_t now) {
     pub_->publish(channels::kClock, m, now);
 }
 
+// The rig as configured, with the one fact rigd learns from the lidar: the range resolution it
+// decodes with (docs/protocols/rs16.md §1.3), configured or by the DIFOP rule once a DIFOP came
+// (0 before), so that a reader of the log uses rigd's value instead of working it out again.
 void Daemon::publish_calibration(int64_t now) {
-    pub_->publish(channels::kCalibration, rigspec::to_message(cfg_.rig, now), now);
+    rigspec::Rig rig = cfg_.rig;  // once a second, outside the sensor path
+    if (rs16_ && (rig.lidar_range_resolution_m > 0 || rs16_->device().last_difop()))
+        rig.lidar_range_resolution_m = rs16_->device().range_resolution_m();
+    pub_->publish(channels::kCalibration, rigspec::to_message(rig, now), now);
 }
 
 void Daemon::loop(std::atomic<bool>& stop) {

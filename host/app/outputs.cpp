@@ -122,15 +122,7 @@ void Outputs::scan(const pipeline::ScanReport& r) {
 
 namespace {
 
-// summary.json's "totals" (docs/rigmap.md "Outputs").
-Json totals_json(const pipeline::Mapper& m, const pipeline::Diagnostics& d, const RunInfo& info) {
-    const pipeline::MapperTotals& t = m.totals();
-    const double data_s = t.last_data_s - t.first_data_s;
-    Json tot;
-    tot["input"] = info.input;
-    tot["registration"] = info.registration;
-    tot["saave"] = info.saave;
-    tot["ok"] = info.ok;
+void put_counts(const pipeline::MapperTotals& t, Json& tot) {
     tot["rig"] = t.rig_source;
     tot["events"] = t.events;
     tot["msop_packets"] = t.msop;
@@ -148,13 +140,9 @@ Json totals_json(const pipeline::Mapper& m, const pipeline::Diagnostics& d, cons
     tot["stretch_fallbacks"] = t.stretch_fallbacks;
     tot["saave_saturated_samples"] = t.saave_saturated;
     tot["saave_estimates"] = t.saave_estimates;
-    tot["map_points"] = static_cast<uint64_t>(m.map().size());
-    tot["data_s"] = data_s;
-    tot["wall_s"] = info.wall_s;
-    tot["cpu_s"] = info.cpu_s;
-    tot["real_time_factor"] = info.wall_s > 0.0 ? data_s / info.wall_s : 0.0;
-    tot["scans_per_s"] =
-        info.wall_s > 0.0 ? static_cast<double>(t.scans_processed) / info.wall_s : 0.0;
+}
+
+void put_stage_times(const pipeline::MapperTotals& t, Json& tot) {
     tot["time_preprocess_s"] = t.time_preprocess_s;
     tot["time_imu_s"] = t.time_imu_s;
     tot["time_register_s"] = t.time_register_s;
@@ -165,21 +153,47 @@ Json totals_json(const pipeline::Mapper& m, const pipeline::Diagnostics& d, cons
     tot["time_place_s"] = t.time_place_s;
     tot["time_stretch_s"] = t.time_stretch_s;
     tot["time_map_insert_s"] = t.time_map_insert_s;
-    tot["peak_rss_kb"] = int64_t{info.peak_rss_kb};
-    if (t.static_init) {
-        const auto& s = *t.static_init;
-        tot["static_begin_s"] = s.t_begin_s;
-        tot["static_end_s"] = s.t_end_s;
-        tot["static_found"] = s.found_static;
-        tot["gyro_bias_radps"] = {
-            s.gyro_bias_radps.x(), s.gyro_bias_radps.y(), s.gyro_bias_radps.z()};
-        tot["gravity_mps2"] = s.mean_accel_imu_mps2.norm();
-    }
+}
+
+void put_static_init(const pipeline::MapperTotals& t, Json& tot) {
+    if (!t.static_init) return;
+    const auto& s = *t.static_init;
+    tot["static_begin_s"] = s.t_begin_s;
+    tot["static_end_s"] = s.t_end_s;
+    tot["static_found"] = s.found_static;
+    tot["gyro_bias_radps"] = {s.gyro_bias_radps.x(), s.gyro_bias_radps.y(), s.gyro_bias_radps.z()};
+    tot["gravity_mps2"] = s.mean_accel_imu_mps2.norm();
+}
+
+void put_diagnostics(const pipeline::Diagnostics& d, const RunInfo& info, Json& tot) {
     Json& warnings = tot["warnings"] = Json::object();
     for (const auto& [kind, n] : d.counts()) warnings[kind] = n;
     Json& errors = tot["errors"] = Json::array();
     for (const std::string& e : d.errors()) errors.push_back(Json{{"message", e}});
     for (const std::string& lw : info.log_warnings) errors.push_back(Json{{"log", lw}});
+}
+
+// summary.json's "totals" (docs/rigmap.md "Outputs"); ordered_json: the keys in this order.
+Json totals_json(const pipeline::Mapper& m, const pipeline::Diagnostics& d, const RunInfo& info) {
+    const pipeline::MapperTotals& t = m.totals();
+    const double data_s = t.last_data_s - t.first_data_s;
+    Json tot;
+    tot["input"] = info.input;
+    tot["registration"] = info.registration;
+    tot["saave"] = info.saave;
+    tot["ok"] = info.ok;
+    put_counts(t, tot);
+    tot["map_points"] = static_cast<uint64_t>(m.map().size());
+    tot["data_s"] = data_s;
+    tot["wall_s"] = info.wall_s;
+    tot["cpu_s"] = info.cpu_s;
+    tot["real_time_factor"] = info.wall_s > 0.0 ? data_s / info.wall_s : 0.0;
+    tot["scans_per_s"] =
+        info.wall_s > 0.0 ? static_cast<double>(t.scans_processed) / info.wall_s : 0.0;
+    put_stage_times(t, tot);
+    tot["peak_rss_kb"] = int64_t{info.peak_rss_kb};
+    put_static_init(t, tot);
+    put_diagnostics(d, info, tot);
     return tot;
 }
 

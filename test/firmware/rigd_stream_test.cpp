@@ -2,10 +2,12 @@
 // DIFOP and IMU frame sent is in rigd's own log and on LCM, byte for byte, with receive
 // stamps monotonic per device, at 1x and 10x the nominal rates.
 #include "lcm/channels.hpp"
+#include "rig/calibration_t.hpp"
 #include "rig/health_t.hpp"
 #include "rig/imu_sample_t.hpp"
 #include "rig/lidar_packet_t.hpp"
 #include "rigd_fakes.hpp"
+#include "rs16/difop.hpp"
 
 namespace {
 
@@ -120,6 +122,17 @@ void run_streaming(double scale, double seconds) {
               "LCM DIFOP");
     lcm_check(mti.sent(), imu_stream(tap.decoded<imu_sample_t>(channels::kImuMti30)), "LCM MTi-30");
     lcm_check(vn.sent(), imu_stream(tap.decoded<imu_sample_t>(channels::kImuVn100)), "LCM VN-100");
+
+    // The range resolution rigd decodes with is carried in the calibration (decided once, by
+    // rigd): 0 before the first DIFOP, then the DIFOP rule's value (docs/protocols/rs16.md §1.3).
+    const auto cals = decode_events<rig::calibration_t>(log, channels::kCalibration);
+    ASSERT_FALSE(cals.empty());
+    rs16::Difop difop;
+    ASSERT_EQ(rs16::decode_difop(lidar.difop_sent().front(), difop), rs16::DecodeStatus::kOk);
+    EXPECT_EQ(cals.back().lidar_range_resolution_m, rs16::range_resolution_m(difop));
+    for (const auto& c : cals)
+        EXPECT_TRUE(c.lidar_range_resolution_m == 0.0 ||
+                    c.lidar_range_resolution_m == rs16::range_resolution_m(difop));
 
     const auto& st = d.stats();
     EXPECT_EQ(st.msop, lidar.msop_sent().size());

@@ -135,242 +135,304 @@ void write_series(const std::string& path, const EvalRun& run, const RunResult& 
     }
 }
 
-int run(const Args& a) {
-    std::vector<std::string> dirs;
-    try {
-        dirs = find_runs(a.runs);
-    } catch (const std::exception& e) {
-        return fail(kUsage, e.what());
-    }
-    const std::vector<Variant> variants =
-        a.quick ? std::vector<Variant>{option_variants().front()} : option_variants();
-    const std::vector<ComShift> shifts = a.quick ? std::vector<ComShift>{} : com_shifts();
+// A run that cannot be read or configured: reported as bad input (exit 2) by run().
+struct BadRun : std::runtime_error {
+    using std::runtime_error::runtime_error;
+};
 
+// What the evaluation of all runs gathers for the JSON, the --dump files and the tables.
+struct Evaluation {
+    std::vector<std::string> dirs;
+    std::vector<Variant> variants;  // the paper's set-up first
+    std::vector<ComShift> shifts;
     std::vector<std::string> names;
     std::vector<RunSummary> per_run;  // paper set-up
-    std::vector<Pooled> by_variant(variants.size()), by_shift(shifts.size());
-    std::vector<std::string> error_rows;
+    std::vector<Pooled> by_variant, by_shift;
+    std::vector<std::string> error_rows;  // errors.csv, paper set-up
     std::size_t best_sat = 0;
-    std::string best_run = a.plot_run;
+    std::string best_run;  // the run of series.csv
     std::size_t total_samples = 0, total_sat = 0, total_est = 0, total_near_impact = 0;
-    for (const std::string& d : dirs) {
-        EvalRun r;
-        try {
-            r = load_run(d);
-        } catch (const std::exception& e) {
-            return fail(kUsage, e.what());
-        }
-        if (r.log.truncated)
-            std::fprintf(stderr, "rigeval_saave: warning: %s/run.lcm is truncated\n", d.c_str());
-        names.push_back(r.name);
-        for (std::size_t v = 0; v < variants.size(); ++v) {
-            RunResult res;
-            try {
-                res = evaluate(r, variants[v].config, false);
-            } catch (const rigsaave::ConfigError& e) {
-                return fail(kUsage, r.name + ": " + (e.lines.empty() ? "" : e.lines.front()));
-            }
-            by_variant[v].add(res);
-            if (v != 0) continue;
-            RunSummary rs{summarize(res.vn100),
-                          summarize(res.truth),
-                          summarize(res.vn100_clear),
-                          summarize(res.truth_clear),
-                          0};
-            for (const SampleRow& row : res.rows) rs.near_impact += row.near_impact ? 1 : 0;
-            total_near_impact += rs.near_impact;
-            per_run.push_back(rs);
-            total_samples += res.samples;
-            total_sat += res.saturated;
-            total_est += res.estimated;
-            if (a.plot_run.empty() && res.saturated > best_sat) {
-                best_sat = res.saturated;
-                best_run = r.name;
-            }
-            char b[256];
-            for (const SampleRow& row : res.rows) {
-                std::snprintf(b,
-                              sizeof b,
-                              "%s,%lld,%d,%.6g,%.6g,%.6g,%.6g\n",
-                              r.name.c_str(),
-                              static_cast<long long>(row.t_ns),
-                              row.near_impact ? 1 : 0,
-                              row.err_without_vn,
-                              row.err_with_vn,
-                              row.err_without_truth,
-                              row.err_with_truth);
-                error_rows.push_back(b);
-            }
-        }
-        for (std::size_t s = 0; s < shifts.size(); ++s)
-            by_shift[s].add(evaluate(r, com_config(r.com_rig_m, shifts[s]), false));
-    }
+};
 
-    const ErrorSummary all_vn = summarize(by_variant[0].vn),
-                       all_truth = summarize(by_variant[0].truth);
+Evaluation plan_evaluation(const Args& a) {
+    Evaluation ev;
+    try {
+        ev.dirs = find_runs(a.runs);
+    } catch (const std::exception& e) {
+        throw BadRun(e.what());
+    }
+    ev.variants = a.quick ? std::vector<Variant>{option_variants().front()} : option_variants();
+    ev.shifts = a.quick ? std::vector<ComShift>{} : com_shifts();
+    ev.by_variant.resize(ev.variants.size());
+    ev.by_shift.resize(ev.shifts.size());
+    ev.best_run = a.plot_run;
+    return ev;
+}
+
+void append_error_rows(const std::string& name,
+                       const RunResult& res,
+                       std::vector<std::string>* rows) {
+    char b[256];
+    for (const SampleRow& row : res.rows) {
+        std::snprintf(b,
+                      sizeof b,
+                      "%s,%lld,%d,%.6g,%.6g,%.6g,%.6g\n",
+                      name.c_str(),
+                      static_cast<long long>(row.t_ns),
+                      row.near_impact ? 1 : 0,
+                      row.err_without_vn,
+                      row.err_with_vn,
+                      row.err_without_truth,
+                      row.err_with_truth);
+        rows->push_back(b);
+    }
+}
+
+// The per-run summary, the totals and the plotted run come from the paper's set-up only.
+void add_paper_result(const std::string& name,
+                      const RunResult& res,
+                      const Args& a,
+                      Evaluation* ev) {
+    RunSummary rs{summarize(res.vn100),
+                  summarize(res.truth),
+                  summarize(res.vn100_clear),
+                  summarize(res.truth_clear),
+                  0};
+    for (const SampleRow& row : res.rows) rs.near_impact += row.near_impact ? 1 : 0;
+    ev->total_near_impact += rs.near_impact;
+    ev->per_run.push_back(rs);
+    ev->total_samples += res.samples;
+    ev->total_sat += res.saturated;
+    ev->total_est += res.estimated;
+    if (a.plot_run.empty() && res.saturated > ev->best_sat) {
+        ev->best_sat = res.saturated;
+        ev->best_run = name;
+    }
+    append_error_rows(name, res, &ev->error_rows);
+}
+
+void evaluate_run(const std::string& dir, const Args& a, Evaluation* ev) {
+    EvalRun r;
+    try {
+        r = load_run(dir);
+    } catch (const std::exception& e) {
+        throw BadRun(e.what());
+    }
+    if (r.log.truncated)
+        std::fprintf(stderr, "rigeval_saave: warning: %s/run.lcm is truncated\n", dir.c_str());
+    ev->names.push_back(r.name);
+    for (std::size_t v = 0; v < ev->variants.size(); ++v) {
+        RunResult res;
+        try {
+            res = evaluate(r, ev->variants[v].config, false);
+        } catch (const rigsaave::ConfigError& e) {
+            throw BadRun(r.name + ": " + (e.lines.empty() ? "" : e.lines.front()));
+        }
+        ev->by_variant[v].add(res);
+        if (v == 0) add_paper_result(r.name, res, a, ev);
+    }
+    for (std::size_t s = 0; s < ev->shifts.size(); ++s)
+        ev->by_shift[s].add(evaluate(r, com_config(r.com_rig_m, ev->shifts[s]), false));
+}
+
+constexpr const char* kAxes = "xyz";
+
+Json per_run_json(const Evaluation& ev) {
+    Json runs = Json::array();
+    for (std::size_t i = 0; i < ev.names.size(); ++i) {
+        Json r;
+        r["run"] = ev.names[i];
+        r["vn100"] = summary_json(ev.per_run[i].vn);
+        r["truth"] = summary_json(ev.per_run[i].truth);
+        r["near_impact_samples"] = static_cast<uint64_t>(ev.per_run[i].near_impact);
+        r["vn100_away_from_impacts"] = summary_json(ev.per_run[i].vn_clear);
+        r["truth_away_from_impacts"] = summary_json(ev.per_run[i].truth_clear);
+        runs.push_back(std::move(r));
+    }
+    return runs;
+}
+
+// Over all runs pooled: the VN-100 and the true-rate reference.
+void put_references(const Pooled& p, Json& r) {
+    r["vn100"] = summary_json(summarize(p.vn));
+    r["truth"] = summary_json(summarize(p.truth));
+}
+
+Json variants_json(const Evaluation& ev) {
+    Json variants = Json::array();
+    for (std::size_t v = 0; v < ev.variants.size(); ++v) {
+        Json r;
+        r["variant"] = ev.variants[v].name;
+        put_references(ev.by_variant[v], r);
+        variants.push_back(std::move(r));
+    }
+    return variants;
+}
+
+Json com_json(const Evaluation& ev) {
+    Json com = Json::array();
+    for (std::size_t s = 0; s < ev.shifts.size(); ++s) {
+        Json r;
+        r["axis"] = std::string(1, kAxes[ev.shifts[s].axis]);
+        r["shift_m"] = ev.shifts[s].shift_m;
+        put_references(ev.by_shift[s], r);
+        com.push_back(std::move(r));
+    }
+    return com;
+}
+
+// Indented: read by people and by saave.py (json.load), one object either way.
+std::string result_json(const Evaluation& ev) {
+    const ErrorSummary all_vn = summarize(ev.by_variant[0].vn);
     Json j;
     j["reference"] = "vn100";
-    j["runs"] = static_cast<uint64_t>(dirs.size());
-    j["mti30_samples"] = static_cast<uint64_t>(total_samples);
-    j["saturated_samples"] = static_cast<uint64_t>(total_sat);
-    j["estimated_samples"] = static_cast<uint64_t>(total_est);
+    j["runs"] = static_cast<uint64_t>(ev.dirs.size());
+    j["mti30_samples"] = static_cast<uint64_t>(ev.total_samples);
+    j["saturated_samples"] = static_cast<uint64_t>(ev.total_sat);
+    j["estimated_samples"] = static_cast<uint64_t>(ev.total_est);
     j["median_error_without_radps"] = all_vn.median_without_radps;
     j["median_error_with_radps"] = all_vn.median_with_radps;
     j["reduction_pct"] = all_vn.reduction_pct;
     j["vn100"] = summary_json(all_vn);
-    j["truth"] = summary_json(all_truth);
-    j["near_impact_samples"] = static_cast<uint64_t>(total_near_impact);
-    j["vn100_away_from_impacts"] = summary_json(summarize(by_variant[0].vn_clear));
-    j["truth_away_from_impacts"] = summary_json(summarize(by_variant[0].truth_clear));
-    Json& runs_json = j["per_run"] = Json::array();
-    for (std::size_t i = 0; i < names.size(); ++i) {
-        Json r;
-        r["run"] = names[i];
-        r["vn100"] = summary_json(per_run[i].vn);
-        r["truth"] = summary_json(per_run[i].truth);
-        r["near_impact_samples"] = static_cast<uint64_t>(per_run[i].near_impact);
-        r["vn100_away_from_impacts"] = summary_json(per_run[i].vn_clear);
-        r["truth_away_from_impacts"] = summary_json(per_run[i].truth_clear);
-        runs_json.push_back(std::move(r));
-    }
-    Json& var_json = j["variants"] = Json::array();
-    for (std::size_t v = 0; v < variants.size(); ++v) {
-        Json r;
-        r["variant"] = variants[v].name;
-        r["vn100"] = summary_json(summarize(by_variant[v].vn));
-        r["truth"] = summary_json(summarize(by_variant[v].truth));
-        var_json.push_back(std::move(r));
-    }
-    const char* axes = "xyz";
-    Json& com_json = j["com_sensitivity"] = Json::array();
-    for (std::size_t s = 0; s < shifts.size(); ++s) {
-        Json r;
-        r["axis"] = std::string(1, axes[shifts[s].axis]);
-        r["shift_m"] = shifts[s].shift_m;
-        r["vn100"] = summary_json(summarize(by_shift[s].vn));
-        r["truth"] = summary_json(summarize(by_shift[s].truth));
-        com_json.push_back(std::move(r));
-    }
-    // Indented: read by people and by saave.py (json.load), one object either way.
-    const std::string json = json_pretty(j);
+    j["truth"] = summary_json(summarize(ev.by_variant[0].truth));
+    j["near_impact_samples"] = static_cast<uint64_t>(ev.total_near_impact);
+    j["vn100_away_from_impacts"] = summary_json(summarize(ev.by_variant[0].vn_clear));
+    j["truth_away_from_impacts"] = summary_json(summarize(ev.by_variant[0].truth_clear));
+    j["per_run"] = per_run_json(ev);
+    j["variants"] = variants_json(ev);
+    j["com_sensitivity"] = com_json(ev);
+    return json_pretty(j);
+}
 
-    if (!a.dump.empty()) {
-        std::error_code ec;
-        std::filesystem::create_directories(a.dump, ec);
-        if (ec) return fail(kFailure, a.dump + ": cannot create: " + ec.message());
-        std::ofstream(a.dump + "/summary.json") << json;
-        std::ofstream ef(a.dump + "/errors.csv");
-        ef << "run,t_ns,near_impact,err_without_vn,err_with_vn,err_without_truth,err_with_truth\n";
-        for (const std::string& row : error_rows) ef << row;
-        std::ofstream vf(a.dump + "/variants.csv");
-        vf << "variant,samples,vn_without,vn_with,vn_reduction_pct,truth_without,truth_with,"
-              "truth_reduction_pct\n";
-        for (std::size_t v = 0; v < variants.size(); ++v) {
-            const ErrorSummary sv = summarize(by_variant[v].vn),
-                               st = summarize(by_variant[v].truth);
-            vf << variants[v].name << ',' << sv.samples << ',' << sv.median_without_radps << ','
-               << sv.median_with_radps << ',' << sv.reduction_pct << ',' << st.median_without_radps
-               << ',' << st.median_with_radps << ',' << st.reduction_pct << '\n';
-        }
-        std::ofstream cf(a.dump + "/com.csv");
-        cf << "axis,shift_m,vn_with,vn_reduction_pct,truth_with,truth_reduction_pct\n";
-        for (std::size_t s = 0; s < shifts.size(); ++s) {
-            const ErrorSummary sv = summarize(by_shift[s].vn), st = summarize(by_shift[s].truth);
-            cf << axes[shifts[s].axis] << ',' << shifts[s].shift_m << ',' << sv.median_with_radps
-               << ',' << sv.reduction_pct << ',' << st.median_with_radps << ',' << st.reduction_pct
-               << '\n';
-        }
-        // The plotted run is loaded again (one run): keeping every run's log would cost memory.
-        for (std::size_t i = 0; i < dirs.size(); ++i) {
-            if (names[i] != best_run) continue;
-            const EvalRun r = load_run(dirs[i]);
-            write_series(a.dump + "/series.csv", r, evaluate(r, variants[0].config, true));
-            std::ofstream(a.dump + "/series_run.txt") << r.name << '\n';
-        }
+void write_variants_csv(const std::string& path, const Evaluation& ev) {
+    std::ofstream vf(path);
+    vf << "variant,samples,vn_without,vn_with,vn_reduction_pct,truth_without,truth_with,"
+          "truth_reduction_pct\n";
+    for (std::size_t v = 0; v < ev.variants.size(); ++v) {
+        const ErrorSummary sv = summarize(ev.by_variant[v].vn),
+                           st = summarize(ev.by_variant[v].truth);
+        vf << ev.variants[v].name << ',' << sv.samples << ',' << sv.median_without_radps << ','
+           << sv.median_with_radps << ',' << sv.reduction_pct << ',' << st.median_without_radps
+           << ',' << st.median_with_radps << ',' << st.reduction_pct << '\n';
     }
+}
 
-    if (a.json) {
-        std::fputs(json.c_str(), stdout);
-        return 0;
+void write_com_csv(const std::string& path, const Evaluation& ev) {
+    std::ofstream cf(path);
+    cf << "axis,shift_m,vn_with,vn_reduction_pct,truth_with,truth_reduction_pct\n";
+    for (std::size_t s = 0; s < ev.shifts.size(); ++s) {
+        const ErrorSummary sv = summarize(ev.by_shift[s].vn), st = summarize(ev.by_shift[s].truth);
+        cf << kAxes[ev.shifts[s].axis] << ',' << ev.shifts[s].shift_m << ',' << sv.median_with_radps
+           << ',' << sv.reduction_pct << ',' << st.median_with_radps << ',' << st.reduction_pct
+           << '\n';
     }
+}
+
+// Returns the exit status: a folder that cannot be created fails.
+int write_dump(const std::string& dir, const Evaluation& ev, const std::string& json) {
+    std::error_code ec;
+    std::filesystem::create_directories(dir, ec);
+    if (ec) return fail(kFailure, dir + ": cannot create: " + ec.message());
+    std::ofstream(dir + "/summary.json") << json;
+    std::ofstream ef(dir + "/errors.csv");
+    ef << "run,t_ns,near_impact,err_without_vn,err_with_vn,err_without_truth,err_with_truth\n";
+    for (const std::string& row : ev.error_rows) ef << row;
+    write_variants_csv(dir + "/variants.csv", ev);
+    write_com_csv(dir + "/com.csv", ev);
+    // The plotted run is loaded again (one run): keeping every run's log would cost memory.
+    for (std::size_t i = 0; i < ev.dirs.size(); ++i) {
+        if (ev.names[i] != ev.best_run) continue;
+        const EvalRun r = load_run(ev.dirs[i]);
+        write_series(dir + "/series.csv", r, evaluate(r, ev.variants[0].config, true));
+        std::ofstream(dir + "/series_run.txt") << r.name << '\n';
+    }
+    return kOk;
+}
+
+// One reference's column heads, as wide as table_cells.
+std::string reference_heads() {
+    char b[64];
+    std::snprintf(b, sizeof b, "%6s %8s %7s %7s", "sat", "without", "with", "red.%");
+    return b;
+}
+
+void print_two_reference_header(const char* title) {
+    const std::string h = reference_heads();
+    std::printf("%-22s | %s | %s\n", title, h.c_str(), h.c_str());
+}
+
+void print_run_table(const Evaluation& ev) {
     std::printf(
         "SAAVE angular-speed error over saturated MTi-30 samples: median of "
         "| |w| - |w_ref| | [rad/s]\n%zu runs, %zu MTi-30 samples, %zu saturated, %zu "
         "estimated (paper set-up), %zu within +-20 ms of |a| > 50 m/s^2 (impacts)\n\n",
-        dirs.size(),
-        total_samples,
-        total_sat,
-        total_est,
-        total_near_impact);
+        ev.dirs.size(),
+        ev.total_samples,
+        ev.total_sat,
+        ev.total_est,
+        ev.total_near_impact);
     std::printf("%-22s | %-30s | %-30s | %-30s\n",
                 "",
                 "reference VN-100 (paper 6.2)",
                 "reference: true rate",
                 "VN-100, away from impacts");
-    std::printf("%-22s | %6s %8s %7s %7s | %6s %8s %7s %7s | %6s %8s %7s %7s\n",
-                "run",
-                "sat",
-                "without",
-                "with",
-                "red.%",
-                "sat",
-                "without",
-                "with",
-                "red.%",
-                "sat",
-                "without",
-                "with",
-                "red.%");
-    for (std::size_t i = 0; i < names.size(); ++i)
+    const std::string h = reference_heads();
+    std::printf("%-22s | %s | %s | %s\n", "run", h.c_str(), h.c_str(), h.c_str());
+    for (std::size_t i = 0; i < ev.names.size(); ++i)
         std::printf("%-22s | %s | %s | %s\n",
-                    names[i].c_str(),
-                    table_cells(per_run[i].vn).c_str(),
-                    table_cells(per_run[i].truth).c_str(),
-                    table_cells(per_run[i].vn_clear).c_str());
+                    ev.names[i].c_str(),
+                    table_cells(ev.per_run[i].vn).c_str(),
+                    table_cells(ev.per_run[i].truth).c_str(),
+                    table_cells(ev.per_run[i].vn_clear).c_str());
     std::printf("%-22s | %s | %s | %s\n\n",
                 "all runs",
-                table_cells(all_vn).c_str(),
-                table_cells(all_truth).c_str(),
-                table_cells(summarize(by_variant[0].vn_clear)).c_str());
-    if (variants.size() > 1) {
-        std::printf("%-22s | %6s %8s %7s %7s | %6s %8s %7s %7s\n",
-                    "variant (all runs)",
-                    "sat",
-                    "without",
-                    "with",
-                    "red.%",
-                    "sat",
-                    "without",
-                    "with",
-                    "red.%");
-        for (std::size_t v = 0; v < variants.size(); ++v)
-            std::printf("%-22s | %s | %s\n",
-                        variants[v].name.c_str(),
-                        table_cells(summarize(by_variant[v].vn)).c_str(),
-                        table_cells(summarize(by_variant[v].truth)).c_str());
-        std::printf("\n");
+                table_cells(summarize(ev.by_variant[0].vn)).c_str(),
+                table_cells(summarize(ev.by_variant[0].truth)).c_str(),
+                table_cells(summarize(ev.by_variant[0].vn_clear)).c_str());
+}
+
+void print_pooled_row(const char* name, const Pooled& p) {
+    std::printf("%-22s | %s | %s\n",
+                name,
+                table_cells(summarize(p.vn)).c_str(),
+                table_cells(summarize(p.truth)).c_str());
+}
+
+void print_variant_table(const Evaluation& ev) {
+    print_two_reference_header("variant (all runs)");
+    for (std::size_t v = 0; v < ev.variants.size(); ++v)
+        print_pooled_row(ev.variants[v].name.c_str(), ev.by_variant[v]);
+    std::printf("\n");
+}
+
+void print_com_table(const Evaluation& ev) {
+    print_two_reference_header("COM error (paper set-up)");
+    for (std::size_t s = 0; s < ev.shifts.size(); ++s) {
+        char name[32];
+        std::snprintf(
+            name, sizeof name, "%c %+.0f cm", kAxes[ev.shifts[s].axis], ev.shifts[s].shift_m * 100);
+        print_pooled_row(name, ev.by_shift[s]);
     }
-    if (!shifts.empty()) {
-        std::printf("%-22s | %6s %8s %7s %7s | %6s %8s %7s %7s\n",
-                    "COM error (paper set-up)",
-                    "sat",
-                    "without",
-                    "with",
-                    "red.%",
-                    "sat",
-                    "without",
-                    "with",
-                    "red.%");
-        for (std::size_t s = 0; s < shifts.size(); ++s) {
-            char name[32];
-            std::snprintf(
-                name, sizeof name, "%c %+.0f cm", axes[shifts[s].axis], shifts[s].shift_m * 100);
-            std::printf("%-22s | %s | %s\n",
-                        name,
-                        table_cells(summarize(by_shift[s].vn)).c_str(),
-                        table_cells(summarize(by_shift[s].truth)).c_str());
-        }
+}
+
+int run(const Args& a) {
+    Evaluation ev;
+    try {
+        ev = plan_evaluation(a);
+        for (const std::string& d : ev.dirs) evaluate_run(d, a, &ev);
+    } catch (const BadRun& e) {
+        return fail(kUsage, e.what());
     }
+    const std::string json = result_json(ev);
+    if (!a.dump.empty())
+        if (const int rc = write_dump(a.dump, ev, json); rc != kOk) return rc;
+    if (a.json) {
+        std::fputs(json.c_str(), stdout);
+        return 0;
+    }
+    print_run_table(ev);
+    if (ev.variants.size() > 1) print_variant_table(ev);
+    if (!ev.shifts.empty()) print_com_table(ev);
     return 0;
 }
 

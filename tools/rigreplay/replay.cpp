@@ -187,6 +187,14 @@ struct BenchReaders {
     std::string dir;
 };
 
+// The play loop's clocks: r is the replay time [ns of recorded time since the origin].
+struct PlayClock {
+    int64_t wall0 = 0;     // CLOCK_MONOTONIC [ns] of r = 0, after the start delay
+    int64_t r_fast = 0;    // fast mode: r never goes back
+    int64_t r = -1;        // -1 before wall0
+    int64_t end_wall = 0;  // CLOCK_MONOTONIC [ns] when everything had been played; 0: not yet
+};
+
 class Replay {
   public:
     Replay(const Options& opt, const Inputs& in)
@@ -201,6 +209,18 @@ class Replay {
     }
     // false: a pty, port or socket could not be opened.
     bool setup(std::string* error);
+    void set_recorded_span();
+    bool make_bench_dir(std::string* error);
+    bool add_serial(FaultDevice id,
+                    const char* name,
+                    const SerialOptions& so,
+                    const std::vector<emulate::TimedBytes>& stream,
+                    std::string* error);
+    bool open_bench_serial(FaultDevice id, const SerialOptions& o, std::string* error);
+    bool add_rs16(std::string* error);
+    bool open_bench_udp(Rs16Options* ro, std::string* error);
+    bool open_rs16_senders(const Rs16Options& ro, std::string* error);
+    bool open_ucwp(const Rs16Options& ro, std::string* error);
     // false: a --fault names a device that is not played.
     bool faults_have_devices(std::string* error) const;
     std::unique_ptr<SerialEmu> make_emu(const SerialDevice& d) const;
@@ -217,7 +237,15 @@ class Replay {
     void udp_send(bool is_difop, std::span<const uint8_t> b);
     void bench_drain();
     int64_t next_event_r() const;
+    int64_t replay_time(int64_t now, PlayClock* clock) const;
+    void play_turn(int64_t r);
+    bool all_played() const;
+    int64_t sleep_ns(int64_t now, const PlayClock& clock) const;
+    void wait_for_input(int64_t wait_ns) const;
+    void play(PlayClock* clock);
     std::string summary(int64_t wall_ns, int64_t r_ns) const;
+    void write_summary(const PlayClock& clock);
+    void close_lines();
 
     const Options& opt_;
     const Inputs& in_;
@@ -243,9 +271,8 @@ std::unique_ptr<SerialEmu> Replay::make_emu(const SerialDevice& d) const {
     return std::make_unique<VnAdapter>(p);
 }
 
-bool Replay::setup(std::string* error) {
-    fast_ = opt_.rate <= 0;
-    // The recorded clock's origin: the earliest piece of any stream played.
+// The recorded clock's origin: the earliest piece of any stream played.
+void Replay::set_recorded_span() {
     rec_t0_ = kNoTime;
     rec_t1_ = std::numeric_limits<int64_t>::min();
     const auto span_of = [&](int64_t first, int64_t last) {
@@ -258,129 +285,153 @@ bool Replay::setup(std::string* error) {
     if (opt_.vn100.enabled() && !in_.vn100.empty())
         span_of(in_.vn100.front().t_ns, in_.vn100.back().t_ns);
     if (rec_t0_ == kNoTime) rec_t0_ = rec_t1_ = 0;
+}
 
-    if (opt_.bench) {
-        char tmpl[] = "/tmp/rigreplay-bench-XXXXXX";
-        if (!::mkdtemp(tmpl)) {
-            *error = "mkdtemp failed";
-            return false;
-        }
-        bench_.dir = tmpl;
+bool Replay::make_bench_dir(std::string* error) {
+    char tmpl[] = "/tmp/rigreplay-bench-XXXXXX";
+    if (!::mkdtemp(tmpl)) {
+        *error = "mkdtemp failed";
+        return false;
     }
-    const auto add_serial = [&](FaultDevice id,
-                                const char* name,
-                                const SerialOptions& so,
-                                const std::vector<emulate::TimedBytes>& stream) -> bool {
-        SerialOptions o = so;
-        if (opt_.bench && !o.enabled()) o.link = bench_.dir + "/" + name;
-        if (!o.enabled() || stream.empty()) return true;
-        auto d = std::make_unique<SerialDevice>();
-        d->id = id;
-        d->name = name;
-        d->opt = o;
-        d->stream = &stream;
-        if (!o.port.empty())
-            d->line = std::make_unique<PortLine>(o.port, o.baud_bps);
-        else
-            d->line = std::make_unique<PtyLine>(o.link, o.baud_bps);
-        if (!d->line->plug(error)) return false;
-        d->emu = make_emu(*d);
-        d->line_baud = o.baud_bps;
-        for (const auto& f : opt_.faults)
-            if (f.device == id) d->faults.add(f);
-        if (!opt_.quiet)
-            std::fprintf(stderr, "rigreplay: %s on %s\n", name, d->line->describe().c_str());
-        if (opt_.bench) {
-            drivers::SerialConfig sc;
-            sc.path = o.link;
-            sc.baud_bps = o.baud_bps;
-            auto port = std::make_unique<drivers::SerialPort>(sc);
-            if (port->open() != IoStatus::kOk) {
-                *error = "bench: cannot open " + o.link;
-                return false;
-            }
-            bench_.serial[id == FaultDevice::kMti30 ? 0 : 1] = std::move(port);
-        }
-        serial_.push_back(std::move(d));
-        return true;
-    };
-    if (!add_serial(FaultDevice::kMti30, "mti30", opt_.mti30, in_.mti30)) return false;
-    if (!add_serial(FaultDevice::kVn100, "vn100", opt_.vn100, in_.vn100)) return false;
+    bench_.dir = tmpl;
+    return true;
+}
 
-    if (!in_.rs16.empty()) {
-        Rs16Options ro = opt_.rs16;
-        if (opt_.bench) {
-            // Counting receivers on ephemeral loopback ports.
-            for (auto* r : {&bench_.msop, &bench_.difop}) {
-                drivers::UdpReceiverConfig rc;
-                rc.bind_address = "127.0.0.1";
-                rc.port = 0;
-                rc.source_address = "";
-                rc.datagram_bytes = 0;
-                *r = std::make_unique<drivers::UdpReceiver>(rc);
-                if ((*r)->open() != IoStatus::kOk) {
-                    *error = "bench: cannot open a UDP receiver";
-                    return false;
-                }
-            }
-            ro.dest_address = "127.0.0.1";
-            ro.msop_port = bench_.msop->bound_port();
-            ro.difop_port = bench_.difop->bound_port();
-            ro.ucwp_port = 0;  // no host to send one; and parallel benches must not collide
-        }
-        emulate::Rs16EmulatorParams ep;
-        ep.rpm = ro.rpm;
-        ep.return_mode = ro.return_mode;
-        rs16_ = std::make_unique<Rs16Device>(ep);
-        rs16_->opt = ro;
-        rs16_->stream = &in_.rs16;
-        rs16_->synth_difop = std::none_of(in_.rs16.begin(),
-                                          in_.rs16.end(),
-                                          [](const emulate::Rs16Datagram& d) { return d.difop; });
-        rs16_->msop = std::make_unique<drivers::UdpSender>(
-            drivers::UdpSenderConfig{.bind_address = ro.source_address,
-                                     .bind_port = 0,
-                                     .dest_address = ro.dest_address,
-                                     .dest_port = ro.msop_port});
-        rs16_->difop = std::make_unique<drivers::UdpSender>(
-            drivers::UdpSenderConfig{.bind_address = ro.source_address,
-                                     .bind_port = 0,
-                                     .dest_address = ro.dest_address,
-                                     .dest_port = ro.difop_port});
-        if (rs16_->msop->open() != IoStatus::kOk || rs16_->difop->open() != IoStatus::kOk) {
-            *error = "rs16: cannot open the UDP senders (source " +
-                     (ro.source_address.empty() ? std::string("any") : ro.source_address) +
-                     ", destination " + ro.dest_address + ")";
+// The bench reads the device's pty itself and counts what arrives.
+bool Replay::open_bench_serial(FaultDevice id, const SerialOptions& o, std::string* error) {
+    drivers::SerialConfig sc;
+    sc.path = o.link;
+    sc.baud_bps = o.baud_bps;
+    auto port = std::make_unique<drivers::SerialPort>(sc);
+    if (port->open() != IoStatus::kOk) {
+        *error = "bench: cannot open " + o.link;
+        return false;
+    }
+    bench_.serial[id == FaultDevice::kMti30 ? 0 : 1] = std::move(port);
+    return true;
+}
+
+// A device that is not enabled or has nothing recorded is not played (true, nothing added).
+bool Replay::add_serial(FaultDevice id,
+                        const char* name,
+                        const SerialOptions& so,
+                        const std::vector<emulate::TimedBytes>& stream,
+                        std::string* error) {
+    SerialOptions o = so;
+    if (opt_.bench && !o.enabled()) o.link = bench_.dir + "/" + name;
+    if (!o.enabled() || stream.empty()) return true;
+    auto d = std::make_unique<SerialDevice>();
+    d->id = id;
+    d->name = name;
+    d->opt = o;
+    d->stream = &stream;
+    if (!o.port.empty())
+        d->line = std::make_unique<PortLine>(o.port, o.baud_bps);
+    else
+        d->line = std::make_unique<PtyLine>(o.link, o.baud_bps);
+    if (!d->line->plug(error)) return false;
+    d->emu = make_emu(*d);
+    d->line_baud = o.baud_bps;
+    for (const auto& f : opt_.faults)
+        if (f.device == id) d->faults.add(f);
+    if (!opt_.quiet)
+        std::fprintf(stderr, "rigreplay: %s on %s\n", name, d->line->describe().c_str());
+    if (opt_.bench && !open_bench_serial(id, o, error)) return false;
+    serial_.push_back(std::move(d));
+    return true;
+}
+
+// Counting receivers on ephemeral loopback ports; the RS-16 is sent to them.
+bool Replay::open_bench_udp(Rs16Options* ro, std::string* error) {
+    for (auto* r : {&bench_.msop, &bench_.difop}) {
+        drivers::UdpReceiverConfig rc;
+        rc.bind_address = "127.0.0.1";
+        rc.port = 0;
+        rc.source_address = "";
+        rc.datagram_bytes = 0;
+        *r = std::make_unique<drivers::UdpReceiver>(rc);
+        if ((*r)->open() != IoStatus::kOk) {
+            *error = "bench: cannot open a UDP receiver";
             return false;
         }
-        if (ro.ucwp_port != 0) {
-            drivers::UdpReceiverConfig rc;
-            rc.bind_address = ro.source_address.empty() ? "0.0.0.0" : ro.source_address;
-            rc.port = ro.ucwp_port;
-            rc.source_address = "";
-            rc.datagram_bytes = rs16::kPacketBytes;
-            rc.rcvbuf_bytes = 1 << 16;
-            rs16_->ucwp = std::make_unique<drivers::UdpReceiver>(rc);
-            const IoStatus st = rs16_->ucwp->open();
-            if (st != IoStatus::kOk) {
-                *error = "rs16: cannot listen for UCWP on " + rc.bind_address + ":" +
-                         std::to_string(ro.ucwp_port) + " (" + drivers::to_string(st) +
-                         "; on one host it must differ from the DIFOP port: --ucwp-port)";
-                return false;
-            }
-        }
-        for (const auto& f : opt_.faults)
-            if (f.device == FaultDevice::kRs16) rs16_->faults.add(f);
-        if (!opt_.quiet)
-            std::fprintf(stderr,
-                         "rigreplay: rs16 to %s:%u/%u, UCWP on port %u%s\n",
-                         ro.dest_address.c_str(),
-                         ro.msop_port,
-                         ro.difop_port,
-                         ro.ucwp_port,
-                         rs16_->synth_difop ? " (no recorded DIFOP: synthesised at 1 Hz)" : "");
+    }
+    ro->dest_address = "127.0.0.1";
+    ro->msop_port = bench_.msop->bound_port();
+    ro->difop_port = bench_.difop->bound_port();
+    ro->ucwp_port = 0;  // no host to send one; and parallel benches must not collide
+    return true;
+}
+
+bool Replay::open_rs16_senders(const Rs16Options& ro, std::string* error) {
+    const auto sender_to = [&](uint16_t port) {
+        return std::make_unique<drivers::UdpSender>(
+            drivers::UdpSenderConfig{.bind_address = ro.source_address,
+                                     .bind_port = 0,
+                                     .dest_address = ro.dest_address,
+                                     .dest_port = port});
+    };
+    rs16_->msop = sender_to(ro.msop_port);
+    rs16_->difop = sender_to(ro.difop_port);
+    if (rs16_->msop->open() != IoStatus::kOk || rs16_->difop->open() != IoStatus::kOk) {
+        *error = "rs16: cannot open the UDP senders (source " +
+                 (ro.source_address.empty() ? std::string("any") : ro.source_address) +
+                 ", destination " + ro.dest_address + ")";
+        return false;
     }
     return true;
+}
+
+bool Replay::open_ucwp(const Rs16Options& ro, std::string* error) {
+    drivers::UdpReceiverConfig rc;
+    rc.bind_address = ro.source_address.empty() ? "0.0.0.0" : ro.source_address;
+    rc.port = ro.ucwp_port;
+    rc.source_address = "";
+    rc.datagram_bytes = rs16::kPacketBytes;
+    rc.rcvbuf_bytes = 1 << 16;
+    rs16_->ucwp = std::make_unique<drivers::UdpReceiver>(rc);
+    const IoStatus st = rs16_->ucwp->open();
+    if (st != IoStatus::kOk) {
+        *error = "rs16: cannot listen for UCWP on " + rc.bind_address + ":" +
+                 std::to_string(ro.ucwp_port) + " (" + drivers::to_string(st) +
+                 "; on one host it must differ from the DIFOP port: --ucwp-port)";
+        return false;
+    }
+    return true;
+}
+
+bool Replay::add_rs16(std::string* error) {
+    Rs16Options ro = opt_.rs16;
+    if (opt_.bench && !open_bench_udp(&ro, error)) return false;
+    emulate::Rs16EmulatorParams ep;
+    ep.rpm = ro.rpm;
+    ep.return_mode = ro.return_mode;
+    rs16_ = std::make_unique<Rs16Device>(ep);
+    rs16_->opt = ro;
+    rs16_->stream = &in_.rs16;
+    rs16_->synth_difop = std::none_of(
+        in_.rs16.begin(), in_.rs16.end(), [](const emulate::Rs16Datagram& d) { return d.difop; });
+    if (!open_rs16_senders(ro, error)) return false;
+    if (ro.ucwp_port != 0 && !open_ucwp(ro, error)) return false;
+    for (const auto& f : opt_.faults)
+        if (f.device == FaultDevice::kRs16) rs16_->faults.add(f);
+    if (!opt_.quiet)
+        std::fprintf(stderr,
+                     "rigreplay: rs16 to %s:%u/%u, UCWP on port %u%s\n",
+                     ro.dest_address.c_str(),
+                     ro.msop_port,
+                     ro.difop_port,
+                     ro.ucwp_port,
+                     rs16_->synth_difop ? " (no recorded DIFOP: synthesised at 1 Hz)" : "");
+    return true;
+}
+
+bool Replay::setup(std::string* error) {
+    fast_ = opt_.rate <= 0;
+    set_recorded_span();
+    if (opt_.bench && !make_bench_dir(error)) return false;
+    if (!add_serial(FaultDevice::kMti30, "mti30", opt_.mti30, in_.mti30, error)) return false;
+    if (!add_serial(FaultDevice::kVn100, "vn100", opt_.vn100, in_.vn100, error)) return false;
+    return in_.rs16.empty() || add_rs16(error);
 }
 
 bool Replay::faults_have_devices(std::string* error) const {
@@ -774,82 +825,96 @@ std::string Replay::summary(int64_t wall_ns, int64_t r_ns) const {
     return json_line(j);
 }
 
-int Replay::run() {
-    std::string error;
-    if (!setup(&error)) {
-        std::fprintf(stderr, "rigreplay: %s\n", error.c_str());
-        return kFailure;
-    }
-    if (!faults_have_devices(&error)) {
-        std::fprintf(stderr, "rigreplay: %s\n", error.c_str());
-        return kUsage;
-    }
+void install_stop_handlers() {
     struct sigaction sa {};
     sa.sa_handler = on_signal;
     ::sigaction(SIGINT, &sa, nullptr);
     ::sigaction(SIGTERM, &sa, nullptr);
+}
 
-    const int64_t start = drivers::mono_now_ns();
-    const int64_t wall0 = start + static_cast<int64_t>(opt_.start_delay_s * 1e9);
-    int64_t r_fast = 0, r = -1, end_wall = 0;
+// Fast mode: the next event's time as soon as the start is reached, never going back;
+// otherwise the wall clock since the start times the rate. -1 before the start.
+int64_t Replay::replay_time(int64_t now, PlayClock* clock) const {
+    if (fast_) {
+        const int64_t nxt = next_event_r();
+        if (now >= clock->wall0 && nxt != kNoTime) clock->r_fast = std::max(clock->r_fast, nxt);
+        return now >= clock->wall0 ? clock->r_fast : -1;
+    }
+    return now >= clock->wall0
+               ? static_cast<int64_t>(static_cast<double>(now - clock->wall0) * opt_.rate)
+               : -1;
+}
+
+void Replay::play_turn(int64_t r) {
+    for (auto& d : serial_) update_windows(*d, r);
+    if (rs16_) update_windows(*rs16_, r);
+    for (auto& d : serial_) serial_input(*d, r);
+    ucwp_input(r);
+    const int budget = fast_ ? kFastBatch : std::numeric_limits<int>::max();
+    for (auto& d : serial_) play_serial(*d, r, budget);
+    play_rs16(r, budget);
+    if (opt_.bench) bench_drain();
+}
+
+bool Replay::all_played() const {
+    return std::all_of(serial_.begin(), serial_.end(), [](const auto& d) { return d->done(); }) &&
+           (!rs16_ || rs16_->done());
+}
+
+// Until the next piece is due or a fault window opens or closes (at most 20 ms).
+int64_t Replay::sleep_ns(int64_t now, const PlayClock& clock) const {
+    int64_t wait_ns = 20'000'000;
+    const int64_t nxt = next_event_r();
+    if (fast_ && now >= clock.wall0 && nxt != kNoTime) {
+        wait_ns = 0;
+    } else if (nxt != kNoTime && !fast_) {
+        const int64_t r0 = std::max<int64_t>(clock.r, 0);
+        int64_t edge = nxt;
+        for (const auto& d : serial_) edge = std::min(edge, d->faults.next_edge_ns(r0));
+        if (rs16_) edge = std::min(edge, rs16_->faults.next_edge_ns(r0));
+        const int64_t due_wall =
+            clock.wall0 + static_cast<int64_t>(static_cast<double>(edge) / opt_.rate);
+        wait_ns = std::clamp<int64_t>(due_wall - now, 0, wait_ns);
+    } else if (now < clock.wall0) {
+        wait_ns = std::min(wait_ns, clock.wall0 - now);
+    }
+    return wait_ns;
+}
+
+// Sleeps for wait_ns or until input comes (host bytes, UCWP, the bench's receivers).
+void Replay::wait_for_input(int64_t wait_ns) const {
+    std::array<pollfd, 8> fds{};
+    nfds_t n = 0;
+    for (const auto& d : serial_)
+        if (d->line->plugged()) fds[n++] = {d->line->fd(), POLLIN, 0};
+    if (rs16_ && rs16_->ucwp) fds[n++] = {rs16_->ucwp->fd(), POLLIN, 0};
+    if (opt_.bench) {
+        for (auto* u : {bench_.msop.get(), bench_.difop.get()})
+            if (u) fds[n++] = {u->fd(), POLLIN, 0};
+        for (const auto& s : bench_.serial)
+            if (s) fds[n++] = {s->fd(), POLLIN, 0};
+    }
+    const timespec ts{static_cast<time_t>(wait_ns / 1'000'000'000),
+                      static_cast<long>(wait_ns % 1'000'000'000)};
+    ::ppoll(fds.data(), n, &ts, nullptr);
+}
+
+// Plays until everything has been played and the linger is over, or a stop is asked for.
+void Replay::play(PlayClock* clock) {
     for (;;) {
         if (g_stop) break;
         const int64_t now = drivers::mono_now_ns();
-        if (fast_) {
-            const int64_t nxt = next_event_r();
-            if (now >= wall0 && nxt != kNoTime) r_fast = std::max(r_fast, nxt);
-            r = now >= wall0 ? r_fast : -1;
-        } else {
-            r = now >= wall0 ? static_cast<int64_t>(static_cast<double>(now - wall0) * opt_.rate)
-                             : -1;
+        clock->r = replay_time(now, clock);
+        play_turn(clock->r);
+        if (all_played()) {
+            if (clock->end_wall == 0) clock->end_wall = now;
+            if (now - clock->end_wall >= static_cast<int64_t>(opt_.linger_s * 1e9)) break;
         }
-        for (auto& d : serial_) update_windows(*d, r);
-        if (rs16_) update_windows(*rs16_, r);
-        for (auto& d : serial_) serial_input(*d, r);
-        ucwp_input(r);
-        const int budget = fast_ ? kFastBatch : std::numeric_limits<int>::max();
-        for (auto& d : serial_) play_serial(*d, r, budget);
-        play_rs16(r, budget);
-        if (opt_.bench) bench_drain();
-
-        const bool done =
-            std::all_of(serial_.begin(), serial_.end(), [](const auto& d) { return d->done(); }) &&
-            (!rs16_ || rs16_->done());
-        if (done) {
-            if (end_wall == 0) end_wall = now;
-            if (now - end_wall >= static_cast<int64_t>(opt_.linger_s * 1e9)) break;
-        }
-        // Sleep until the next piece is due, a fault window opens or closes, or input comes.
-        int64_t wait_ns = 20'000'000;
-        const int64_t nxt = next_event_r();
-        if (fast_ && now >= wall0 && nxt != kNoTime) {
-            wait_ns = 0;
-        } else if (nxt != kNoTime && !fast_) {
-            int64_t edge = nxt;
-            for (const auto& d : serial_)
-                edge = std::min(edge, d->faults.next_edge_ns(std::max<int64_t>(r, 0)));
-            if (rs16_) edge = std::min(edge, rs16_->faults.next_edge_ns(std::max<int64_t>(r, 0)));
-            const int64_t due_wall =
-                wall0 + static_cast<int64_t>(static_cast<double>(edge) / opt_.rate);
-            wait_ns = std::clamp<int64_t>(due_wall - now, 0, wait_ns);
-        } else if (now < wall0) {
-            wait_ns = std::min(wait_ns, wall0 - now);
-        }
-        std::array<pollfd, 8> fds{};
-        nfds_t n = 0;
-        for (const auto& d : serial_)
-            if (d->line->plugged()) fds[n++] = {d->line->fd(), POLLIN, 0};
-        if (rs16_ && rs16_->ucwp) fds[n++] = {rs16_->ucwp->fd(), POLLIN, 0};
-        if (opt_.bench) {
-            for (auto* u : {bench_.msop.get(), bench_.difop.get()})
-                if (u) fds[n++] = {u->fd(), POLLIN, 0};
-            for (const auto& s : bench_.serial)
-                if (s) fds[n++] = {s->fd(), POLLIN, 0};
-        }
-        const timespec ts{static_cast<time_t>(wait_ns / 1'000'000'000),
-                          static_cast<long>(wait_ns % 1'000'000'000)};
-        ::ppoll(fds.data(), n, &ts, nullptr);
+        wait_for_input(sleep_ns(now, *clock));
     }
+}
+
+void Replay::write_summary(const PlayClock& clock) {
     if (opt_.bench) {
         // Let the last bytes cross before counting.
         const int64_t until = drivers::mono_now_ns() + 200'000'000;
@@ -858,9 +923,9 @@ int Replay::run() {
             ::usleep(5000);
         }
     }
-    const int64_t end = end_wall != 0 ? end_wall : drivers::mono_now_ns();
-    const int64_t wall = std::max<int64_t>(end - wall0, 1);
-    const std::string s = summary(wall, std::min<int64_t>(r, rec_t1_ - rec_t0_));
+    const int64_t end = clock.end_wall != 0 ? clock.end_wall : drivers::mono_now_ns();
+    const int64_t wall = std::max<int64_t>(end - clock.wall0, 1);
+    const std::string s = summary(wall, std::min<int64_t>(clock.r, rec_t1_ - rec_t0_));
     std::fprintf(stderr, "%s\n", s.c_str());
     if (!opt_.out_dir.empty()) {
         if (std::FILE* f = std::fopen((opt_.out_dir + "/summary.json").c_str(), "w")) {
@@ -868,9 +933,12 @@ int Replay::run() {
             std::fclose(f);
         }
     }
-    // A pty discards what the host has not read when it closes: give the host time to read.
-    // Written bytes reach the slave's queue asynchronously (the tty flip buffer), so "empty"
-    // must hold for a while before it is believed.
+}
+
+// A pty discards what the host has not read when it closes: give the host time to read.
+// Written bytes reach the slave's queue asynchronously (the tty flip buffer), so "empty"
+// must hold for a while before it is believed.
+void Replay::close_lines() {
     const int64_t drain_until = drivers::mono_now_ns() + 1'000'000'000;
     int64_t quiet_since = drivers::mono_now_ns();
     while (drivers::mono_now_ns() < drain_until &&
@@ -885,6 +953,24 @@ int Replay::run() {
         std::error_code ec;
         std::filesystem::remove_all(bench_.dir, ec);
     }
+}
+
+int Replay::run() {
+    std::string error;
+    if (!setup(&error)) {
+        std::fprintf(stderr, "rigreplay: %s\n", error.c_str());
+        return kFailure;
+    }
+    if (!faults_have_devices(&error)) {
+        std::fprintf(stderr, "rigreplay: %s\n", error.c_str());
+        return kUsage;
+    }
+    install_stop_handlers();
+    PlayClock clock;
+    clock.wall0 = drivers::mono_now_ns() + static_cast<int64_t>(opt_.start_delay_s * 1e9);
+    play(&clock);
+    write_summary(clock);
+    close_lines();
     // A stop asked for (SIGINT, SIGTERM) is a clean end: the summary's recorded_left tells.
     return kOk;
 }

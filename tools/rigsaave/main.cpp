@@ -29,15 +29,10 @@ constexpr const char* kAbout =
     "  DIR/saave.lcm  every event of LOG, plus one rig.saave_state_t on SAAVE_MTI30_SMOOTHED\n"
     "                 after each MTi-30 sample\n"
     "Times are the log's system clock (CLOCK_MONOTONIC ns). The rig (lever arm, saturation\n"
-    "point, noise) comes from the log's RIG_CALIBRATION message; FILE (TOML) overrides it:\n"
-    "  [rig]   com_rig_m = [x, y, z]\n"
-    "  [mti30] lever_arm_imu_m, p_rig_m, q_rig_wxyz, gyro_saturation_radps,\n"
-    "          accel_saturation_mps2, gyro_noise_density, rate_hz\n"
-    "  [saave] estimate_var_rad2ps2, jerk_psd_rad2ps5, gyro_var_rad2ps2, gyro_margin_radps,\n"
-    "          accel_margin_mps2, min_lever_arm_m, min_axis_rate_radps, min_axis_share,\n"
-    "          max_tangential_ratio, tangential_slack_mps2, multi_axis_from_prior,\n"
-    "          flight_gate, tangential_check, axis_from_reading_when_none,\n"
-    "          lower_bound_when_rejected";
+    "point, noise) comes from the log's RIG_CALIBRATION message. FILE (TOML) overrides it with\n"
+    "the rig file's tables ([rig], [rig.mti30]: docs/rig.md \"The rig file\") and SAAVE's\n"
+    "[saave] keys, lever_arm_imu_m among them (docs/rig.md \"SAAVE's parameters\"): the same\n"
+    "schema rigd and rigmap read.";
 
 int fail(int code, const std::string& what) {
     std::fprintf(stderr, "rigsaave: %s\n", what.c_str());
@@ -84,6 +79,10 @@ int run(const Args& a) {
                      log.bytes_read,
                      log.file_bytes,
                      log.events);
+    // The reader's word on corrupt spans it skipped (the cut tail is said above).
+    for (const std::string& w : log.warnings)
+        if (w.rfind("log truncated", 0) != 0)
+            std::fprintf(stderr, "rigsaave: warning: %s: %s\n", a.log.c_str(), w.c_str());
     if (log.decode_errors > 0)
         std::fprintf(stderr,
                      "rigsaave: warning: %s: %zu events did not decode (skipped)\n",

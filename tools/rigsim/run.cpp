@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <lcm/lcm-cpp.hpp>
+#include <span>
 #include <sstream>
 #include <stdexcept>
 #include <type_traits>
@@ -425,254 +426,352 @@ std::string run_yaml(const Scenario& sc,
     return y.c_str();
 }
 
-}  // namespace
+// ---- IMUs and truth streams at the physics rate --------------------------------------
 
-RunOutput simulate_run(const Scenario& sc, const RunOptions& opt) {
-    RunOutput out;
-    RunStats& st = out.stats;
-    const RigParams& rig = sc.rig;
-    const double fs = 1.0 / sc.dt_s;
-    auto t0 = Clock::now();
+ImuSpec at_rate(ImuSpec s, double rate_hz) {
+    s.rate_hz = rate_hz;
+    return s;
+}
 
-    // ---- IMUs and truth streams at the physics rate --------------------------------------
-    ImuSpec s_mti = ImuSpec::mti30(opt.mti30_gyro_clip_radps), s_vn = ImuSpec::vn100();
-    s_mti.rate_hz = s_vn.rate_hz = opt.imu_rate_hz;
-    ImuModel mti(s_mti, rig.T_rig_mti30, fs, sc.seed, 11),
-        vn(s_vn, rig.T_rig_vn100, fs, sc.seed, 12);
+// The two IMU models of a run and their output samples: the serial streams are built from the
+// samples, run.yaml reports the models (their clock drifts too).
+struct ImuStreams {
+    ImuStreams(const Scenario& sc, const RunOptions& opt)
+        : s_mti(at_rate(ImuSpec::mti30(opt.mti30_gyro_clip_radps), opt.imu_rate_hz)),
+          s_vn(at_rate(ImuSpec::vn100(), opt.imu_rate_hz)),
+          mti(s_mti, sc.rig.T_rig_mti30, 1.0 / sc.dt_s, sc.seed, 11),
+          vn(s_vn, sc.rig.T_rig_vn100, 1.0 / sc.dt_s, sc.seed, 12) {}
+    ImuSpec s_mti, s_vn;
+    ImuModel mti, vn;
     std::vector<ImuOutput> o_mti, o_vn;
-    std::string tum, csv;
+};
+
+struct ImuTruth {  // the true rates and specific forces at both IMUs, in their frames
+    Vec3 w_mti_radps, f_mti_mps2, w_vn_radps, f_vn_mps2;
+};
+
+// printf's %.<digits>f of each value, each after sep.
+void append_fixed(std::string* out, char sep, int digits, std::initializer_list<double> values) {
+    char b[64];
+    for (double v : values) {
+        std::snprintf(b, sizeof b, "%c%.*f", sep, digits, v);
+        *out += b;
+    }
+}
+void append_fixed(std::string* out, char sep, int digits, const Vec3& v) {
+    append_fixed(out, sep, digits, {v.x(), v.y(), v.z()});
+}
+void append_time_s(std::string* out, double t_s) {
+    char b[64];
+    std::snprintf(b, sizeof b, "%.6f", t_s);
+    *out += b;
+}
+
+// truth.tum: the lidar's pose in the world (TUM: t x y z qx qy qz qw).
+void append_truth_pose(double t_s, const Pose& T_w_lidar, std::string* tum) {
+    append_time_s(tum, t_s);
+    append_fixed(tum, ' ', 6, T_w_lidar.t);
+    const Quat& q = T_w_lidar.q;
+    append_fixed(tum, ' ', 9, {q.x(), q.y(), q.z(), q.w()});
+    *tum += '\n';
+}
+
+constexpr const char* kTruthOmegaHeader =
+    "t_s,w_mti30_x,w_mti30_y,w_mti30_z,w_vn100_x,w_vn100_y,w_vn100_z,w_lidar_x,w_lidar_y,"
+    "w_lidar_z,f_mti30_x,f_mti30_y,f_mti30_z,f_vn100_x,f_vn100_y,f_vn100_z\n";
+
+void append_truth_omega(double t_s,
+                        const ImuTruth& tr,
+                        const Vec3& w_lidar_radps,
+                        std::string* csv) {
+    append_time_s(csv, t_s);
+    for (const Vec3* w : {&tr.w_mti_radps, &tr.w_vn_radps, &w_lidar_radps})
+        append_fixed(csv, ',', 6, *w);
+    for (const Vec3* f : {&tr.f_mti_mps2, &tr.f_vn_mps2}) append_fixed(csv, ',', 5, *f);
+    *csv += '\n';
+}
+
+// Every physics step goes through both IMU models; the truth streams are thinned to ~1 kHz.
+void simulate_imus_and_truth(const Scenario& sc, ImuStreams* imus, RunOutput* out) {
+    const RigParams& rig = sc.rig;
+    RunStats& st = out->stats;
+    std::string tum, csv = kTruthOmegaHeader;
     tum.reserve(sc.traj.size() * 12);
-    csv =
-        "t_s,w_mti30_x,w_mti30_y,w_mti30_z,w_vn100_x,w_vn100_y,w_vn100_z,w_lidar_x,w_lidar_y,"
-        "w_lidar_z,f_mti30_x,f_mti30_y,f_mti30_z,f_vn100_x,f_vn100_y,f_vn100_z\n";
+    const double fs = 1.0 / sc.dt_s;
     const size_t truth_every = std::max<size_t>(1, static_cast<size_t>(std::llround(fs / 1000.0)));
-    char line[512];
     for (size_t k = 0; k < sc.traj.size(); ++k) {
         const Kinematics& K = sc.traj[k];
-        Vec3 wm, fm, wv, fv;
-        imu_truth(K, rig, rig.T_rig_mti30, &wm, &fm);
-        imu_truth(K, rig, rig.T_rig_vn100, &wv, &fv);
-        mti.push(K.t_s, wm, fm, &o_mti);
-        vn.push(K.t_s, wv, fv, &o_vn);
+        ImuTruth tr;
+        imu_truth(K, rig, rig.T_rig_mti30, &tr.w_mti_radps, &tr.f_mti_mps2);
+        imu_truth(K, rig, rig.T_rig_vn100, &tr.w_vn_radps, &tr.f_vn_mps2);
+        imus->mti.push(K.t_s, tr.w_mti_radps, tr.f_mti_mps2, &imus->o_mti);
+        imus->vn.push(K.t_s, tr.w_vn_radps, tr.f_vn_mps2, &imus->o_vn);
         st.max_omega_radps = std::max(st.max_omega_radps, K.s.w_radps.norm());
-        st.max_accel_true_mps2 = std::max(st.max_accel_true_mps2, fm.norm());
+        st.max_accel_true_mps2 = std::max(st.max_accel_true_mps2, tr.f_mti_mps2.norm());
         if (k % truth_every != 0) continue;
         const double tm = static_cast<double>(mono_ns(K.t_s)) * 1e-9;
         const Pose T_w_rig{K.s.q, K.s.p_m - K.s.q * rig.com_rig_m};
         const Pose T_w_l = T_w_rig * rig.T_rig_lidar;
-        std::snprintf(line,
-                      sizeof line,
-                      "%.6f %.6f %.6f %.6f %.9f %.9f %.9f %.9f\n",
-                      tm,
-                      T_w_l.t.x(),
-                      T_w_l.t.y(),
-                      T_w_l.t.z(),
-                      T_w_l.q.x(),
-                      T_w_l.q.y(),
-                      T_w_l.q.z(),
-                      T_w_l.q.w());
-        tum += line;
+        append_truth_pose(tm, T_w_l, &tum);
         const Vec3 wl = rig.T_rig_lidar.q.conjugate() * K.s.w_radps;
-        std::snprintf(
-            line,
-            sizeof line,
-            "%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f\n",
-            tm,
-            wm.x(),
-            wm.y(),
-            wm.z(),
-            wv.x(),
-            wv.y(),
-            wv.z(),
-            wl.x(),
-            wl.y(),
-            wl.z(),
-            fm.x(),
-            fm.y(),
-            fm.z(),
-            fv.x(),
-            fv.y(),
-            fv.z());
-        csv += line;
+        append_truth_omega(tm, tr, wl, &csv);
     }
-    out.files["truth.tum"].assign(tum.begin(), tum.end());
-    out.files["truth_omega.csv"].assign(csv.begin(), csv.end());
-    st.duration_s = sc.traj.back().t_s;
-    st.rest_s = sc.t_rest_s;
-    st.displacement_m = (sc.traj.back().s.p_m - sc.traj.front().s.p_m).norm();
+    out->files["truth.tum"].assign(tum.begin(), tum.end());
+    out->files["truth_omega.csv"].assign(csv.begin(), csv.end());
+}
+
+// The statistics of run.yaml that the trajectory's ends and the IMU samples give.
+void motion_and_imu_statistics(const Scenario& sc, const ImuStreams& imus, RunStats* st) {
+    st->duration_s = sc.traj.back().t_s;
+    st->rest_s = sc.t_rest_s;
+    st->displacement_m = (sc.traj.back().s.p_m - sc.traj.front().s.p_m).norm();
     bool in_ep = false;
-    for (const ImuOutput& o : o_mti) {
+    for (const ImuOutput& o : imus.o_mti) {
         const bool sat = o.gyro_clip[0] || o.gyro_clip[1] || o.gyro_clip[2];
-        if (sat) st.mti30_sat_time_s += 1.0 / s_mti.rate_hz;
-        if (sat && !in_ep) ++st.mti30_sat_episodes;
+        if (sat) st->mti30_sat_time_s += 1.0 / imus.s_mti.rate_hz;
+        if (sat && !in_ep) ++st->mti30_sat_episodes;
         in_ep = sat;
     }
-    for (const ImuOutput& o : o_vn) {
-        st.max_accel_mps2 = std::max(st.max_accel_mps2, o.accel_mps2.norm());
-        st.max_accel_axis_mps2 =
-            std::max(st.max_accel_axis_mps2, o.accel_mps2.cwiseAbs().maxCoeff());
-        if (o.accel_clip[0] || o.accel_clip[1] || o.accel_clip[2]) ++st.vn100_accel_clip_samples;
+    for (const ImuOutput& o : imus.o_vn) {
+        st->max_accel_mps2 = std::max(st->max_accel_mps2, o.accel_mps2.norm());
+        st->max_accel_axis_mps2 =
+            std::max(st->max_accel_axis_mps2, o.accel_mps2.cwiseAbs().maxCoeff());
+        if (o.accel_clip[0] || o.accel_clip[1] || o.accel_clip[2]) ++st->vn100_accel_clip_samples;
     }
-    out.seconds_imu = since(t0);
+}
 
-    // ---- serial streams: frames leave after the window and the device's processing ---------
-    Rng lat(sc.seed, 21);
-    std::vector<LcmEvent>& ev = out.lcm_events;
-    const auto serial = [&](const std::vector<ImuOutput>& outs,
-                            bool xsens,
-                            double proc_s,
-                            const char* file,
-                            const char* channel) {
-        std::vector<SerialFrame> frames;
-        for (const ImuOutput& o : outs) {
-            if (o.t_end_s < 0.0) continue;
-            frames.push_back({o.t_end_s + proc_s, xsens ? mti30_frame(o) : vn100_frame(o), 0});
-        }
-        SerialLink L;
-        L.usb_phase_s = lat.uniform(0.0, 1e-3);
-        const std::vector<SerialChunkOut> chunks = deliver_serial(L, &frames, &lat);
-        capture::Writer w;
-        for (const SerialChunkOut& c : chunks) w.append(c.recv_ns, c.bytes);
-        out.files[file] = w.bytes();
-        if (!opt.lcm) return;
-        size_t fi = 0;
-        for (size_t i = 0; i < outs.size(); ++i) {
-            const ImuOutput& o = outs[i];
-            if (o.t_end_s < 0.0) continue;
-            const SerialFrame& fr = frames[fi];
-            rig::imu_sample_t m;
-            m.device = xsens ? rig::imu_sample_t::DEVICE_MTI30 : rig::imu_sample_t::DEVICE_VN100;
-            m.recv_ns = fr.recv_ns;
-            m.device_time_ns =
-                xsens ? static_cast<int64_t>(std::floor(o.device_time_s * 1e4)) * 100000
-                      : static_cast<int64_t>(std::llround(o.device_time_s * 1e9));
-            m.t_ns = mono_ns(o.t_center_s);
-            m.seq = static_cast<int64_t>(fi);
-            m.packet_counter = static_cast<int32_t>(xsens ? (o.index & 0xFFFF)
-                                                          : (static_cast<int64_t>(fi) & 0xFFFF));
-            for (int a = 0; a < 3; ++a) {
-                m.gyro_radps[a] = xsens ? o.gyro_radps[a]
-                                        : static_cast<double>(static_cast<float>(o.gyro_radps[a]));
-                m.accel_mps2[a] = xsens ? o.accel_mps2[a]
-                                        : static_cast<double>(static_cast<float>(o.accel_mps2[a]));
-                m.gyro_clip[a] = o.gyro_clip[a];
-                m.accel_clip[a] = o.accel_clip[a];
-            }
-            if (xsens) {  // the float32 the frame carries
-                for (int a = 0; a < 3; ++a) {
-                    m.gyro_radps[a] = static_cast<double>(static_cast<float>(o.gyro_radps[a]));
-                    m.accel_mps2[a] = static_cast<double>(static_cast<float>(o.accel_mps2[a]));
-                }
-            }
-            m.status = xsens ? static_cast<int32_t>(xsens_status(o)) : vn_senssat(o);
-            m.raw_len = static_cast<int32_t>(fr.bytes.size());
-            m.raw.assign(fr.bytes.begin(), fr.bytes.end());
-            add_event(&ev, fr.recv_ns, xsens ? channels::kImuMti30 : channels::kImuVn100, m);
-            ++fi;
-        }
-        (void)channel;
-    };
-    serial(o_mti, true, 0.4e-3, "mti30.cap", "IMU_MTI30");
-    serial(o_vn, false, 0.3e-3, "vn100.cap", "IMU_VN100");
+// ---- serial streams: frames leave after the window and the device's processing ---------
 
-    // ---- RS-16 ------------------------------------------------------------------------------
-    t0 = Clock::now();
-    pcap::Writer pw;
+struct SerialDevice {
+    bool xsens;     // MTi-30 (Xbus MTData2); else VN-100 (binary output)
+    double proc_s;  // from the end of the sample's window to the frame's first byte
+    const char* file;
+};
+constexpr SerialDevice kMti30Serial{true, 0.4e-3, "mti30.cap"};
+constexpr SerialDevice kVn100Serial{false, 0.3e-3, "vn100.cap"};
+
+std::vector<SerialFrame> serial_frames(const std::vector<ImuOutput>& outs,
+                                       const SerialDevice& dev) {
+    std::vector<SerialFrame> frames;
+    for (const ImuOutput& o : outs) {
+        if (o.t_end_s < 0.0) continue;
+        frames.push_back({o.t_end_s + dev.proc_s, dev.xsens ? mti30_frame(o) : vn100_frame(o), 0});
+    }
+    return frames;
+}
+
+// run.lcm's imu_sample_t of one frame: the values as the frame carries them (float32).
+rig::imu_sample_t imu_sample_message(const ImuOutput& o,
+                                     const SerialFrame& fr,
+                                     size_t seq,
+                                     bool xsens) {
+    rig::imu_sample_t m;
+    m.device = xsens ? rig::imu_sample_t::DEVICE_MTI30 : rig::imu_sample_t::DEVICE_VN100;
+    m.recv_ns = fr.recv_ns;
+    m.device_time_ns = xsens ? static_cast<int64_t>(std::floor(o.device_time_s * 1e4)) * 100000
+                             : static_cast<int64_t>(std::llround(o.device_time_s * 1e9));
+    m.t_ns = mono_ns(o.t_center_s);
+    m.seq = static_cast<int64_t>(seq);
+    m.packet_counter =
+        static_cast<int32_t>(xsens ? (o.index & 0xFFFF) : (static_cast<int64_t>(seq) & 0xFFFF));
+    for (int a = 0; a < 3; ++a) {
+        m.gyro_radps[a] = static_cast<double>(static_cast<float>(o.gyro_radps[a]));
+        m.accel_mps2[a] = static_cast<double>(static_cast<float>(o.accel_mps2[a]));
+        m.gyro_clip[a] = o.gyro_clip[a];
+        m.accel_clip[a] = o.accel_clip[a];
+    }
+    m.status = xsens ? static_cast<int32_t>(xsens_status(o)) : vn_senssat(o);
+    m.raw_len = static_cast<int32_t>(fr.bytes.size());
+    m.raw.assign(fr.bytes.begin(), fr.bytes.end());
+    return m;
+}
+
+// One device's .cap file and, with run.lcm, its imu_sample_t events; lat is shared by both
+// devices, so the order of the calls is part of the run's bytes.
+void simulate_serial(const std::vector<ImuOutput>& outs,
+                     const SerialDevice& dev,
+                     bool lcm,
+                     Rng* lat,
+                     RunOutput* out) {
+    std::vector<SerialFrame> frames = serial_frames(outs, dev);
+    SerialLink L;
+    L.usb_phase_s = lat->uniform(0.0, 1e-3);
+    const std::vector<SerialChunkOut> chunks = deliver_serial(L, &frames, lat);
+    capture::Writer w;
+    for (const SerialChunkOut& c : chunks) w.append(c.recv_ns, c.bytes);
+    out->files[dev.file] = w.bytes();
+    if (!lcm) return;
+    const char* channel = dev.xsens ? channels::kImuMti30 : channels::kImuVn100;
+    size_t fi = 0;
+    for (const ImuOutput& o : outs) {
+        if (o.t_end_s < 0.0) continue;
+        const SerialFrame& fr = frames[fi];
+        add_event(&out->lcm_events, fr.recv_ns, channel, imu_sample_message(o, fr, fi, dev.xsens));
+        ++fi;
+    }
+}
+
+// ---- RS-16 ------------------------------------------------------------------------------
+
+// The RS-16's UDP packets as the host receives them: rs16.pcap and, with run.lcm, the
+// lidar_packet_t events. Network: 1290-byte frame at 100 Mbit/s (103 µs), then switch, NIC and
+// kernel (floor 40 µs) plus an exponential jitter (mean 30 µs); FIFO.
+class Rs16Stream {
+  public:
+    Rs16Stream(uint64_t seed, bool lcm, std::vector<LcmEvent>* ev)
+        : net_(seed, 31), lcm_(lcm), ev_(ev) {
+        spec_.src_mac = {0x40, 0x2C, 0x76, 0x08, 0x4A, 0xCC};
+        spec_.dst_mac = {0xDC, 0xA6, 0x32, 0x11, 0x22, 0x33};
+    }
+    std::span<uint8_t, rs16::kPacketBytes> payload() { return buf_; }
+    // Sends the payload as it stands: a MSOP (t_first_s: its first firing) or a DIFOP.
+    void emit(double t_depart_s, bool msop, int64_t device_time_ns, double t_first_s);
+    const std::vector<uint8_t>& pcap_bytes() const { return pw_.bytes(); }
+
+  private:
+    static constexpr double kWireS = 1290.0 * 8.0 / 100e6, kFloorS = 40e-6, kJitterS = 30e-6;
+    Rng net_;
+    bool lcm_;
+    std::vector<LcmEvent>* ev_;
+    pcap::Writer pw_;
+    pcap::UdpFrameSpec spec_;
+    std::array<uint8_t, rs16::kPacketBytes> buf_{};
+    int64_t prev_recv_ = 0, seq_msop_ = 0, seq_difop_ = 0;
+};
+
+void Rs16Stream::emit(double t_depart_s, bool msop, int64_t device_time_ns, double t_first_s) {
+    int64_t recv = mono_ns(t_depart_s + kWireS + kFloorS + net_.exponential(kJitterS));
+    recv = std::max(recv, prev_recv_ + static_cast<int64_t>(kWireS * 1e9));
+    prev_recv_ = recv;
+    spec_.src_port = spec_.dst_port = msop ? 6699 : 7788;
+    spec_.ip_id = static_cast<uint16_t>(seq_msop_ + seq_difop_);
+    pw_.append_udp(recv, spec_, buf_);
+    if (lcm_) {
+        rig::lidar_packet_t m;
+        m.recv_ns = recv;
+        m.recv_user_ns = recv + 15000;
+        m.device_time_ns = device_time_ns;
+        m.t_ns = msop ? mono_ns(t_first_s) : 0;
+        m.seq = msop ? seq_msop_ : seq_difop_;
+        m.src_port = static_cast<int16_t>(spec_.src_port);
+        m.dst_port = static_cast<int16_t>(spec_.dst_port);
+        m.src_ip = static_cast<int32_t>(spec_.src_ip);
+        m.len = static_cast<int32_t>(buf_.size());
+        m.data.assign(buf_.begin(), buf_.end());
+        add_event(ev_, recv, msop ? channels::kRs16Msop : channels::kRs16Difop, m);
+    }
+    (msop ? seq_msop_ : seq_difop_)++;
+}
+
+void encode_difop_at(const LidarModel& lidar,
+                     double t_s,
+                     std::span<uint8_t, rs16::kPacketBytes> out) {
+    rs16::Difop d;
+    d.mot_spd_rpm = 600;
+    d.cur_rpm = 600;
+    d.eth_raw = rs16::build_eth({{192, 168, 1, 200},
+                                 {192, 168, 1, 102},
+                                 {0x40, 0x2C, 0x76, 0x08, 0x4A, 0xCC},
+                                 {6699, 6699, 7788, 7788}});
+    d.top_frm = {0x06, 0x23, 0x06, 0x06, 0xA0};  // not a 1 cm code: 0.5 cm
+    d.bot_frm = {0x08, 0x02, 0x09, 0x01, 0xF0};
+    d.return_mode_byte = 1;
+    std::array<double, 16> el{};
+    for (size_t i = 0; i < 16; ++i) el[i] = lidar.params().elevation_deg[i];
+    d.vert_angle_raw = rs16::vert_angles_to_raw(el);
+    if (auto y = rs16::utc_ns_to_ymd(lidar.utc_ns(t_s))) d.utc_time = *y;
+    rs16::encode_difop(d, out);
+}
+
+void encode_msop_of(const LidarModel& lidar,
+                    const LidarPacket& lp,
+                    std::span<uint8_t, rs16::kPacketBytes> out) {
+    rs16::MsopBuildInput in;
+    in.header_utc_ns = lp.header_utc_ns;
+    in.start_azimuth_cdeg = lp.azimuth0_deg * 100.0;
+    in.block_step_cdeg = lidar.block_step_cdeg();
+    in.range_resolution_m = lidar.params().range_resolution_m;
+    in.range_m = lp.range_m;
+    in.intensity = lp.intensity;
+    rs16::encode_msop(rs16::build_msop(in), out);
+}
+
+// Without the lidar, rs16.pcap is a capture with no packets.
+void simulate_rs16(const Scenario& sc, const RunOptions& opt, RunOutput* out) {
+    Rs16Stream stream(sc.seed, opt.lcm, &out->lcm_events);
     if (opt.lidar) {
         LidarModel lidar(LidarParams{}, sc, sc.seed);
-        Rng net(sc.seed, 31);
-        // Network: 1290-byte frame at 100 Mbit/s (103 µs), then switch, NIC and kernel
-        // (floor 40 µs) plus an exponential jitter (mean 30 µs); FIFO.
-        const double wire_s = 1290.0 * 8.0 / 100e6, floor_s = 40e-6, jit_s = 30e-6;
-        int64_t prev_recv = 0, seq_msop = 0, seq_difop = 0;
         double next_difop = lidar.firing_time(0, 0, 0) + 0.5;
         LidarPacket lp;
-        std::array<uint8_t, rs16::kPacketBytes> buf{};
-        pcap::UdpFrameSpec spec;
-        spec.src_mac = {0x40, 0x2C, 0x76, 0x08, 0x4A, 0xCC};
-        spec.dst_mac = {0xDC, 0xA6, 0x32, 0x11, 0x22, 0x33};
-        const auto emit = [&](double t_depart, bool msop, int64_t dev_ns, double t_first) {
-            int64_t recv = mono_ns(t_depart + wire_s + floor_s + net.exponential(jit_s));
-            recv = std::max(recv, prev_recv + static_cast<int64_t>(wire_s * 1e9));
-            prev_recv = recv;
-            spec.src_port = spec.dst_port = msop ? 6699 : 7788;
-            spec.ip_id = static_cast<uint16_t>(seq_msop + seq_difop);
-            pw.append_udp(recv, spec, buf);
-            if (opt.lcm) {
-                rig::lidar_packet_t m;
-                m.recv_ns = recv;
-                m.recv_user_ns = recv + 15000;
-                m.device_time_ns = dev_ns;
-                m.t_ns = msop ? mono_ns(t_first) : 0;
-                m.seq = msop ? seq_msop : seq_difop;
-                m.src_port = static_cast<int16_t>(spec.src_port);
-                m.dst_port = static_cast<int16_t>(spec.dst_port);
-                m.src_ip = static_cast<int32_t>(spec.src_ip);
-                m.len = static_cast<int32_t>(buf.size());
-                m.data.assign(buf.begin(), buf.end());
-                add_event(&ev, recv, msop ? channels::kRs16Msop : channels::kRs16Difop, m);
-            }
-            (msop ? seq_msop : seq_difop)++;
-        };
         for (int64_t n = 0; lidar.packet(n, &lp); ++n) {
             const double t_depart = lp.t_first_s + kPacketS;
             if (t_depart >= next_difop) {  // DIFOP once a second
-                rs16::Difop d;
-                d.mot_spd_rpm = 600;
-                d.cur_rpm = 600;
-                d.eth_raw = rs16::build_eth({{192, 168, 1, 200},
-                                             {192, 168, 1, 102},
-                                             {0x40, 0x2C, 0x76, 0x08, 0x4A, 0xCC},
-                                             {6699, 6699, 7788, 7788}});
-                d.top_frm = {0x06, 0x23, 0x06, 0x06, 0xA0};  // not a 1 cm code: 0.5 cm
-                d.bot_frm = {0x08, 0x02, 0x09, 0x01, 0xF0};
-                d.return_mode_byte = 1;
-                std::array<double, 16> el{};
-                for (size_t i = 0; i < 16; ++i) el[i] = lidar.params().elevation_deg[i];
-                d.vert_angle_raw = rs16::vert_angles_to_raw(el);
-                if (auto y = rs16::utc_ns_to_ymd(lidar.utc_ns(next_difop))) d.utc_time = *y;
-                rs16::encode_difop(d, buf);
-                emit(next_difop, false, lidar.utc_ns(next_difop), next_difop);
+                encode_difop_at(lidar, next_difop, stream.payload());
+                stream.emit(next_difop, false, lidar.utc_ns(next_difop), next_difop);
                 next_difop += 1.0;
             }
-            rs16::MsopBuildInput in;
-            in.header_utc_ns = lp.header_utc_ns;
-            in.start_azimuth_cdeg = lp.azimuth0_deg * 100.0;
-            in.block_step_cdeg = lidar.block_step_cdeg();
-            in.range_resolution_m = lidar.params().range_resolution_m;
-            in.range_m = lp.range_m;
-            in.intensity = lp.intensity;
-            rs16::encode_msop(rs16::build_msop(in), buf);
-            emit(t_depart, true, lp.header_utc_ns / 1000 * 1000, lp.t_first_s);
-            ++st.msop_packets;
+            encode_msop_of(lidar, lp, stream.payload());
+            stream.emit(t_depart, true, lp.header_utc_ns / 1000 * 1000, lp.t_first_s);
+            ++out->stats.msop_packets;
         }
-        st.rays = lidar.rays_cast();
+        out->stats.rays = lidar.rays_cast();
     }
-    out.files["rs16.pcap"] = pw.bytes();
-    out.seconds_lidar = since(t0);
+    out->files["rs16.pcap"] = stream.pcap_bytes();
+}
 
-    // ---- scene and run.yaml ------------------------------------------------------------------
+// ---- scene and run.yaml ------------------------------------------------------------------
+
+void write_scene(const Scenario& sc, RunOutput* out) {
     std::vector<Eigen::Vector2d> keep;
     for (size_t k = 0; k < sc.traj.size(); k += 2000) keep.push_back(sc.traj[k].s.p_m.head<2>());
     keep.push_back(sc.traj.back().s.p_m.head<2>());
-    out.files["scene.pcd"] =
+    out->files["scene.pcd"] =
         pcd_binary(sc.world.sample_surfaces(0.1, keep, sc.suite == "tigs" ? 30.0 : 25.0));
+}
 
-    const std::string ys = run_yaml(sc, mti, vn, st);
-    out.files["run.yaml"].assign(ys.begin(), ys.end());
-    const rigspec::Rig spec = rig_spec(rig, s_mti, s_vn);
+void write_run_yaml_and_rigd_toml(const Scenario& sc,
+                                  const ImuStreams& imus,
+                                  const rigspec::Rig& spec,
+                                  RunOutput* out) {
+    const std::string ys = run_yaml(sc, imus.mti, imus.vn, out->stats);
+    out->files["run.yaml"].assign(ys.begin(), ys.end());
     const std::string rt = rigd_toml(spec, sc.seed, sc.suite);
-    out.files["rigd.toml"].assign(rt.begin(), rt.end());
+    out->files["rigd.toml"].assign(rt.begin(), rt.end());
+}
 
-    if (opt.lcm) {  // calibration first, then everything by receive stamp
-        const rig::calibration_t c = rigspec::to_message(spec, kMonoStartNs);
-        std::stable_sort(ev.begin(), ev.end(), [](const LcmEvent& a, const LcmEvent& b) {
-            return a.ts_us < b.ts_us;
-        });
-        std::vector<LcmEvent> first;
-        add_event(&first, kMonoStartNs, channels::kCalibration, c);
-        ev.insert(ev.begin(), first.begin(), first.end());
-    }
+// run.lcm as rigd logs it: the calibration first, then everything by receive stamp.
+void order_lcm_events(const rigspec::Rig& spec, std::vector<LcmEvent>* ev) {
+    const rig::calibration_t c = rigspec::to_message(spec, kMonoStartNs);
+    std::stable_sort(ev->begin(), ev->end(), [](const LcmEvent& a, const LcmEvent& b) {
+        return a.ts_us < b.ts_us;
+    });
+    std::vector<LcmEvent> first;
+    add_event(&first, kMonoStartNs, channels::kCalibration, c);
+    ev->insert(ev->begin(), first.begin(), first.end());
+}
+
+}  // namespace
+
+RunOutput simulate_run(const Scenario& sc, const RunOptions& opt) {
+    RunOutput out;
+    auto t0 = Clock::now();
+    ImuStreams imus(sc, opt);
+    simulate_imus_and_truth(sc, &imus, &out);
+    motion_and_imu_statistics(sc, imus, &out.stats);
+    out.seconds_imu = since(t0);
+
+    Rng lat(sc.seed, 21);
+    simulate_serial(imus.o_mti, kMti30Serial, opt.lcm, &lat, &out);
+    simulate_serial(imus.o_vn, kVn100Serial, opt.lcm, &lat, &out);
+
+    t0 = Clock::now();
+    simulate_rs16(sc, opt, &out);
+    out.seconds_lidar = since(t0);
+
+    write_scene(sc, &out);
+    const rigspec::Rig spec = rig_spec(sc.rig, imus.s_mti, imus.s_vn);
+    write_run_yaml_and_rigd_toml(sc, imus, spec, &out);
+    if (opt.lcm) order_lcm_events(spec, &out.lcm_events);
     return out;
 }
 
