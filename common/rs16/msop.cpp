@@ -8,30 +8,49 @@
 
 namespace tumble::rs16 {
 
-DecodeStatus decode_msop(std::span<const uint8_t> b, MsopRaw& out) {
+namespace {
+
+// Size, magic and tail; then each block's flag and azimuth, handed to `block` with its records.
+template <typename Block>
+DecodeStatus scan_msop(std::span<const uint8_t> b, Block&& block) {
     if (b.size() != kPacketBytes) return DecodeStatus::kBadSize;
     if (!std::equal(kMsopMagic.begin(), kMsopMagic.end(), b.begin()))
         return DecodeStatus::kBadMagic;
     if (b[kPacketBytes - 2] != 0x00 || b[kPacketBytes - 1] != 0xFF) return DecodeStatus::kBadTail;
-    const uint8_t* p = b.data();
     for (size_t blk = 0; blk < kBlocks; ++blk) {
-        const uint8_t* q = p + kHeaderBytes + kBlockBytes * blk;
+        const uint8_t* q = b.data() + kHeaderBytes + kBlockBytes * blk;
         if (q[0] != 0xFF || q[1] != 0xEE) return DecodeStatus::kBadBlockFlag;
         const uint16_t az = load_be16(q + 2);
         if (az >= 36000) return DecodeStatus::kBadAzimuth;
+        block(blk, az, q + 4);
+    }
+    return DecodeStatus::kOk;
+}
+
+}  // namespace
+
+DecodeStatus decode_msop(std::span<const uint8_t> b, MsopRaw& out) {
+    const DecodeStatus st = scan_msop(b, [&](size_t blk, uint16_t az, const uint8_t* q) {
         out.azimuth_cdeg[blk] = az;
-        q += 4;
         for (size_t r = 0; r < kRecordsPerBlock; ++r, q += 3) {
             out.distance_raw[blk][r] = load_be16(q);
             out.intensity[blk][r] = q[2];
         }
-    }
+    });
+    if (st != DecodeStatus::kOk) return st;
+    const uint8_t* p = b.data();
     out.header_time = load_ymd(p + 20);
     out.model_byte = p[30];
     out.temp_lo = p[38];
     out.temp_hi = p[39];
     std::copy_n(p + kTailOffset, 4, out.tail_reserved.begin());
     return DecodeStatus::kOk;
+}
+
+DecodeStatus check_msop(std::span<const uint8_t> b, YmdTime& header_time) {
+    const DecodeStatus st = scan_msop(b, [](size_t, uint16_t, const uint8_t*) {});
+    if (st == DecodeStatus::kOk) header_time = load_ymd(b.data() + 20);
+    return st;
 }
 
 void encode_msop(const MsopRaw& raw, std::span<uint8_t, kPacketBytes> out) {

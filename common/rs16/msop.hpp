@@ -25,6 +25,10 @@ struct MsopRaw {
 
 // Checks size, magic, every block flag FF EE, azimuths < 36000 and the tail 00 FF.
 DecodeStatus decode_msop(std::span<const uint8_t> bytes, MsopRaw& out);
+
+// The same checks, and only the header time out: what rigd needs of every MSOP (its stamp
+// and sync), without copying the 384 records that rigmap decodes.
+DecodeStatus check_msop(std::span<const uint8_t> bytes, YmdTime& header_time);
 void encode_msop(const MsopRaw& raw, std::span<uint8_t, kPacketBytes> out);
 
 // §1.1.2: 0.0625 °C steps, bit 7 of byte 39 the sign.

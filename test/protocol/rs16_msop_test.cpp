@@ -150,6 +150,30 @@ TEST_P(DualReturn, BothReturnsShareTimeAndAzimuth) {
 
 INSTANTIATE_TEST_SUITE_P(BothResolutions, DualReturn, ::testing::Values(0.005, 0.01));
 
+// check_msop (rigd's path) accepts and refuses exactly what decode_msop does, with its header.
+TEST(Rs16Msop, CheckAgreesWithTheFullDecode) {
+    std::array<uint8_t, kPacketBytes> wire{};
+    encode_msop(build_msop(single_input(1000, 40, 0.005)), wire);
+    const auto verdict = [&](std::span<const uint8_t> b) {
+        MsopRaw raw;
+        YmdTime t{};
+        const DecodeStatus full = decode_msop(b, raw);
+        EXPECT_EQ(check_msop(b, t), full);
+        if (full == DecodeStatus::kOk) {
+            EXPECT_EQ(ymd_to_utc_ns(t), ymd_to_utc_ns(raw.header_time));
+        }
+        return full;
+    };
+    EXPECT_EQ(verdict(wire), DecodeStatus::kOk);
+    for (size_t at : {size_t{0}, kHeaderBytes, kHeaderBytes + 2, kPacketBytes - 1}) {
+        auto bad = wire;
+        bad[at] ^= 0xFF;
+        EXPECT_NE(verdict(bad), DecodeStatus::kOk) << at;
+    }
+    EXPECT_EQ(verdict(std::span<const uint8_t>(wire).first(kPacketBytes - 1)),
+              DecodeStatus::kBadSize);
+}
+
 TEST(Rs16Msop, AzimuthWrapsAt36000) {
     const auto in = single_input(35990, 40, 0.005);
     const MsopPoints pts = decode(in, SensorModel{});

@@ -74,13 +74,14 @@ void Rs16Device::check_continuity(int64_t t_ns) {
 
 Rs16MsopInfo Rs16Device::on_msop(std::span<const uint8_t> datagram, int64_t now_ns) {
     Rs16MsopInfo info;
-    if (rs16::decode_msop(datagram, msop_) != rs16::DecodeStatus::kOk) {
+    rs16::YmdTime header_time{};
+    if (rs16::check_msop(datagram, header_time) != rs16::DecodeStatus::kOk) {
         ++counters_.bad_msop;
         return info;
     }
     ++counters_.msop;
     info.ok = true;
-    info.header_utc_ns = rs16::ymd_to_utc_ns(msop_.header_time);
+    info.header_utc_ns = rs16::ymd_to_utc_ns(header_time);
     if (info.header_utc_ns) check_continuity(*info.header_utc_ns);
     last_msop_ns_ = now_ns;
     seen_msop_ = true;
@@ -88,13 +89,12 @@ Rs16MsopInfo Rs16Device::on_msop(std::span<const uint8_t> datagram, int64_t now_
     return info;
 }
 
-void Rs16Device::send_ucwp(int64_t now_ns) {
+void Rs16Device::send_ucwp() {
     auto u = rs16::ucwp_from_difop(*difop_, p_.rpm);
     if (!u) return;
     rs16::encode_ucwp(*u, tx_);
     ++counters_.ucwp_sent;
     if (!io_.send_ucwp(tx_)) ++counters_.ucwp_send_failures;
-    (void)now_ns;
 }
 
 void Rs16Device::on_difop(std::span<const uint8_t> datagram, int64_t now_ns) {
@@ -113,7 +113,7 @@ void Rs16Device::on_difop(std::span<const uint8_t> datagram, int64_t now_ns) {
             } else {
                 state_ = Rs16State::kSetRpm;
                 timer_.start(now_ns);
-                send_ucwp(now_ns);
+                send_ucwp();
             }
             break;
         case Rs16State::kSetRpm:
@@ -130,7 +130,7 @@ void Rs16Device::on_difop(std::span<const uint8_t> datagram, int64_t now_ns) {
 void Rs16Device::tick(int64_t now_ns) {
     if (state_ == Rs16State::kSetRpm && timer_.expired(now_ns)) {
         if (timer_.retry(now_ns)) {
-            send_ucwp(now_ns);
+            send_ucwp();
         } else {
             ++counters_.rpm_failures;
             state_ = Rs16State::kRpmFailed;

@@ -77,7 +77,7 @@ class Rs16Device {
     int64_t last_msop_ns() const { return last_msop_ns_; }
 
   private:
-    void send_ucwp(int64_t now_ns);
+    void send_ucwp();
     void check_continuity(int64_t t_ns);
 
     Rs16Params p_;
@@ -85,7 +85,6 @@ class Rs16Device {
     StepTimer timer_;
     Rs16State state_ = Rs16State::kWaitDifop;
     std::optional<rs16::Difop> difop_;
-    rs16::MsopRaw msop_{};
     std::optional<int64_t> prev_t_ns_;
     int64_t last_msop_ns_ = 0;
     bool seen_msop_ = false;
