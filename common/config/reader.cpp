@@ -8,16 +8,11 @@ namespace tumble::config {
 
 std::string Value::kind_name() const {
     switch (kind) {
-        case Kind::kString:
-            return "a string";
-        case Kind::kInt:
-            return "an integer";
-        case Kind::kFloat:
-            return "a number";
-        case Kind::kBool:
-            return "a boolean";
-        case Kind::kArray:
-            return "an array";
+        case Kind::kString: return "a string";
+        case Kind::kInt: return "an integer";
+        case Kind::kFloat: return "a number";
+        case Kind::kBool: return "a boolean";
+        case Kind::kArray: return "an array";
     }
     return "?";
 }

@@ -62,32 +62,22 @@ std::optional<FaultSpec> fail(std::string* error, std::string_view text, const s
 
 const char* fault_kind_name(FaultKind k) {
     switch (k) {
-        case FaultKind::kDrop:
-            return "drop";
-        case FaultKind::kDuplicate:
-            return "dup";
-        case FaultKind::kReorder:
-            return "reorder";
-        case FaultKind::kCorrupt:
-            return "corrupt";
-        case FaultKind::kStall:
-            return "stall";
-        case FaultKind::kUnplug:
-            return "unplug";
-        case FaultKind::kMute:
-            return "mute";
+        case FaultKind::kDrop: return "drop";
+        case FaultKind::kDuplicate: return "dup";
+        case FaultKind::kReorder: return "reorder";
+        case FaultKind::kCorrupt: return "corrupt";
+        case FaultKind::kStall: return "stall";
+        case FaultKind::kUnplug: return "unplug";
+        case FaultKind::kMute: return "mute";
     }
     return "?";
 }
 
 const char* fault_device_name(FaultDevice d) {
     switch (d) {
-        case FaultDevice::kRs16:
-            return "rs16";
-        case FaultDevice::kMti30:
-            return "mti30";
-        case FaultDevice::kVn100:
-            return "vn100";
+        case FaultDevice::kRs16: return "rs16";
+        case FaultDevice::kMti30: return "mti30";
+        case FaultDevice::kVn100: return "vn100";
     }
     return "?";
 }
@@ -211,20 +201,11 @@ UnitFaults FaultInjector::on_unit(int64_t t_ns) {
     for (Active& a : active_) {
         if (!is_unit_fault(a.spec.kind) || !hits(a, t_ns)) continue;
         switch (a.spec.kind) {
-            case FaultKind::kDrop:
-                u.drop = true;
-                break;
-            case FaultKind::kDuplicate:
-                u.duplicate = true;
-                break;
-            case FaultKind::kReorder:
-                u.reorder = true;
-                break;
-            case FaultKind::kCorrupt:
-                u.corrupt = true;
-                break;
-            default:
-                break;
+            case FaultKind::kDrop: u.drop = true; break;
+            case FaultKind::kDuplicate: u.duplicate = true; break;
+            case FaultKind::kReorder: u.reorder = true; break;
+            case FaultKind::kCorrupt: u.corrupt = true; break;
+            default: break;
         }
     }
     if (u.drop) u.duplicate = u.reorder = u.corrupt = false;  // nothing left to change

@@ -67,8 +67,7 @@ void Vn100Emulator::handle(const Frame& f) {
                 phase_ = 0.0;
                 return send_sentence(echo);
             }
-            default:
-                return send_error(8);  // invalid register
+            default: return send_error(8);  // invalid register
         }
     }
     if (r.command == "RRG") {

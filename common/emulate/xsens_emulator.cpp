@@ -51,12 +51,8 @@ void XsensEmulator::handle(const FrameView& f) {
             reply(encode_reset_ack(tx_));
             reset_device();
             break;
-        case mid::kReqDid:
-            reply(encode_device_id(p_.device_id, 4, tx_));
-            break;
-        case mid::kWakeUpAck:
-            measuring_ = false;
-            break;
+        case mid::kReqDid: reply(encode_device_id(p_.device_id, 4, tx_)); break;
+        case mid::kWakeUpAck: measuring_ = false; break;
         case mid::kSetBaudrate: {
             if (f.payload.empty()) {
                 reply(encode_req_baudrate_ack(stored_baud_, tx_));

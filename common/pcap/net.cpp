@@ -55,20 +55,13 @@ NetStatus parse_ipv4(std::span<const uint8_t> ip, UdpDatagram& out) {
 
 const char* net_status_name(NetStatus s) {
     switch (s) {
-        case NetStatus::kOk:
-            return "ok";
-        case NetStatus::kUnsupportedLink:
-            return "unsupported link type";
-        case NetStatus::kNotIpv4:
-            return "not IPv4";
-        case NetStatus::kNotUdp:
-            return "not UDP";
-        case NetStatus::kFragment:
-            return "IPv4 fragment";
-        case NetStatus::kTruncated:
-            return "truncated";
-        case NetStatus::kBadHeader:
-            return "bad header";
+        case NetStatus::kOk: return "ok";
+        case NetStatus::kUnsupportedLink: return "unsupported link type";
+        case NetStatus::kNotIpv4: return "not IPv4";
+        case NetStatus::kNotUdp: return "not UDP";
+        case NetStatus::kFragment: return "IPv4 fragment";
+        case NetStatus::kTruncated: return "truncated";
+        case NetStatus::kBadHeader: return "bad header";
     }
     return "unknown";
 }
@@ -77,8 +70,7 @@ NetStatus parse_udp(uint32_t link_type, std::span<const uint8_t> f, UdpDatagram&
     out.vlan_id = -1;
     switch (link_type) {
         case kLinkRaw:
-        case kLinkIpv4:
-            return parse_ipv4(f, out);
+        case kLinkIpv4: return parse_ipv4(f, out);
         case kLinkLinuxSll: {
             if (f.size() < 16) return NetStatus::kTruncated;
             if (load_be16(f.data() + 14) != kEtherIpv4) return NetStatus::kNotIpv4;
@@ -98,8 +90,7 @@ NetStatus parse_udp(uint32_t link_type, std::span<const uint8_t> f, UdpDatagram&
             if (type != kEtherIpv4) return NetStatus::kNotIpv4;
             return parse_ipv4(f.subspan(pos + 2), out);
         }
-        default:
-            return NetStatus::kUnsupportedLink;
+        default: return NetStatus::kUnsupportedLink;
     }
 }
 

@@ -122,12 +122,9 @@ ReturnMode return_mode(const Difop& d) {
         d.bot_frm.begin(), d.bot_frm.begin() + 3, kMinBot, kMinBot + 3);
     if (!trusted) return ReturnMode::kStrongest;
     switch (d.return_mode_byte) {
-        case 0x00:
-            return ReturnMode::kDual;
-        case 0x02:
-            return ReturnMode::kLast;
-        default:
-            return ReturnMode::kStrongest;
+        case 0x00: return ReturnMode::kDual;
+        case 0x02: return ReturnMode::kLast;
+        default: return ReturnMode::kStrongest;
     }
 }
 

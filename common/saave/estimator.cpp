@@ -8,26 +8,16 @@ namespace tumble::saave {
 
 const char* reject_reason_name(RejectReason reason) {
     switch (reason) {
-        case RejectReason::kNone:
-            return "none";
-        case RejectReason::kNoAxis:
-            return "no_axis";
-        case RejectReason::kDegenerateLeverArm:
-            return "degenerate_lever_arm";
-        case RejectReason::kAccelClipped:
-            return "accel_clipped";
-        case RejectReason::kTwoAxesSaturated:
-            return "two_axes_saturated";
-        case RejectReason::kAllAxesSaturated:
-            return "all_axes_saturated";
-        case RejectReason::kNegativeRadicand:
-            return "negative_radicand";
-        case RejectReason::kContact:
-            return "contact";
-        case RejectReason::kTangentialInconsistent:
-            return "tangential_inconsistent";
-        case RejectReason::kDegenerateAxis:
-            return "degenerate_axis";
+        case RejectReason::kNone: return "none";
+        case RejectReason::kNoAxis: return "no_axis";
+        case RejectReason::kDegenerateLeverArm: return "degenerate_lever_arm";
+        case RejectReason::kAccelClipped: return "accel_clipped";
+        case RejectReason::kTwoAxesSaturated: return "two_axes_saturated";
+        case RejectReason::kAllAxesSaturated: return "all_axes_saturated";
+        case RejectReason::kNegativeRadicand: return "negative_radicand";
+        case RejectReason::kContact: return "contact";
+        case RejectReason::kTangentialInconsistent: return "tangential_inconsistent";
+        case RejectReason::kDegenerateAxis: return "degenerate_axis";
     }
     return "unknown";
 }

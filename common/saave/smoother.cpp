@@ -98,12 +98,9 @@ AxisGauss truncate_lower(const AxisGauss& x, double signed_bound_radps) {
 
 AxisGauss apply(const AxisGauss& predicted, const AxisMeasurement& m) {
     switch (m.kind) {
-        case MeasurementKind::kValue:
-            return update(predicted, m.z_radps, m.var_rad2ps2);
-        case MeasurementKind::kLowerBound:
-            return truncate_lower(predicted, m.z_radps);
-        case MeasurementKind::kNone:
-            break;
+        case MeasurementKind::kValue: return update(predicted, m.z_radps, m.var_rad2ps2);
+        case MeasurementKind::kLowerBound: return truncate_lower(predicted, m.z_radps);
+        case MeasurementKind::kNone: break;
     }
     return predicted;
 }

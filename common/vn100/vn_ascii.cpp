@@ -277,34 +277,20 @@ bool parse_binary_output(const Reply& r, int& output, BinaryOutputConfig& out) {
 
 const char* error_name(int code) {
     switch (code) {
-        case 1:
-            return "hard fault";
-        case 2:
-            return "serial buffer overflow";
-        case 3:
-            return "invalid checksum";
-        case 4:
-            return "invalid command";
-        case 5:
-            return "not enough parameters";
-        case 6:
-            return "too many parameters";
-        case 7:
-            return "invalid parameter";
-        case 8:
-            return "invalid register";
-        case 9:
-            return "unauthorized access";
-        case 10:
-            return "watchdog reset";
-        case 11:
-            return "output buffer overflow";
-        case 12:
-            return "insufficient baud rate";
-        case 255:
-            return "error buffer overflow";
-        default:
-            return nullptr;
+        case 1: return "hard fault";
+        case 2: return "serial buffer overflow";
+        case 3: return "invalid checksum";
+        case 4: return "invalid command";
+        case 5: return "not enough parameters";
+        case 6: return "too many parameters";
+        case 7: return "invalid parameter";
+        case 8: return "invalid register";
+        case 9: return "unauthorized access";
+        case 10: return "watchdog reset";
+        case 11: return "output buffer overflow";
+        case 12: return "insufficient baud rate";
+        case 255: return "error buffer overflow";
+        default: return nullptr;
     }
 }
 

@@ -246,16 +246,11 @@ constexpr FieldPart kParts[] = {
 
 constexpr size_t kind_bytes(PartKind k) {
     switch (k) {
-        case PartKind::kU8:
-            return 1;
-        case PartKind::kU16:
-            return 2;
-        case PartKind::kU32:
-            return 4;
-        case PartKind::kU64:
-            return 8;
-        case PartKind::kF32:
-            return 4;
+        case PartKind::kU8: return 1;
+        case PartKind::kU16: return 2;
+        case PartKind::kU32: return 4;
+        case PartKind::kU64: return 8;
+        case PartKind::kF32: return 4;
     }
     return 0;
 }
@@ -290,21 +285,11 @@ void load_part(const FieldPart& part, const uint8_t* src, Packet& p) {
     void* dst = part.at(p);
     for (size_t i = 0; i < part.count; ++i) {
         switch (part.kind) {
-            case PartKind::kU8:
-                static_cast<uint8_t*>(dst)[i] = src[i];
-                break;
-            case PartKind::kU16:
-                static_cast<uint16_t*>(dst)[i] = load_le16(src + 2 * i);
-                break;
-            case PartKind::kU32:
-                static_cast<uint32_t*>(dst)[i] = load_le32(src + 4 * i);
-                break;
-            case PartKind::kU64:
-                static_cast<uint64_t*>(dst)[i] = load_le64(src + 8 * i);
-                break;
-            case PartKind::kF32:
-                static_cast<float*>(dst)[i] = load_le_f32(src + 4 * i);
-                break;
+            case PartKind::kU8: static_cast<uint8_t*>(dst)[i] = src[i]; break;
+            case PartKind::kU16: static_cast<uint16_t*>(dst)[i] = load_le16(src + 2 * i); break;
+            case PartKind::kU32: static_cast<uint32_t*>(dst)[i] = load_le32(src + 4 * i); break;
+            case PartKind::kU64: static_cast<uint64_t*>(dst)[i] = load_le64(src + 8 * i); break;
+            case PartKind::kF32: static_cast<float*>(dst)[i] = load_le_f32(src + 4 * i); break;
         }
     }
 }
@@ -314,9 +299,7 @@ void store_part(const FieldPart& part, const Packet& p, uint8_t* out) {
     const void* src = part.at(const_cast<Packet&>(p));
     for (size_t i = 0; i < part.count; ++i) {
         switch (part.kind) {
-            case PartKind::kU8:
-                out[i] = static_cast<const uint8_t*>(src)[i];
-                break;
+            case PartKind::kU8: out[i] = static_cast<const uint8_t*>(src)[i]; break;
             case PartKind::kU16:
                 store_le16(out + 2 * i, static_cast<const uint16_t*>(src)[i]);
                 break;
@@ -407,14 +390,10 @@ size_t part_bytes(const FieldPart& p) { return kind_bytes(p.kind) * p.count; }
 DecodeStatus decode_packet(std::span<const uint8_t> packet, Packet& out) {
     Header h;
     switch (parse_header(packet, SIZE_MAX, h)) {
-        case HeaderStatus::kOk:
-            break;
-        case HeaderStatus::kNeedMore:
-            return DecodeStatus::kTruncated;
-        case HeaderStatus::kBadSync:
-            return DecodeStatus::kBadSync;
-        default:
-            return DecodeStatus::kBadHeader;
+        case HeaderStatus::kOk: break;
+        case HeaderStatus::kNeedMore: return DecodeStatus::kTruncated;
+        case HeaderStatus::kBadSync: return DecodeStatus::kBadSync;
+        default: return DecodeStatus::kBadHeader;
     }
     if (packet.size() < h.packet_bytes) return DecodeStatus::kTruncated;
     if (packet.size() > h.packet_bytes) return DecodeStatus::kBadHeader;

@@ -50,10 +50,8 @@ Framer::Step Framer::wait_or_truncate() {
 Framer::Step Framer::try_binary(std::span<const uint8_t> avail, Frame& out) {
     Header h;
     switch (parse_header(avail, params_.max_packet_bytes, h)) {
-        case HeaderStatus::kOk:
-            break;
-        case HeaderStatus::kNeedMore:
-            return wait_or_truncate();
+        case HeaderStatus::kOk: break;
+        case HeaderStatus::kNeedMore: return wait_or_truncate();
         default:
             // No length to trust (unknown or extension bits, empty selection) or over the cap.
             ++counters_.length_errors;
@@ -78,16 +76,10 @@ Framer::Step Framer::try_binary(std::span<const uint8_t> avail, Frame& out) {
 Framer::Step Framer::try_ascii(std::span<const uint8_t> avail, Frame& out) {
     Sentence s;
     switch (lex_sentence(avail, params_.max_sentence_bytes, s)) {
-        case SentenceStatus::kOk:
-            break;
-        case SentenceStatus::kNeedMore:
-            return wait_or_truncate();
-        case SentenceStatus::kTooLong:
-            ++counters_.length_errors;
-            return drop_one();
-        default:
-            ++stats_.bad_sentences;
-            return drop_one();
+        case SentenceStatus::kOk: break;
+        case SentenceStatus::kNeedMore: return wait_or_truncate();
+        case SentenceStatus::kTooLong: ++counters_.length_errors; return drop_one();
+        default: ++stats_.bad_sentences; return drop_one();
     }
     // A well-formed sentence is all printable, so no binary packet can start inside it: it
     // is consumed whole even when its checksum is wrong.

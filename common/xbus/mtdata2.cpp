@@ -178,63 +178,29 @@ void encode_pvt(uint8_t* p, const GnssPvt& g) {
 // Integer fields: size already checked against FieldInfo::fixed_bytes.
 void decode_fixed(Field f, const uint8_t* p, MtData2& m) {
     switch (f) {
-        case Field::kPacketCounter:
-            m.packet_counter = load_be16(p);
-            break;
-        case Field::kSampleTimeFine:
-            m.sample_time_fine = load_be32(p);
-            break;
-        case Field::kSampleTimeCoarse:
-            m.sample_time_coarse = load_be32(p);
-            break;
-        case Field::kUtcTime:
-            decode_utc(p, m.utc);
-            break;
-        case Field::kBaroPressure:
-            m.baro_pressure_pa = load_be32(p);
-            break;
-        case Field::kStatusByte:
-            m.status_byte = p[0];
-            break;
-        case Field::kStatusWord:
-            m.status_word = load_be32(p);
-            break;
-        case Field::kGnssPvt:
-            decode_pvt(p, m.gnss_pvt);
-            break;
-        default:
-            break;
+        case Field::kPacketCounter: m.packet_counter = load_be16(p); break;
+        case Field::kSampleTimeFine: m.sample_time_fine = load_be32(p); break;
+        case Field::kSampleTimeCoarse: m.sample_time_coarse = load_be32(p); break;
+        case Field::kUtcTime: decode_utc(p, m.utc); break;
+        case Field::kBaroPressure: m.baro_pressure_pa = load_be32(p); break;
+        case Field::kStatusByte: m.status_byte = p[0]; break;
+        case Field::kStatusWord: m.status_word = load_be32(p); break;
+        case Field::kGnssPvt: decode_pvt(p, m.gnss_pvt); break;
+        default: break;
     }
 }
 
 void encode_fixed(Field f, uint8_t* p, const MtData2& m) {
     switch (f) {
-        case Field::kPacketCounter:
-            store_be16(p, m.packet_counter);
-            break;
-        case Field::kSampleTimeFine:
-            store_be32(p, m.sample_time_fine);
-            break;
-        case Field::kSampleTimeCoarse:
-            store_be32(p, m.sample_time_coarse);
-            break;
-        case Field::kUtcTime:
-            encode_utc(p, m.utc);
-            break;
-        case Field::kBaroPressure:
-            store_be32(p, m.baro_pressure_pa);
-            break;
-        case Field::kStatusByte:
-            p[0] = m.status_byte;
-            break;
-        case Field::kStatusWord:
-            store_be32(p, m.status_word);
-            break;
-        case Field::kGnssPvt:
-            encode_pvt(p, m.gnss_pvt);
-            break;
-        default:
-            break;
+        case Field::kPacketCounter: store_be16(p, m.packet_counter); break;
+        case Field::kSampleTimeFine: store_be32(p, m.sample_time_fine); break;
+        case Field::kSampleTimeCoarse: store_be32(p, m.sample_time_coarse); break;
+        case Field::kUtcTime: encode_utc(p, m.utc); break;
+        case Field::kBaroPressure: store_be32(p, m.baro_pressure_pa); break;
+        case Field::kStatusByte: p[0] = m.status_byte; break;
+        case Field::kStatusWord: store_be32(p, m.status_word); break;
+        case Field::kGnssPvt: encode_pvt(p, m.gnss_pvt); break;
+        default: break;
     }
 }
 
@@ -338,24 +304,18 @@ const FieldInfo* find_field(uint16_t data_id) {
 
 size_t precision_bytes(Precision p) {
     switch (p) {
-        case Precision::kFloat32:
-            return 4;
-        case Precision::kFp1220:
-            return 4;
-        case Precision::kFp1632:
-            return 6;
-        case Precision::kFloat64:
-            return 8;
+        case Precision::kFloat32: return 4;
+        case Precision::kFp1220: return 4;
+        case Precision::kFp1632: return 6;
+        case Precision::kFloat64: return 8;
     }
     return 4;
 }
 
 double load_real(const uint8_t* p, Precision prec) {
     switch (prec) {
-        case Precision::kFloat32:
-            return static_cast<double>(load_be_f32(p));
-        case Precision::kFp1220:
-            return static_cast<double>(load_bei32(p)) / kTwo20;
+        case Precision::kFloat32: return static_cast<double>(load_be_f32(p));
+        case Precision::kFp1220: return static_cast<double>(load_bei32(p)) / kTwo20;
         case Precision::kFp1632: {
             // docs/protocols/xbus.md §1.4: 32-bit fraction (BE) first, then the signed 16-bit
             // integer part.
@@ -363,8 +323,7 @@ double load_real(const uint8_t* p, Precision prec) {
             const int64_t raw = int64_t{ipart} * (int64_t{1} << 32) + int64_t{load_be32(p)};
             return static_cast<double>(raw) / kTwo32;
         }
-        case Precision::kFloat64:
-            return load_be_f64(p);
+        case Precision::kFloat64: return load_be_f64(p);
     }
     return 0.0;
 }
@@ -394,20 +353,15 @@ void store_real(uint8_t* p, double v, Precision prec) {
             store_be16(p + 4, static_cast<uint16_t>(u >> 32));
             break;
         }
-        case Precision::kFloat64:
-            store_be_f64(p, v);
-            break;
+        case Precision::kFloat64: store_be_f64(p, v); break;
     }
 }
 
 std::string_view to_string(Mtdata2Status s) {
     switch (s) {
-        case Mtdata2Status::kOk:
-            return "ok";
-        case Mtdata2Status::kTruncated:
-            return "truncated";
-        case Mtdata2Status::kBadSize:
-            return "bad_size";
+        case Mtdata2Status::kOk: return "ok";
+        case Mtdata2Status::kTruncated: return "truncated";
+        case Mtdata2Status::kBadSize: return "bad_size";
     }
     return "?";
 }

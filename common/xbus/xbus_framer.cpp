@@ -163,14 +163,9 @@ bool Framer::next(FrameView& out) {
                 }
                 ++counters_.truncated_at_end;
                 break;
-            case Candidate::kBadBid:
-                break;
-            case Candidate::kBadLength:
-                ++counters_.length_errors;
-                break;
-            case Candidate::kBadChecksum:
-                ++counters_.checksum_errors;
-                break;
+            case Candidate::kBadBid: break;
+            case Candidate::kBadLength: ++counters_.length_errors; break;
+            case Candidate::kBadChecksum: ++counters_.checksum_errors; break;
         }
         // docs/protocols/xbus.md §4: drop only the preamble and rescan, never skip by an unverified
         // length.

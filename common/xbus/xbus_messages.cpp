@@ -46,72 +46,40 @@ size_t encode_output_config(uint8_t m, const OutputConfiguration& cfg, std::span
 
 std::string_view message_name(uint8_t m, size_t payload_bytes) {
     switch (m) {
-        case mid::kReqDid:
-            return "ReqDID";
-        case mid::kDeviceId:
-            return "DeviceID";
-        case mid::kReqConfiguration:
-            return "ReqConfiguration";
-        case mid::kConfiguration:
-            return "Configuration";
-        case mid::kRestoreFactoryDef:
-            return "RestoreFactoryDef";
-        case mid::kRestoreFactoryDefAck:
-            return "RestoreFactoryDefAck";
-        case mid::kGoToMeasurement:
-            return "GoToMeasurement";
-        case mid::kGoToMeasurementAck:
-            return "GoToMeasurementAck";
-        case mid::kReqFwRev:
-            return "ReqFWRev";
-        case mid::kFirmwareRev:
-            return "FirmwareRev";
-        case mid::kSetBaudrate:
-            return payload_bytes ? "SetBaudrate" : "ReqBaudrate";
-        case mid::kSetBaudrateAck:
-            return payload_bytes ? "ReqBaudrateAck" : "SetBaudrateAck";
-        case mid::kReqProductCode:
-            return "ReqProductCode";
-        case mid::kProductCode:
-            return "ProductCode";
-        case mid::kSetNoRotation:
-            return "SetNoRotation";
-        case mid::kSetNoRotationAck:
-            return "SetNoRotationAck";
-        case mid::kRunSelfTest:
-            return "RunSelfTest";
-        case mid::kSelfTestAck:
-            return "SelfTestAck";
-        case mid::kGoToConfig:
-            return "GoToConfig";
-        case mid::kGoToConfigAck:
-            return "GoToConfigAck";
-        case mid::kReqData:
-            return "ReqData";
-        case mid::kMtData2:
-            return "MTData2";
-        case mid::kWakeUp:
-            return "WakeUp";
-        case mid::kWakeUpAck:
-            return "WakeUpAck";
-        case mid::kReset:
-            return "Reset";
-        case mid::kResetAck:
-            return "ResetAck";
-        case mid::kError:
-            return "Error";
-        case mid::kWarning:
-            return "Warning";
-        case mid::kSetOptionFlags:
-            return payload_bytes ? "SetOptionFlags" : "ReqOptionFlags";
-        case mid::kSetOptionFlagsAck:
-            return "SetOptionFlagsAck";
+        case mid::kReqDid: return "ReqDID";
+        case mid::kDeviceId: return "DeviceID";
+        case mid::kReqConfiguration: return "ReqConfiguration";
+        case mid::kConfiguration: return "Configuration";
+        case mid::kRestoreFactoryDef: return "RestoreFactoryDef";
+        case mid::kRestoreFactoryDefAck: return "RestoreFactoryDefAck";
+        case mid::kGoToMeasurement: return "GoToMeasurement";
+        case mid::kGoToMeasurementAck: return "GoToMeasurementAck";
+        case mid::kReqFwRev: return "ReqFWRev";
+        case mid::kFirmwareRev: return "FirmwareRev";
+        case mid::kSetBaudrate: return payload_bytes ? "SetBaudrate" : "ReqBaudrate";
+        case mid::kSetBaudrateAck: return payload_bytes ? "ReqBaudrateAck" : "SetBaudrateAck";
+        case mid::kReqProductCode: return "ReqProductCode";
+        case mid::kProductCode: return "ProductCode";
+        case mid::kSetNoRotation: return "SetNoRotation";
+        case mid::kSetNoRotationAck: return "SetNoRotationAck";
+        case mid::kRunSelfTest: return "RunSelfTest";
+        case mid::kSelfTestAck: return "SelfTestAck";
+        case mid::kGoToConfig: return "GoToConfig";
+        case mid::kGoToConfigAck: return "GoToConfigAck";
+        case mid::kReqData: return "ReqData";
+        case mid::kMtData2: return "MTData2";
+        case mid::kWakeUp: return "WakeUp";
+        case mid::kWakeUpAck: return "WakeUpAck";
+        case mid::kReset: return "Reset";
+        case mid::kResetAck: return "ResetAck";
+        case mid::kError: return "Error";
+        case mid::kWarning: return "Warning";
+        case mid::kSetOptionFlags: return payload_bytes ? "SetOptionFlags" : "ReqOptionFlags";
+        case mid::kSetOptionFlagsAck: return "SetOptionFlagsAck";
         case mid::kSetOutputConfiguration:
             return payload_bytes ? "SetOutputConfiguration" : "ReqOutputConfiguration";
-        case mid::kSetOutputConfigurationAck:
-            return "SetOutputConfigurationAck";
-        default:
-            return "Unknown";
+        case mid::kSetOutputConfigurationAck: return "SetOutputConfigurationAck";
+        default: return "Unknown";
     }
 }
 
@@ -235,20 +203,13 @@ bool decode_error(std::span<const uint8_t> payload, ErrorMessage& err) {
 
 std::string_view error_name(uint8_t code) {
     switch (code) {
-        case error_code::kPeriodOutOfRange:
-            return "PeriodOutOfRange";
-        case error_code::kInvalidMessage:
-            return "InvalidMessage";
-        case error_code::kTimerOverflow:
-            return "TimerOverflow";
-        case error_code::kBaudrateOutOfRange:
-            return "BaudrateOutOfRange";
-        case error_code::kInvalidParameter:
-            return "InvalidParameter";
-        case error_code::kDeviceError:
-            return "DeviceError";
-        default:
-            return "Unknown";
+        case error_code::kPeriodOutOfRange: return "PeriodOutOfRange";
+        case error_code::kInvalidMessage: return "InvalidMessage";
+        case error_code::kTimerOverflow: return "TimerOverflow";
+        case error_code::kBaudrateOutOfRange: return "BaudrateOutOfRange";
+        case error_code::kInvalidParameter: return "InvalidParameter";
+        case error_code::kDeviceError: return "DeviceError";
+        default: return "Unknown";
     }
 }
 

@@ -31,14 +31,10 @@ constexpr size_t kRecordHeader = 10;
 
 const char* to_string(LogState s) {
     switch (s) {
-        case LogState::kDisabled:
-            return "disabled";
-        case LogState::kOk:
-            return "ok";
-        case LogState::kDiskFull:
-            return "disk-full";
-        case LogState::kError:
-            return "error";
+        case LogState::kDisabled: return "disabled";
+        case LogState::kOk: return "ok";
+        case LogState::kDiskFull: return "disk-full";
+        case LogState::kError: return "error";
     }
     return "?";
 }

@@ -11,26 +11,16 @@ namespace tumble::drivers {
 
 const char* to_string(IoStatus s) {
     switch (s) {
-        case IoStatus::kOk:
-            return "ok";
-        case IoStatus::kTimeout:
-            return "timeout";
-        case IoStatus::kWouldBlock:
-            return "would block";
-        case IoStatus::kLost:
-            return "device lost";
-        case IoStatus::kClosed:
-            return "closed";
-        case IoStatus::kBusy:
-            return "busy (held by another process)";
-        case IoStatus::kNotFound:
-            return "not found";
-        case IoStatus::kUnsupported:
-            return "unsupported";
-        case IoStatus::kInvalid:
-            return "invalid argument";
-        case IoStatus::kError:
-            return "error";
+        case IoStatus::kOk: return "ok";
+        case IoStatus::kTimeout: return "timeout";
+        case IoStatus::kWouldBlock: return "would block";
+        case IoStatus::kLost: return "device lost";
+        case IoStatus::kClosed: return "closed";
+        case IoStatus::kBusy: return "busy (held by another process)";
+        case IoStatus::kNotFound: return "not found";
+        case IoStatus::kUnsupported: return "unsupported";
+        case IoStatus::kInvalid: return "invalid argument";
+        case IoStatus::kError: return "error";
     }
     return "?";
 }

@@ -39,12 +39,9 @@ IoStatus status_from_open_errno(int e) {
     switch (e) {
         case ENOENT:
         case ENXIO:
-        case ENODEV:
-            return IoStatus::kNotFound;
-        case EBUSY:
-            return IoStatus::kBusy;
-        default:
-            return IoStatus::kError;
+        case ENODEV: return IoStatus::kNotFound;
+        case EBUSY: return IoStatus::kBusy;
+        default: return IoStatus::kError;
     }
 }
 

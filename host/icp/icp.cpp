@@ -10,20 +10,13 @@ namespace tumble::icp {
 
 const char* to_string(StopReason r) {
     switch (r) {
-        case StopReason::kConverged:
-            return "converged";
-        case StopReason::kMaxIterations:
-            return "max_iterations";
-        case StopReason::kBoundExceeded:
-            return "bound_exceeded";
-        case StopReason::kTooFewMatches:
-            return "too_few_matches";
-        case StopReason::kEmptyReading:
-            return "empty_reading";
-        case StopReason::kEmptyMap:
-            return "empty_map";
-        case StopReason::kUpdateFailed:
-            return "update_failed";
+        case StopReason::kConverged: return "converged";
+        case StopReason::kMaxIterations: return "max_iterations";
+        case StopReason::kBoundExceeded: return "bound_exceeded";
+        case StopReason::kTooFewMatches: return "too_few_matches";
+        case StopReason::kEmptyReading: return "empty_reading";
+        case StopReason::kEmptyMap: return "empty_map";
+        case StopReason::kUpdateFailed: return "update_failed";
     }
     return "unknown";
 }

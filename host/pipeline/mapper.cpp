@@ -284,8 +284,7 @@ void Mapper::on_imu(std::span<const uint8_t> data, int64_t event, const std::str
                        here + ": " + fmt_s(gap_s) +
                            " without IMU samples before this one: the last sample is held over it");
             break;
-        case ImuStatus::kOk:
-            break;
+        case ImuStatus::kOk: break;
     }
     see_time(s.t_s);
 }

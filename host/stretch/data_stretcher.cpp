@@ -99,9 +99,7 @@ StretchReport DataStretcher::stretch(const BodyPose& T_w_b_end_target) {
         case LinearSolver::kSparseNormalCholesky:
             o.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
             break;
-        case LinearSolver::kDenseQr:
-            o.linear_solver_type = ceres::DENSE_QR;
-            break;
+        case LinearSolver::kDenseQr: o.linear_solver_type = ceres::DENSE_QR; break;
     }
     ceres::Solver::Summary summary;
     const auto t0 = std::chrono::steady_clock::now();

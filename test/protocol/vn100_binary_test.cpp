@@ -157,9 +157,7 @@ void randomise(Packet& p, std::mt19937& rng) {
                 case PartKind::kU64:
                     static_cast<uint64_t*>(v)[i] = (uint64_t{rng()} << 32) | rng();
                     break;
-                case PartKind::kF32:
-                    static_cast<float*>(v)[i] = f(rng);
-                    break;
+                case PartKind::kF32: static_cast<float*>(v)[i] = f(rng); break;
             }
         }
     }

@@ -279,14 +279,10 @@ TEST(Mtdata2, FixedPointVectors) {
 // (relative 2^-24), the fixed formats to half their step (2^-21, 2^-33), float64 is exact.
 double tolerance(Precision p, double x) {
     switch (p) {
-        case Precision::kFloat32:
-            return std::ldexp(std::abs(x), -24);
-        case Precision::kFp1220:
-            return std::ldexp(1.0, -21);
-        case Precision::kFp1632:
-            return std::ldexp(1.0, -33);
-        case Precision::kFloat64:
-            return 0.0;
+        case Precision::kFloat32: return std::ldexp(std::abs(x), -24);
+        case Precision::kFp1220: return std::ldexp(1.0, -21);
+        case Precision::kFp1632: return std::ldexp(1.0, -33);
+        case Precision::kFloat64: return 0.0;
     }
     return 0.0;
 }

@@ -89,9 +89,7 @@ void expect_block(const MtData2& m, const Block& b, double tol, const std::strin
     ASSERT_NE(fi, nullptr) << "golden field unknown to the decoder";
     ASSERT_TRUE(m.has(fi->field));
     switch (fi->field) {
-        case Field::kPacketCounter:
-            EXPECT_EQ(m.packet_counter, std::stoul(b.values.at(0)));
-            return;
+        case Field::kPacketCounter: EXPECT_EQ(m.packet_counter, std::stoul(b.values.at(0))); return;
         case Field::kSampleTimeFine:
             EXPECT_EQ(m.sample_time_fine, std::stoul(b.values.at(0)));
             return;
@@ -113,8 +111,7 @@ void expect_block(const MtData2& m, const Block& b, double tol, const std::strin
                 EXPECT_EQ(pvt_value(m.gnss_pvt, k), std::stoll(b.kv[k].second)) << b.kv[k].first;
             }
             return;
-        default:
-            break;
+        default: break;
     }
     ASSERT_GT(fi->reals, 0);
     const RealField& rf = m.r(fi->field);

@@ -175,9 +175,7 @@ void expect_block(const Object& o, const golden::Block& b, double tol) {
     const std::string key(fi->key);
     switch (fi->field) {
         case Field::kPacketCounter:
-        case Field::kSampleTimeFine:
-            EXPECT_EQ(as_u64(o, key), std::stoull(b.values.at(0)));
-            return;
+        case Field::kSampleTimeFine: EXPECT_EQ(as_u64(o, key), std::stoull(b.values.at(0))); return;
         case Field::kUtcTime:
             ASSERT_TRUE(o.count(key));
             EXPECT_EQ(o.at(key).scalar, b.values.at(0));
@@ -194,8 +192,7 @@ void expect_block(const Object& o, const golden::Block& b, double tol) {
                 EXPECT_EQ(std::stoll(o.at(jk).scalar), std::stoll(b.kv[k].second)) << jk;
             }
             return;
-        default:
-            break;
+        default: break;
     }
     std::vector<std::string> want;
     for (const auto& kv : b.kv) want.push_back(kv.second);

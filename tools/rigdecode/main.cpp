@@ -69,11 +69,8 @@ bool split_serial(const std::vector<uint8_t>& file,
     tumble::capture::Chunk c;
     for (;;) {
         switch (r.next(c)) {
-            case tumble::capture::ReadStatus::kOk:
-                chunks.push_back({c.recv_ns, c.bytes});
-                break;
-            case tumble::capture::ReadStatus::kEnd:
-                return true;
+            case tumble::capture::ReadStatus::kOk: chunks.push_back({c.recv_ns, c.bytes}); break;
+            case tumble::capture::ReadStatus::kEnd: return true;
             case tumble::capture::ReadStatus::kTruncated:
                 // A capture cut short (power loss) keeps every whole record before the cut.
                 std::fprintf(

@@ -75,14 +75,10 @@ Kind classify(std::span<const uint8_t> p) {
 
 const char* kind_name(Kind k) {
     switch (k) {
-        case Kind::kMsop:
-            return "msop";
-        case Kind::kDifop:
-            return "difop";
-        case Kind::kUcwp:
-            return "ucwp";
-        case Kind::kNone:
-            break;
+        case Kind::kMsop: return "msop";
+        case Kind::kDifop: return "difop";
+        case Kind::kUcwp: return "ucwp";
+        case Kind::kNone: break;
     }
     return "none";
 }

@@ -19,14 +19,10 @@ using namespace tumble::vn100;
 
 const char* group_prefix(int g) {
     switch (g) {
-        case kCommon:
-            return "";
-        case kImu:
-            return "imu_";
-        case kAttitude:
-            return "attitude_";
-        default:
-            return "group_";
+        case kCommon: return "";
+        case kImu: return "imu_";
+        case kAttitude: return "attitude_";
+        default: return "group_";
     }
 }
 
@@ -40,18 +36,10 @@ void put_part(Json& j, const FieldPart& part, Packet& p) {
     const std::string key = std::string(group_prefix(part.group)) + part.key;
     const void* v = part.at(p);
     switch (part.kind) {
-        case PartKind::kU8:
-            j[key] = to_hex({static_cast<const uint8_t*>(v), part.count});
-            break;
-        case PartKind::kU16:
-            j[key] = uint32_t{*static_cast<const uint16_t*>(v)};
-            break;
-        case PartKind::kU32:
-            j[key] = *static_cast<const uint32_t*>(v);
-            break;
-        case PartKind::kU64:
-            j[key] = *static_cast<const uint64_t*>(v);
-            break;
+        case PartKind::kU8: j[key] = to_hex({static_cast<const uint8_t*>(v), part.count}); break;
+        case PartKind::kU16: j[key] = uint32_t{*static_cast<const uint16_t*>(v)}; break;
+        case PartKind::kU32: j[key] = *static_cast<const uint32_t*>(v); break;
+        case PartKind::kU64: j[key] = *static_cast<const uint64_t*>(v); break;
         case PartKind::kF32: {
             const auto* f = static_cast<const float*>(v);
             if (part.count == 1)
@@ -89,12 +77,9 @@ void put_binary(Json& j, const Frame& fr, Stats& st) {
 
 const char* checksum_name(ChecksumKind k) {
     switch (k) {
-        case ChecksumKind::kXor8:
-            return "xor8";
-        case ChecksumKind::kCrc16:
-            return "crc16";
-        case ChecksumKind::kBypass:
-            return "bypass";
+        case ChecksumKind::kXor8: return "xor8";
+        case ChecksumKind::kCrc16: return "crc16";
+        case ChecksumKind::kBypass: return "bypass";
     }
     return "?";
 }

@@ -16,12 +16,9 @@ using namespace tumble::xbus;
 
 std::string_view frame_name(CoordFrame f) {
     switch (f) {
-        case CoordFrame::kEnu:
-            return "ENU";
-        case CoordFrame::kNed:
-            return "NED";
-        case CoordFrame::kNwu:
-            return "NWU";
+        case CoordFrame::kEnu: return "ENU";
+        case CoordFrame::kNed: return "NED";
+        case CoordFrame::kNwu: return "NWU";
     }
     return "?";
 }
@@ -56,30 +53,18 @@ void put_mtdata2(Json& j, std::span<const uint8_t> payload, Stats& st) {
     for (const FieldInfo& fi : field_table()) {
         if (!m.has(fi.field)) continue;
         switch (fi.field) {
-            case Field::kPacketCounter:
-                j["packet_counter"] = uint32_t{m.packet_counter};
-                break;
-            case Field::kSampleTimeFine:
-                j["sample_time_fine"] = m.sample_time_fine;
-                break;
-            case Field::kSampleTimeCoarse:
-                j["sample_time_coarse"] = m.sample_time_coarse;
-                break;
+            case Field::kPacketCounter: j["packet_counter"] = uint32_t{m.packet_counter}; break;
+            case Field::kSampleTimeFine: j["sample_time_fine"] = m.sample_time_fine; break;
+            case Field::kSampleTimeCoarse: j["sample_time_coarse"] = m.sample_time_coarse; break;
             case Field::kUtcTime: {
                 std::array<char, kUtcIsoBytes> buf{};
                 j["utc_time"] = format_utc_iso(m.utc, buf);
                 j["utc_flags"] = uint32_t{m.utc.flags};
                 break;
             }
-            case Field::kBaroPressure:
-                j["baro_pressure_pa"] = m.baro_pressure_pa;
-                break;
-            case Field::kStatusByte:
-                j["status_byte"] = uint32_t{m.status_byte};
-                break;
-            case Field::kStatusWord:
-                put_status_word(j, m.status_word);
-                break;
+            case Field::kBaroPressure: j["baro_pressure_pa"] = m.baro_pressure_pa; break;
+            case Field::kStatusByte: j["status_byte"] = uint32_t{m.status_byte}; break;
+            case Field::kStatusWord: put_status_word(j, m.status_word); break;
             case Field::kGnssPvt: {
                 const auto names = gnss_pvt_names();
                 const auto values = gnss_pvt_values(m.gnss_pvt);
@@ -130,9 +115,7 @@ void put_output_config(Json& j, std::span<const uint8_t> payload, Stats& st) {
 
 void put_payload(Json& j, const FrameView& v, Stats& st) {
     switch (v.mid) {
-        case mid::kMtData2:
-            put_mtdata2(j, v.payload, st);
-            return;
+        case mid::kMtData2: put_mtdata2(j, v.payload, st); return;
         case mid::kDeviceId: {
             uint64_t id = 0;
             if (decode_device_id(v.payload, id)) {

@@ -13,12 +13,9 @@ namespace tumble::rigsaave {
 
 const char* lever_arm_source_name(LeverArmSource s) {
     switch (s) {
-        case LeverArmSource::kCalibration:
-            return "calibration";
-        case LeverArmSource::kConfigCom:
-            return "config com_rig_m";
-        case LeverArmSource::kConfigLeverArm:
-            return "config lever_arm_imu_m";
+        case LeverArmSource::kCalibration: return "calibration";
+        case LeverArmSource::kConfigCom: return "config com_rig_m";
+        case LeverArmSource::kConfigLeverArm: return "config lever_arm_imu_m";
     }
     return "?";
 }

@@ -31,10 +31,8 @@ bool is_command_state(Mti30State s) {
         case Mti30State::kReset:
         case Mti30State::kSetOutput:
         case Mti30State::kReqOutput:
-        case Mti30State::kGoToMeasurement:
-            return true;
-        default:
-            return false;
+        case Mti30State::kGoToMeasurement: return true;
+        default: return false;
     }
 }
 
@@ -48,28 +46,17 @@ bool is_mti10_id(uint64_t id) {
 
 const char* to_string(Mti30State s) {
     switch (s) {
-        case Mti30State::kClosed:
-            return "closed";
-        case Mti30State::kGoToConfig:
-            return "go-to-config";
-        case Mti30State::kReqDid:
-            return "req-did";
-        case Mti30State::kSetBaud:
-            return "set-baud";
-        case Mti30State::kReset:
-            return "reset";
-        case Mti30State::kSetOutput:
-            return "set-output";
-        case Mti30State::kReqOutput:
-            return "read-back-output";
-        case Mti30State::kGoToMeasurement:
-            return "go-to-measurement";
-        case Mti30State::kStreaming:
-            return "streaming";
-        case Mti30State::kBackoff:
-            return "no-answer-backoff";
-        case Mti30State::kWrongDevice:
-            return "wrong-device";
+        case Mti30State::kClosed: return "closed";
+        case Mti30State::kGoToConfig: return "go-to-config";
+        case Mti30State::kReqDid: return "req-did";
+        case Mti30State::kSetBaud: return "set-baud";
+        case Mti30State::kReset: return "reset";
+        case Mti30State::kSetOutput: return "set-output";
+        case Mti30State::kReqOutput: return "read-back-output";
+        case Mti30State::kGoToMeasurement: return "go-to-measurement";
+        case Mti30State::kStreaming: return "streaming";
+        case Mti30State::kBackoff: return "no-answer-backoff";
+        case Mti30State::kWrongDevice: return "wrong-device";
     }
     return "?";
 }
@@ -123,29 +110,16 @@ void Mti30Device::enter(Mti30State s, int64_t now_ns) {
 void Mti30Device::send_for_state() {
     size_t n = 0;
     switch (state_) {
-        case Mti30State::kGoToConfig:
-            n = xbus::encode_go_to_config(tx_);
-            break;
-        case Mti30State::kReqDid:
-            n = xbus::encode_req_did(tx_);
-            break;
-        case Mti30State::kSetBaud:
-            n = xbus::encode_set_baudrate(p_.baud_bps, tx_);
-            break;
-        case Mti30State::kReset:
-            n = xbus::encode_reset(tx_);
-            break;
+        case Mti30State::kGoToConfig: n = xbus::encode_go_to_config(tx_); break;
+        case Mti30State::kReqDid: n = xbus::encode_req_did(tx_); break;
+        case Mti30State::kSetBaud: n = xbus::encode_set_baudrate(p_.baud_bps, tx_); break;
+        case Mti30State::kReset: n = xbus::encode_reset(tx_); break;
         case Mti30State::kSetOutput:
             n = xbus::encode_set_output_configuration(requested_, tx_);
             break;
-        case Mti30State::kReqOutput:
-            n = xbus::encode_req_output_configuration(tx_);
-            break;
-        case Mti30State::kGoToMeasurement:
-            n = xbus::encode_go_to_measurement(tx_);
-            break;
-        default:
-            return;
+        case Mti30State::kReqOutput: n = xbus::encode_req_output_configuration(tx_); break;
+        case Mti30State::kGoToMeasurement: n = xbus::encode_go_to_measurement(tx_); break;
+        default: return;
     }
     ++counters_.config_attempts;
     if (n > 0 && !io_.write(std::span<const uint8_t>(tx_.data(), n))) ++counters_.write_failures;
@@ -259,8 +233,7 @@ bool Mti30Device::reply_advances(const xbus::FrameView& f, int64_t now_ns) {
             if (f.mid != kGoToMeasurementAck) return false;
             enter(Mti30State::kStreaming, now_ns);
             return true;
-        default:
-            return false;
+        default: return false;
     }
 }
 

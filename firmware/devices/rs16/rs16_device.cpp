@@ -14,16 +14,11 @@ constexpr int64_t kSecondNs = 1'000'000'000;
 
 const char* to_string(Rs16State s) {
     switch (s) {
-        case Rs16State::kWaitDifop:
-            return "wait-difop";
-        case Rs16State::kSetRpm:
-            return "set-rpm";
-        case Rs16State::kStreaming:
-            return "streaming";
-        case Rs16State::kStale:
-            return "stale";
-        case Rs16State::kRpmFailed:
-            return "rpm-not-applied";
+        case Rs16State::kWaitDifop: return "wait-difop";
+        case Rs16State::kSetRpm: return "set-rpm";
+        case Rs16State::kStreaming: return "streaming";
+        case Rs16State::kStale: return "stale";
+        case Rs16State::kRpmFailed: return "rpm-not-applied";
     }
     return "?";
 }
@@ -122,8 +117,7 @@ void Rs16Device::on_difop(std::span<const uint8_t> datagram, int64_t now_ns) {
                 state_ = Rs16State::kStreaming;
             }
             break;
-        default:
-            break;
+        default: break;
     }
 }
 

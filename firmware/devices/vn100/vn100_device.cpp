@@ -22,24 +22,15 @@ constexpr int kImuGroup = 2;
 
 const char* to_string(Vn100State s) {
     switch (s) {
-        case Vn100State::kClosed:
-            return "closed";
-        case Vn100State::kPause:
-            return "pause-async";
-        case Vn100State::kSetBaud:
-            return "set-baud";
-        case Vn100State::kAdorOff:
-            return "ascii-output-off";
-        case Vn100State::kSetBinary:
-            return "set-binary-output";
-        case Vn100State::kReadBack:
-            return "read-back-binary-output";
-        case Vn100State::kResume:
-            return "resume-async";
-        case Vn100State::kStreaming:
-            return "streaming";
-        case Vn100State::kBackoff:
-            return "no-answer-backoff";
+        case Vn100State::kClosed: return "closed";
+        case Vn100State::kPause: return "pause-async";
+        case Vn100State::kSetBaud: return "set-baud";
+        case Vn100State::kAdorOff: return "ascii-output-off";
+        case Vn100State::kSetBinary: return "set-binary-output";
+        case Vn100State::kReadBack: return "read-back-binary-output";
+        case Vn100State::kResume: return "resume-async";
+        case Vn100State::kStreaming: return "streaming";
+        case Vn100State::kBackoff: return "no-answer-backoff";
     }
     return "?";
 }
@@ -90,26 +81,17 @@ void Vn100Device::enter(Vn100State s, int64_t now_ns) {
 void Vn100Device::send_for_state() {
     vn100::Command c;
     switch (state_) {
-        case Vn100State::kPause:
-            c = vn100::async_output(false, p_.checksum);
-            break;
-        case Vn100State::kSetBaud:
-            c = vn100::write_baud_rate(p_.baud_bps, 0, p_.checksum);
-            break;
-        case Vn100State::kAdorOff:
-            c = vn100::write_ador(0, 0, p_.checksum);
-            break;
+        case Vn100State::kPause: c = vn100::async_output(false, p_.checksum); break;
+        case Vn100State::kSetBaud: c = vn100::write_baud_rate(p_.baud_bps, 0, p_.checksum); break;
+        case Vn100State::kAdorOff: c = vn100::write_ador(0, 0, p_.checksum); break;
         case Vn100State::kSetBinary:
             c = vn100::write_binary_output(1, requested_, p_.checksum);
             break;
         case Vn100State::kReadBack:
             c = vn100::read_register(vn100::kRegBinaryOutput1, p_.checksum);
             break;
-        case Vn100State::kResume:
-            c = vn100::async_output(true, p_.checksum);
-            break;
-        default:
-            return;
+        case Vn100State::kResume: c = vn100::async_output(true, p_.checksum); break;
+        default: return;
     }
     ++counters_.config_attempts;
     if (!io_.write(std::span<const uint8_t>(reinterpret_cast<const uint8_t*>(c.buf.data()), c.len)))
@@ -261,8 +243,7 @@ void Vn100Device::handle_reply(const vn100::Frame& f, int64_t recv_ns, int64_t n
             if (!is_asy("1")) break;
             enter(Vn100State::kStreaming, now_ns);
             return;
-        default:
-            break;
+        default: break;
     }
     ++counters_.ascii_other;
 }
