@@ -31,6 +31,13 @@ target_include_directories(tumble_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(tumble_common PUBLIC Eigen3::Eigen tumble_lcmtypes nlohmann_json::nlohmann_json)
 tumble_set_warnings(tumble_common)
 tumble_apply_sanitizers(tumble_common)
+# toml++ 3.3's formatter sizes a float's inline width with size_t(log10(|x|)), negative for
+# |x| < 1: UBSan's float-cast-overflow in the library's own code (it only picks between an
+# inline and a multi-line array, never a value). Not checked in the one file that prints TOML.
+if(TUMBLE_SANITIZE)
+  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/config/writer.cpp PROPERTIES
+                              COMPILE_OPTIONS -fno-sanitize=float-cast-overflow)
+endif()
 if(TUMBLE_FUZZ)
   target_compile_options(tumble_common PRIVATE -fsanitize=fuzzer-no-link)
 endif()

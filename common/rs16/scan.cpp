@@ -10,9 +10,35 @@ ScanSplitter::ScanSplitter(ScanSplitParams p) {
     split_cdeg_ = static_cast<uint16_t>(std::lround(a * 100.0) % 36000);
 }
 
+ContinuityResult PacketContinuity::feed(int64_t t_ns, ReturnMode mode) {
+    ContinuityResult r;
+    if (!ref_ns_) {
+        ref_ns_ = t_ns;
+        return r;
+    }
+    const int64_t dt = t_ns - *ref_ns_;
+    const int64_t dur = packet_duration_ns(mode);
+    if (dt > kMaxGapNs || dt < -kMaxGapNs) {
+        r.kind = Continuity::kClockStep;
+    } else if (dt == 0) {
+        r.kind = Continuity::kDuplicate;
+    } else if (dt < 0) {
+        r.kind = Continuity::kReorder;
+        return r;  // the newest time stays the reference
+    } else if (dt <= dur + dur / 2) {
+        // Half a packet of slack: header jitter is µs, a lost packet is 666 or 1332 µs.
+        r.kind = Continuity::kNext;
+    } else {
+        r.kind = Continuity::kGap;
+        r.missing = static_cast<uint32_t>((dt + dur / 2) / dur - 1);
+    }
+    ref_ns_ = t_ns;
+    return r;
+}
+
 void ScanSplitter::reset() {
     have_prev_ = false;
-    prev_t_ns_.reset();
+    continuity_.reset();
     scan_ = packets_ = gaps_ = missing_ = backsteps_ = time_jumps_ = 0;
 }
 
@@ -24,21 +50,16 @@ bool ScanSplitter::crosses(uint16_t prev_cdeg, uint16_t cur_cdeg) const {
 }
 
 uint32_t ScanSplitter::gap_from_time(int64_t t_ns, ReturnMode mode) {
-    if (!prev_t_ns_) return 0;
-    const int64_t dt = t_ns - *prev_t_ns_;
-    if (dt <= 0) {
-        ++backsteps_;
-        return 0;
+    const ContinuityResult c = continuity_.feed(t_ns, mode);
+    switch (c.kind) {
+        case Continuity::kDuplicate:
+        case Continuity::kReorder: ++backsteps_; break;
+        case Continuity::kClockStep: ++time_jumps_; break;
+        case Continuity::kFirst:
+        case Continuity::kNext:
+        case Continuity::kGap: break;
     }
-    // A jump of more than a second is the sensor clock being set (GPS, UCWP), not loss.
-    if (dt > kMaxGapNs) {
-        ++time_jumps_;
-        return 0;
-    }
-    const int64_t dur = packet_duration_ns(mode);
-    // Half a packet of slack: header jitter is µs, a lost packet is 666 or 1332 µs.
-    if (dt <= dur + dur / 2) return 0;
-    return static_cast<uint32_t>((dt + dur / 2) / dur - 1);
+    return c.missing;
 }
 
 uint32_t ScanSplitter::gap_from_azimuth(const MsopRaw& pkt) const {
@@ -59,10 +80,9 @@ SplitResult ScanSplitter::feed(const MsopRaw& pkt,
                                std::optional<int64_t> header_utc_ns,
                                ReturnMode mode) {
     SplitResult r;
-    if (have_prev_) {
-        r.missing_packets =
-            header_utc_ns ? gap_from_time(*header_utc_ns, mode) : gap_from_azimuth(pkt);
-    }
+    // Every timed packet moves the continuity reference, the first one too.
+    const uint32_t missing_by_time = header_utc_ns ? gap_from_time(*header_utc_ns, mode) : 0;
+    if (have_prev_) r.missing_packets = header_utc_ns ? missing_by_time : gap_from_azimuth(pkt);
     // The very first block has no predecessor; from then on every block is compared.
     uint16_t prev = have_prev_ ? prev_last_az_ : pkt.azimuth_cdeg[0];
     for (size_t b = 0; b < kBlocks; ++b) {
@@ -78,7 +98,6 @@ SplitResult ScanSplitter::feed(const MsopRaw& pkt,
     }
     have_prev_ = true;
     prev_last_az_ = pkt.azimuth_cdeg[kBlocks - 1];
-    if (header_utc_ns) prev_t_ns_ = header_utc_ns;
     ++packets_;
     r.scan_index = scan_;
     return r;

@@ -17,6 +17,37 @@ struct ScanSplitParams {
 // Header-time steps longer than this are clock jumps, not lost packets (750 packets).
 inline constexpr int64_t kMaxGapNs = 1000000000;
 
+// §2.1: 24 sequences (1332 µs) in single return, 12 (666 µs) in dual.
+inline constexpr int64_t packet_duration_ns(ReturnMode m) {
+    return is_dual(m) ? 12 * kSequenceNs : 24 * kSequenceNs;
+}
+
+// What one MSOP header time says of the stream (§2.1), the one rule rigd and rigmap use.
+enum class Continuity : uint8_t {
+    kFirst,      // no reference yet
+    kNext,       // within half a packet of the next one
+    kGap,        // `missing` packets lost before this one
+    kDuplicate,  // the same header time again
+    kReorder,    // older than the newest seen, by less than a second: the newest stays the
+                 // reference, so the packet after it is not taken for a gap
+    kClockStep,  // moved by more than kMaxGapNs either way (GPS, UCWP time, a restart): the
+                 // new time is the reference
+};
+
+struct ContinuityResult {
+    Continuity kind = Continuity::kFirst;
+    uint32_t missing = 0;
+};
+
+class PacketContinuity {
+  public:
+    ContinuityResult feed(int64_t header_utc_ns, ReturnMode mode);
+    void reset() { ref_ns_.reset(); }
+
+  private:
+    std::optional<int64_t> ref_ns_;
+};
+
 struct SplitResult {
     // Block index (0..11) of the first block of a new scan in this packet, or -1 when the
     // whole packet continues the current scan.
@@ -36,26 +67,21 @@ class ScanSplitter {
     uint64_t packets() const { return packets_; }
     uint64_t gaps() const { return gaps_; }                 // gap events
     uint64_t missing_packets() const { return missing_; }   // packets lost, summed
-    uint64_t time_backsteps() const { return backsteps_; }  // header time did not advance
-    uint64_t time_jumps() const { return time_jumps_; }     // advanced by more than kMaxGapNs
+    uint64_t time_backsteps() const { return backsteps_; }  // duplicates and reorders
+    uint64_t time_jumps() const { return time_jumps_; }     // clock steps (kClockStep)
     void reset();
 
   private:
     bool crosses(uint16_t prev_cdeg, uint16_t cur_cdeg) const;
     uint32_t gap_from_time(int64_t t_ns, ReturnMode mode);
+    PacketContinuity continuity_;
     uint32_t gap_from_azimuth(const MsopRaw& pkt) const;
 
     uint16_t split_cdeg_;
     bool have_prev_ = false;
     uint16_t prev_last_az_ = 0;
-    std::optional<int64_t> prev_t_ns_;
     uint64_t scan_ = 0;
     uint64_t packets_ = 0, gaps_ = 0, missing_ = 0, backsteps_ = 0, time_jumps_ = 0;
 };
-
-// §2.1: 24 sequences (1332 µs) in single return, 12 (666 µs) in dual.
-inline constexpr int64_t packet_duration_ns(ReturnMode m) {
-    return is_dual(m) ? 12 * kSequenceNs : 24 * kSequenceNs;
-}
 
 }  // namespace tumble::rs16

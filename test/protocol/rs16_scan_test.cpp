@@ -78,5 +78,26 @@ TEST(Rs16Scan, CountsMissingPacketsByAzimuthWithoutTime) {
               2u);
 }
 
+// The one continuity rule of rigd and rigmap (§2.1), case by case.
+TEST(Rs16Continuity, EachCaseOfTheHeaderTime) {
+    PacketContinuity c;
+    const int64_t p = packet_duration_ns(ReturnMode::kStrongest);
+    const auto feed = [&](int64_t t) { return c.feed(kT0 + t, ReturnMode::kStrongest); };
+    EXPECT_EQ(feed(0).kind, Continuity::kFirst);
+    EXPECT_EQ(feed(p).kind, Continuity::kNext);
+    EXPECT_EQ(feed(p).kind, Continuity::kDuplicate);
+    const ContinuityResult gap = feed(4 * p);  // packets 2 and 3 lost
+    EXPECT_EQ(gap.kind, Continuity::kGap);
+    EXPECT_EQ(gap.missing, 2U);
+    EXPECT_EQ(feed(3 * p).kind, Continuity::kReorder);
+    // The newest time stays the reference: the packet after a late one is no gap.
+    EXPECT_EQ(feed(5 * p).kind, Continuity::kNext);
+    EXPECT_EQ(feed(5 * p + 2 * kMaxGapNs).kind, Continuity::kClockStep);
+    EXPECT_EQ(feed(6 * p + 2 * kMaxGapNs).kind, Continuity::kNext);
+    EXPECT_EQ(feed(0).kind, Continuity::kClockStep);  // set back: a new reference too
+    EXPECT_EQ(c.feed(kT0 + packet_duration_ns(ReturnMode::kDual), ReturnMode::kDual).kind,
+              Continuity::kNext);
+}
+
 }  // namespace
 }  // namespace tumble::rs16

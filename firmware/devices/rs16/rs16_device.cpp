@@ -8,9 +8,7 @@
 
 namespace tumble::devices {
 
-namespace {
-constexpr int64_t kSecondNs = 1'000'000'000;
-}  // namespace
+namespace {}  // namespace
 
 const char* to_string(Rs16State s) {
     switch (s) {
@@ -34,37 +32,22 @@ rs16::ReturnMode Rs16Device::return_mode() const {
     return difop_ ? rs16::return_mode(*difop_) : rs16::ReturnMode::kStrongest;
 }
 
-// Continuity from the header time (docs/protocols/rs16.md §2.1: a packet spans 1332 us single, 666
-// us dual): the same time is a duplicate, an earlier one a reorder, a later one by more than 1.5
-// packets a gap of round(dt / packet) - 1 packets.
+// Continuity from the header time by the rule rigmap's scan splitter uses too
+// (rs16::PacketContinuity, docs/protocols/rs16.md §2.1: a packet spans 1332 us single, 666 us
+// dual; later by more than 1.5 packets is a gap of round(dt / packet) - 1 packets).
 void Rs16Device::check_continuity(int64_t t_ns) {
-    if (prev_t_ns_) {
-        const int64_t dt = t_ns - *prev_t_ns_;
-        const int64_t pkt = rs16::packet_duration_ns(return_mode());
-        if (dt == 0) {
-            ++counters_.duplicates;
-            return;
-        }
-        if (dt < -kSecondNs) {
-            // The lidar's clock was set (UCWP time, GPS) or restarted: a new reference.
-            ++counters_.time_jumps;
-            prev_t_ns_ = t_ns;
-            return;
-        }
-        if (dt < 0) {
-            ++counters_.reorders;
-            return;  // keep the newest time as the reference
-        }
-        if (dt > kSecondNs) {  // set forward: not a second of lost packets
-            ++counters_.time_jumps;
-        } else if (dt * 2 > pkt * 3) {
+    const rs16::ContinuityResult c = continuity_.feed(t_ns, return_mode());
+    switch (c.kind) {
+        case rs16::Continuity::kDuplicate: ++counters_.duplicates; break;
+        case rs16::Continuity::kReorder: ++counters_.reorders; break;
+        case rs16::Continuity::kClockStep: ++counters_.time_jumps; break;
+        case rs16::Continuity::kGap:
             ++counters_.gap_events;
-            counters_.missing += static_cast<uint64_t>(std::llround(static_cast<double>(dt) /
-                                                                    static_cast<double>(pkt))) -
-                                 1u;
-        }
+            counters_.missing += c.missing;
+            break;
+        case rs16::Continuity::kFirst:
+        case rs16::Continuity::kNext: break;
     }
-    prev_t_ns_ = t_ns;
 }
 
 Rs16MsopInfo Rs16Device::on_msop(std::span<const uint8_t> datagram, int64_t now_ns) {

@@ -15,6 +15,7 @@
 #include "devices/step_timer.hpp"
 #include "rs16/difop.hpp"
 #include "rs16/msop.hpp"
+#include "rs16/scan.hpp"
 
 namespace tumble::devices {
 
@@ -85,7 +86,7 @@ class Rs16Device {
     StepTimer timer_;
     Rs16State state_ = Rs16State::kWaitDifop;
     std::optional<rs16::Difop> difop_;
-    std::optional<int64_t> prev_t_ns_;
+    rs16::PacketContinuity continuity_;
     int64_t last_msop_ns_ = 0;
     bool seen_msop_ = false;
     Rs16Counters counters_;
