@@ -19,7 +19,7 @@ using drivers::IoStatus;
 // Latency floor subtracted by the sync filter (docs/design.md "One clock"): an RS-16 MSOP
 // packet leaves the sensor 1.332 ms after its first firing (docs/protocols/rs16.md §2.1, single
 // return).
-constexpr int64_t kRs16FloorNs = 1'332'000;
+constexpr int64_t kRs16FloorNs = rs16::packet_duration_ns(rs16::ReturnMode::kStrongest);
 
 drivers::UdpReceiverConfig receiver_config(const Rs16Config& r, int port) {
     drivers::UdpReceiverConfig rc;
@@ -123,7 +123,11 @@ void LidarChannel::on_msop(const drivers::UdpDatagram& dg) {
     if (info.header_utc_ns) {
         msg_.device_time_ns = *info.header_utc_ns;
         sync_.add(msg_.device_time_ns, dg.recv_mono_ns);
-        if (sync_.valid()) msg_.t_ns = sync_.to_mono(msg_.device_time_ns);
+        // The filter removes the single-return span (kRs16FloorNs); a dual-return packet spans
+        // half of it, so its receipt-to-header floor is that much smaller (rs16.md §2.1).
+        if (sync_.valid())
+            msg_.t_ns = sync_.to_mono(msg_.device_time_ns) + kRs16FloorNs -
+                        rs16::packet_duration_ns(dev_.return_mode());
     }
     pub_.publish(channels::kRs16Msop, msg_, dg.recv_mono_ns);
     ++msop_count_;

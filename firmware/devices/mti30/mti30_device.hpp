@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <span>
 
+#include "devices/imu_io.hpp"
 #include "devices/step_timer.hpp"
 #include "xbus/mtdata2.hpp"
 #include "xbus/xbus_framer.hpp"
@@ -73,23 +74,8 @@ struct Mti30Counters {
 };
 
 // One decoded MTData2 message as the daemon publishes it.
-struct Mti30Sample {
-    xbus::ImuSample sample;
-    std::span<const uint8_t> frame;  // the whole frame, valid during the callback
-    int64_t recv_ns = 0;             // receive stamp of the chunk that completed it
-};
-
-class Mti30Io {
-  public:
-    virtual ~Mti30Io() = default;
-    // Send a whole frame now; false when it could not be written (counted by the caller).
-    virtual bool write(std::span<const uint8_t> frame) = 0;
-    // Change the local line rate (after the device has switched).
-    virtual bool set_baud(uint32_t bps) = 0;
-    virtual void on_sample(const Mti30Sample& s) = 0;
-    // Any other frame (acks, errors, WakeUp): for the log, each frame once.
-    virtual void on_other_frame(const xbus::FrameView&, int64_t /*recv_ns*/) {}
-};
+using Mti30Sample = ImuDeviceSample<xbus::ImuSample>;
+using Mti30Io = ImuIo<Mti30Sample, xbus::FrameView>;
 
 class Mti30Device {
   public:

@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <span>
 
+#include "devices/imu_io.hpp"
 #include "devices/step_timer.hpp"
 #include "vn100/vn_ascii.hpp"
 #include "vn100/vn_binary.hpp"
@@ -63,20 +64,8 @@ struct Vn100Counters {
     int last_error_code = 0;
 };
 
-struct Vn100Sample {
-    vn100::ImuSample sample;
-    std::span<const uint8_t> frame;
-    int64_t recv_ns = 0;
-};
-
-class Vn100Io {
-  public:
-    virtual ~Vn100Io() = default;
-    virtual bool write(std::span<const uint8_t> bytes) = 0;
-    virtual bool set_baud(uint32_t bps) = 0;
-    virtual void on_sample(const Vn100Sample& s) = 0;
-    virtual void on_other_frame(const vn100::Frame&, int64_t /*recv_ns*/) {}
-};
+using Vn100Sample = ImuDeviceSample<vn100::ImuSample>;
+using Vn100Io = ImuIo<Vn100Sample, vn100::Frame>;
 
 class Vn100Device {
   public:
