@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <exception>
 #include <fstream>
 #include <numbers>
 #include <sstream>
@@ -221,150 +222,168 @@ int main(int argc, char** argv) {
     Args args;
     add_options(app, args);
     if (const auto rc = cli::parse(app, argc, argv)) return *rc;
-    const std::string &log_path = args.log_path, &config_path = args.config_path;
-    const std::string &truth_path = args.truth_path, &methods = args.methods, &saave = args.saave;
-    const int repeat = args.repeat;
 
-    pipeline::MapperConfig base;
-    pipeline::RigOverrides ov;
-    if (!config_path.empty()) {
-        std::ifstream f(config_path);
-        if (!f) return bad_input("cannot read " + config_path);
-        std::stringstream ss;
-        ss << f.rdbuf();
-        const auto errs = pipeline::parse_config(ss.str(), config_path, base, ov);
-        for (const auto& e : errs) std::fprintf(stderr, "rigmap_bench: config: %s\n", e.c_str());
-        if (!errs.empty()) return kUsage;
-    }
-    if (!saave.empty()) base.saave = saave == "on";
-    std::vector<pipeline::Method> cfgs;
-    std::stringstream ms(methods);
-    for (std::string m; std::getline(ms, m, ',');) {
-        if (m == "icp") {
-            cfgs.push_back(pipeline::Method::kIcp);
-        } else if (m == "stretch") {
-            cfgs.push_back(pipeline::Method::kStretch);
-        } else {
-            return cli::usage_error(
-                app, "--registration takes a comma list of icp and stretch, not '" + m + "'");
-        }
-    }
+    // Whatever throws below (a library's exception) is a failure of the work: exit 1, said.
+    try {
+        return [&]() -> int {
+            const std::string &log_path = args.log_path, &config_path = args.config_path;
+            const std::string &truth_path = args.truth_path, &methods = args.methods,
+                              &saave = args.saave;
+            const int repeat = args.repeat;
 
-    std::vector<Event> events;
-    {
-        io::LogReader reader;
-        if (!reader.open(log_path)) {
-            std::fprintf(stderr, "rigmap_bench: %s\n", reader.error().c_str());
-            return kUsage;
-        }
-        io::LogEvent ev;
-        while (reader.next(ev))
-            events.push_back({ev.channel, ev.data, ev.event_num, ev.timestamp_us});
-    }
-    const std::vector<Pose> truth = truth_path.empty() ? std::vector<Pose>{} : load_tum(truth_path);
-    if (!truth_path.empty() && truth.size() < 2) return bad_input("no poses in " + truth_path);
+            pipeline::MapperConfig base;
+            pipeline::RigOverrides ov;
+            if (!config_path.empty()) {
+                std::ifstream f(config_path);
+                if (!f) return bad_input("cannot read " + config_path);
+                std::stringstream ss;
+                ss << f.rdbuf();
+                const auto errs = pipeline::parse_config(ss.str(), config_path, base, ov);
+                for (const auto& e : errs)
+                    std::fprintf(stderr, "rigmap_bench: config: %s\n", e.c_str());
+                if (!errs.empty()) return kUsage;
+            }
+            if (!saave.empty()) base.saave = saave == "on";
+            std::vector<pipeline::Method> cfgs;
+            std::stringstream ms(methods);
+            for (std::string m; std::getline(ms, m, ',');) {
+                if (m == "icp") {
+                    cfgs.push_back(pipeline::Method::kIcp);
+                } else if (m == "stretch") {
+                    cfgs.push_back(pipeline::Method::kStretch);
+                } else {
+                    return cli::usage_error(
+                        app,
+                        "--registration takes a comma list of icp and stretch, not '" + m + "'");
+                }
+            }
 
-    std::vector<std::vector<RunResult>> runs(cfgs.size());
-    for (int k = 0; k < repeat; ++k)
-        for (std::size_t c = 0; c < cfgs.size(); ++c) {
-            pipeline::MapperConfig cfg = base;
-            cfg.method = cfgs[c];
-            runs[c].push_back(run_once(events, cfg, ov, truth));
-        }
+            std::vector<Event> events;
+            {
+                io::LogReader reader;
+                if (!reader.open(log_path)) {
+                    std::fprintf(stderr, "rigmap_bench: %s\n", reader.error().c_str());
+                    return kUsage;
+                }
+                io::LogEvent ev;
+                while (reader.next(ev))
+                    events.push_back({ev.channel, ev.data, ev.event_num, ev.timestamp_us});
+            }
+            const std::vector<Pose> truth =
+                truth_path.empty() ? std::vector<Pose>{} : load_tum(truth_path);
+            if (!truth_path.empty() && truth.size() < 2)
+                return bad_input("no poses in " + truth_path);
 
-    const RunResult& any = runs[0][0];
-    std::printf(
-        "rigmap_bench %s: %zu events, %.2f s of data, %llu scans, %d runs per config, "
-        "thread CPU time (one core), medians\n",
-        log_path.c_str(),
-        events.size(),
-        any.data_s,
-        static_cast<unsigned long long>(any.scans),
-        repeat);
-    std::printf("%-8s %8s %7s %8s %8s %6s %5s %9s %9s %9s %s\n",
-                "config",
-                "scans/s",
-                "x10Hz",
-                "ms/scan",
-                "cpu_s",
-                "wall_s",
-                "fail",
-                "icp_iter",
-                "map_pts",
-                "RSS_MB",
-                "start-to-end");
-    std::vector<double> cost_per_scan(cfgs.size());
-    for (std::size_t c = 0; c < cfgs.size(); ++c) {
-        std::vector<double> cpu, wall;
-        for (const auto& r : runs[c]) {
-            cpu.push_back(r.cpu_s);
-            wall.push_back(r.wall_s);
-        }
-        const RunResult& m = median_run(runs[c]);
-        const double scans = static_cast<double>(m.scans);
-        const double cpu_med = median(cpu);
-        cost_per_scan[c] = cpu_med / std::max(scans, 1.0);
-        const double sps = scans / cpu_med;
-        char err[96] = "-";
-        if (m.have_error)
-            std::snprintf(
-                err, sizeof err, "%.3f m %.2f deg over %.2f m", m.err_m, m.err_deg, m.travelled_m);
-        std::printf("%-8s %8.1f %7.2f %8.2f %8.3f %6.2f %5llu %9llu %9zu %9.1f %s\n",
-                    pipeline::method_name(cfgs[c]),
-                    sps,
-                    sps / kSensorRateHz,
-                    1e3 * cost_per_scan[c],
-                    cpu_med,
-                    median(wall),
-                    static_cast<unsigned long long>(m.failed),
-                    static_cast<unsigned long long>(m.iterations),
-                    m.map_points,
-                    static_cast<double>(m.peak_rss_kb) / 1024.0,
-                    err);
+            std::vector<std::vector<RunResult>> runs(cfgs.size());
+            for (int k = 0; k < repeat; ++k)
+                for (std::size_t c = 0; c < cfgs.size(); ++c) {
+                    pipeline::MapperConfig cfg = base;
+                    cfg.method = cfgs[c];
+                    runs[c].push_back(run_once(events, cfg, ov, truth));
+                }
+
+            const RunResult& any = runs[0][0];
+            std::printf(
+                "rigmap_bench %s: %zu events, %.2f s of data, %llu scans, %d runs per config, "
+                "thread CPU time (one core), medians\n",
+                log_path.c_str(),
+                events.size(),
+                any.data_s,
+                static_cast<unsigned long long>(any.scans),
+                repeat);
+            std::printf("%-8s %8s %7s %8s %8s %6s %5s %9s %9s %9s %s\n",
+                        "config",
+                        "scans/s",
+                        "x10Hz",
+                        "ms/scan",
+                        "cpu_s",
+                        "wall_s",
+                        "fail",
+                        "icp_iter",
+                        "map_pts",
+                        "RSS_MB",
+                        "start-to-end");
+            std::vector<double> cost_per_scan(cfgs.size());
+            for (std::size_t c = 0; c < cfgs.size(); ++c) {
+                std::vector<double> cpu, wall;
+                for (const auto& r : runs[c]) {
+                    cpu.push_back(r.cpu_s);
+                    wall.push_back(r.wall_s);
+                }
+                const RunResult& m = median_run(runs[c]);
+                const double scans = static_cast<double>(m.scans);
+                const double cpu_med = median(cpu);
+                cost_per_scan[c] = cpu_med / std::max(scans, 1.0);
+                const double sps = scans / cpu_med;
+                char err[96] = "-";
+                if (m.have_error)
+                    std::snprintf(err,
+                                  sizeof err,
+                                  "%.3f m %.2f deg over %.2f m",
+                                  m.err_m,
+                                  m.err_deg,
+                                  m.travelled_m);
+                std::printf("%-8s %8.1f %7.2f %8.2f %8.3f %6.2f %5llu %9llu %9zu %9.1f %s\n",
+                            pipeline::method_name(cfgs[c]),
+                            sps,
+                            sps / kSensorRateHz,
+                            1e3 * cost_per_scan[c],
+                            cpu_med,
+                            median(wall),
+                            static_cast<unsigned long long>(m.failed),
+                            static_cast<unsigned long long>(m.iterations),
+                            m.map_points,
+                            static_cast<double>(m.peak_rss_kb) / 1024.0,
+                            err);
+            }
+            std::printf(
+                "ms per scan by stage (median run; map = new points, normals, far-cell removal; "
+                "other = decode, assembly, SAAVE, prior):\n");
+            std::printf("%-8s %7s %7s %7s %7s %8s %7s %7s %7s %7s %9s\n",
+                        "config",
+                        "filters",
+                        "imu",
+                        "deskew",
+                        "match",
+                        "minimise",
+                        "stretch",
+                        "place",
+                        "map",
+                        "states",
+                        "other");
+            for (std::size_t c = 0; c < cfgs.size(); ++c) {
+                const RunResult& m = median_run(runs[c]);
+                const Stages& s = m.st;
+                const double k = 1e3 / std::max(static_cast<double>(m.scans), 1.0);
+                const double staged = s.filters + s.imu + s.deskew + s.match + s.minimise +
+                                      s.stretch + s.place + s.map_insert + s.states;
+                std::printf("%-8s %7.2f %7.2f %7.2f %7.2f %8.2f %7.2f %7.2f %7.2f %7.2f %9.2f\n",
+                            pipeline::method_name(cfgs[c]),
+                            k * s.filters,
+                            k * s.imu,
+                            k * s.deskew,
+                            k * s.match,
+                            k * s.minimise,
+                            k * s.stretch,
+                            k * s.place,
+                            k * s.map_insert,
+                            k * s.states,
+                            k * (m.cpu_s - staged));
+            }
+            for (std::size_t c = 0; c < cfgs.size(); ++c)
+                if (cfgs[c] == pipeline::Method::kStretch)
+                    for (std::size_t i = 0; i < cfgs.size(); ++i)
+                        if (cfgs[i] == pipeline::Method::kIcp)
+                            std::printf("stretch/icp cost ratio (CPU per scan): %.2f\n",
+                                        cost_per_scan[c] / cost_per_scan[i]);
+            std::printf(
+                "peak RSS is per run (VmHWM reset before it); the process held %.1f MB before "
+                "the first run (the log in memory)\n",
+                static_cast<double>(runs[0][0].rss_before_kb) / 1024.0);
+            return 0;
+        }();
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "rigmap_bench: %s\n", e.what());
+        return tumble::kFailure;
     }
-    std::printf(
-        "ms per scan by stage (median run; map = new points, normals, far-cell removal; "
-        "other = decode, assembly, SAAVE, prior):\n");
-    std::printf("%-8s %7s %7s %7s %7s %8s %7s %7s %7s %7s %9s\n",
-                "config",
-                "filters",
-                "imu",
-                "deskew",
-                "match",
-                "minimise",
-                "stretch",
-                "place",
-                "map",
-                "states",
-                "other");
-    for (std::size_t c = 0; c < cfgs.size(); ++c) {
-        const RunResult& m = median_run(runs[c]);
-        const Stages& s = m.st;
-        const double k = 1e3 / std::max(static_cast<double>(m.scans), 1.0);
-        const double staged = s.filters + s.imu + s.deskew + s.match + s.minimise + s.stretch +
-                              s.place + s.map_insert + s.states;
-        std::printf("%-8s %7.2f %7.2f %7.2f %7.2f %8.2f %7.2f %7.2f %7.2f %7.2f %9.2f\n",
-                    pipeline::method_name(cfgs[c]),
-                    k * s.filters,
-                    k * s.imu,
-                    k * s.deskew,
-                    k * s.match,
-                    k * s.minimise,
-                    k * s.stretch,
-                    k * s.place,
-                    k * s.map_insert,
-                    k * s.states,
-                    k * (m.cpu_s - staged));
-    }
-    for (std::size_t c = 0; c < cfgs.size(); ++c)
-        if (cfgs[c] == pipeline::Method::kStretch)
-            for (std::size_t i = 0; i < cfgs.size(); ++i)
-                if (cfgs[i] == pipeline::Method::kIcp)
-                    std::printf("stretch/icp cost ratio (CPU per scan): %.2f\n",
-                                cost_per_scan[c] / cost_per_scan[i]);
-    std::printf(
-        "peak RSS is per run (VmHWM reset before it); the process held %.1f MB before "
-        "the first run (the log in memory)\n",
-        static_cast<double>(runs[0][0].rss_before_kb) / 1024.0);
-    return 0;
 }

@@ -4,6 +4,7 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <exception>
 #include <fstream>
 #include <iterator>
 #include <string>
@@ -92,38 +93,46 @@ int main(int argc, char** argv) {
     add_commands(app, proto, path, opt);
     if (const auto rc = tumble::cli::parse(app, argc, argv)) return *rc;
 
-    std::vector<uint8_t> file;
-    std::string err;
-    if (!read_file(path, file, err)) {
-        std::fprintf(stderr, "rigdecode: cannot read %s\n", err.c_str());
-        return tumble::kUsage;
-    }
-    if (file.empty()) {
-        std::fprintf(stderr, "rigdecode: %s: empty file\n", path.c_str());
-        return tumble::kUsage;
-    }
+    // Whatever throws below (a library's exception) is a failure of the work: exit 1, said.
+    try {
+        return [&]() -> int {
+            std::vector<uint8_t> file;
+            std::string err;
+            if (!read_file(path, file, err)) {
+                std::fprintf(stderr, "rigdecode: cannot read %s\n", err.c_str());
+                return tumble::kUsage;
+            }
+            if (file.empty()) {
+                std::fprintf(stderr, "rigdecode: %s: empty file\n", path.c_str());
+                return tumble::kUsage;
+            }
 
-    Json summary;
-    summary["protocol"] = proto;
-    summary["file"] = path;
-    summary["bytes"] = uint64_t{file.size()};
-    int rc = 0;
-    if (proto == "rs16") {
-        rc = decode_rs16(file, opt, stdout, summary, err);
-    } else {
-        std::vector<SerialChunk> chunks;
-        if (!split_serial(file, chunks, err)) {
-            std::fprintf(stderr, "rigdecode: %s: %s\n", path.c_str(), err.c_str());
-            return tumble::kUsage;
-        }
-        rc = proto == "xbus" ? decode_xbus(chunks, stdout, summary)
-                             : decode_vn100(chunks, stdout, summary);
+            Json summary;
+            summary["protocol"] = proto;
+            summary["file"] = path;
+            summary["bytes"] = uint64_t{file.size()};
+            int rc = 0;
+            if (proto == "rs16") {
+                rc = decode_rs16(file, opt, stdout, summary, err);
+            } else {
+                std::vector<SerialChunk> chunks;
+                if (!split_serial(file, chunks, err)) {
+                    std::fprintf(stderr, "rigdecode: %s: %s\n", path.c_str(), err.c_str());
+                    return tumble::kUsage;
+                }
+                rc = proto == "xbus" ? decode_xbus(chunks, stdout, summary)
+                                     : decode_vn100(chunks, stdout, summary);
+            }
+            if (rc != 0) {
+                std::fprintf(stderr, "rigdecode: %s: %s\n", path.c_str(), err.c_str());
+                return tumble::kUsage;  // a malformed file
+            }
+            std::fflush(stdout);
+            std::fprintf(stderr, "%s\n", tumble::json_line(summary).c_str());
+            return 0;
+        }();
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "rigdecode: %s\n", e.what());
+        return tumble::kFailure;
     }
-    if (rc != 0) {
-        std::fprintf(stderr, "rigdecode: %s: %s\n", path.c_str(), err.c_str());
-        return tumble::kUsage;  // a malformed file
-    }
-    std::fflush(stdout);
-    std::fprintf(stderr, "%s\n", tumble::json_line(summary).c_str());
-    return 0;
 }
