@@ -10,7 +10,7 @@ to a file that does not resolve to a tracked file. Python 3 standard library onl
 What counts as a reference
   (a) the target of a markdown link `[text](target)` in a .md file;
   (b) any word ending in `.md` (optionally with `#anchor`), in docs, comments and strings:
-      `docs/rig.md`, rs16.md, ../shared/specs/imu.md;
+      `docs/rig.md`, rs16.md, a path that leaves the repository;
   (c) any path under /work or ../shared, whatever it names (`/work/runs/x`);
   (d) a repository path in backticks whose first part is a tracked top-level folder
       (`common/rig/rig.hpp`, `docs/figures/`, `test/{unit,host}/`, `common/<module>/*.cpp`).
@@ -227,8 +227,8 @@ class RulesTest(unittest.TestCase):
     def test_bare_names_resolve_to_docs(self):
         self.assertTrue(resolve(self.index, "common/rs16/msop.cpp", "rs16.md", "word"))
         self.assertTrue(resolve(self.index, "docs/protocols/rs16.md", "rig.md", "word"))
-        self.assertFalse(resolve(self.index, "common/rs16/msop.cpp", "imu.md", "word"))
-        self.assertFalse(resolve(self.index, "README.md", "DESIGN.md", "word"))
+        self.assertFalse(resolve(self.index, "common/rs16/msop.cpp", "no-such-note.md", "word"))
+        self.assertFalse(resolve(self.index, "README.md", "NO_SUCH_NOTE.md", "word"))
 
     def test_paths_and_links(self):
         self.assertTrue(resolve(self.index, "common/rs16/msop.cpp", "docs/rig.md", "word"))
@@ -240,7 +240,7 @@ class RulesTest(unittest.TestCase):
         self.assertFalse(resolve(self.index, "docs/rig.md", "common/lcm/*.lcm", "backtick"))
 
     def test_outside_is_always_an_error(self):
-        for ref in ("/work/shared/specs/imu.md", "../shared/specs/rs16.md", "/tmp/x.md"):
+        for ref in ("/work/" + "elsewhere/x.md", "../" + "shared/y.md", "/tmp/x.md"):
             self.assertTrue(is_outside(ref), ref)
         self.assertIn(("/work/runs/tigs", "outside"),
                       self.refs("docs/rig.md", "rigsim --out /work/runs/tigs"))
@@ -257,9 +257,9 @@ class RulesTest(unittest.TestCase):
 
     def test_what_is_found(self):
         got = self.refs("docs/rig.md", "[r](protocols/rs16.md#x), `common/rig/rig.hpp`, "
-                                       "docs/design.md \"One clock\", (imu.md §1.4)")
+                                       "docs/design.md \"One clock\", (no-such-note.md §1.4)")
         self.assertEqual(got, [("protocols/rs16.md", "link"), ("docs/design.md", "word"),
-                               ("imu.md", "word"), ("common/rig/rig.hpp", "backtick")])
+                               ("no-such-note.md", "word"), ("common/rig/rig.hpp", "backtick")])
 
 
 if __name__ == "__main__":

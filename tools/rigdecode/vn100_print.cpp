@@ -147,7 +147,7 @@ int decode_vn100(std::span<const SerialChunk> chunks, std::FILE* out, Json& summ
     summary["overflow_bytes"] = k.overflow_bytes;
     summary["ascii_checksum_errors"] = fs.ascii_checksum_errors;
     summary["bad_sentences"] = fs.bad_sentences;
-    summary["truncated_at_end"] = framer.counters().truncated_at_end;
+    summary["truncated_at_end"] = k.truncated_at_end;
     summary["unsupported_packets"] = st.unsupported;
     summary["vnerr_replies"] = st.errors;
     return 0;

@@ -199,7 +199,7 @@ int decode_xbus(std::span<const SerialChunk> chunks, std::FILE* out, Json& summa
     summary["length_errors"] = k.length_errors;
     summary["resync_bytes"] = k.resync_bytes;
     summary["overflow_bytes"] = k.overflow_bytes;
-    summary["truncated"] = framer.counters().truncated_at_end;
+    summary["truncated"] = k.truncated_at_end;
     summary["unknown_ids"] = st.unknown_ids;
     summary["mtdata2_errors"] = st.mtdata2_errors;
     summary["payload_errors"] = st.payload_errors;

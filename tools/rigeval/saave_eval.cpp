@@ -10,6 +10,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "config/writer.hpp"
 #include "rig/rig.hpp"
 #include "rig/rig_lcm.hpp"
 #include "saave/params.hpp"
@@ -68,12 +69,6 @@ Series read_truth(const std::string& path) {
     return s;
 }
 
-std::string num(double x) {
-    char b[40];
-    std::snprintf(b, sizeof b, "%.17g", x);
-    return b;
-}
-
 }  // namespace
 
 EvalRun load_run(const std::string& dir) {
@@ -129,24 +124,25 @@ std::vector<std::string> find_runs(const std::vector<std::string>& args) {
 }
 
 std::vector<Variant> option_variants() {
-    const std::vector<std::pair<std::string, std::string>> options = {
-        {"paper", ""},
-        {"a_multi_axis", "multi_axis_from_prior = true\n"},
-        {"b_flight_gate", "flight_gate = true\n"},
-        {"c_tangential_check", "tangential_check = true\n"},
-        {"d_lower_bound", "lower_bound_when_rejected = true\n"},
+    // Each variant's [saave] keys beyond the paper's, written by the config writer that every
+    // config reader reads back.
+    const std::vector<std::pair<std::string, std::vector<const char*>>> options = {
+        {"paper", {}},
+        {"a_multi_axis", {"multi_axis_from_prior"}},
+        {"b_flight_gate", {"flight_gate"}},
+        {"c_tangential_check", {"tangential_check"}},
+        {"d_lower_bound", {"lower_bound_when_rejected"}},
         {"abcd",
-         "multi_axis_from_prior = true\nflight_gate = true\ntangential_check = true\n"
-         "lower_bound_when_rejected = true\n"},
+         {"multi_axis_from_prior", "flight_gate", "tangential_check", "lower_bound_when_rejected"}},
     };
     std::vector<Variant> v;
     for (const double var : {3.65, saave::kPrototypeEstimateVar_rad2ps2}) {
         const bool paper_var = var == 3.65;
         for (const auto& [name, keys] : options) {
-            Variant x;
-            x.name = name + (paper_var ? "" : "_var0.274");
-            x.config = "[saave]\nestimate_var_rad2ps2 = " + num(var) + "\n" + keys;
-            v.push_back(x);
+            config::Writer w;
+            w.set("saave.estimate_var_rad2ps2", var);
+            for (const char* k : keys) w.set(std::string("saave.") + k, true);
+            v.push_back({name + (paper_var ? "" : "_var0.274"), w.str()});
         }
     }
     return v;
@@ -162,7 +158,9 @@ std::vector<ComShift> com_shifts() {
 std::string com_config(const Eigen::Vector3d& com_rig_m, const ComShift& s) {
     Eigen::Vector3d c = com_rig_m;
     c[s.axis] += s.shift_m;
-    return "[rig]\ncom_rig_m = [" + num(c.x()) + ", " + num(c.y()) + ", " + num(c.z()) + "]\n";
+    config::Writer w;
+    w.set("rig.com_rig_m", c.data(), 3);
+    return w.str();
 }
 
 RunResult evaluate(const EvalRun& run, const std::string& config_text, bool keep_smooth) {

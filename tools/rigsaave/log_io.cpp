@@ -56,8 +56,7 @@ LogData read_log(const std::string& path) {
 
 WriteCounts write_lcm(const std::string& in_path,
                       const std::string& out_path,
-                      const SmoothResult& result,
-                      std::uint64_t bytes_limit) {
+                      const SmoothResult& result) {
     WriteCounts n;
     io::LogReader in;
     if (!in.open(in_path)) throw std::runtime_error(in_path + ": cannot open as an LCM log");
@@ -74,7 +73,6 @@ WriteCounts write_lcm(const std::string& in_path,
     std::vector<std::uint8_t> buf;
     io::LogEvent ev;
     while (in.next(ev)) {
-        if (in.position() > bytes_limit) break;
         if (ev.channel == smoothed) {
             ++n.replaced;
             continue;

@@ -131,7 +131,7 @@ int run(const Args& a) {
     }
     rigsaave::WriteCounts w;
     try {
-        w = rigsaave::write_lcm(a.log, lcm_path, res, log.bytes_read);
+        w = rigsaave::write_lcm(a.log, lcm_path, res);
     } catch (const std::exception& e) {
         return fail(kFailure, e.what());
     }

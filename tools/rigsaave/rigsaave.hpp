@@ -103,7 +103,8 @@ std::string csv_row(const SmoothedSample& s);
 /// Copies every event of `in_path` to `out_path` and writes one saave_state_t on
 /// `channels::kSaaveSmoothed` right after each MTi-30 event that was smoothed (same event
 /// timestamp). Events already on that channel are not copied (they would be stale); their
-/// count is returned in `replaced`. Reads only as far as read_log did (`bytes_limit`).
+/// count is returned in `replaced`. The log is read by the same reader as read_log, so the
+/// events are the same ones.
 struct WriteCounts {
     std::size_t copied = 0;
     std::size_t smoothed = 0;
@@ -111,7 +112,6 @@ struct WriteCounts {
 };
 WriteCounts write_lcm(const std::string& in_path,
                       const std::string& out_path,
-                      const SmoothResult& result,
-                      std::uint64_t bytes_limit);
+                      const SmoothResult& result);
 
 }  // namespace tumble::rigsaave
