@@ -9,6 +9,7 @@
 //                      until false. A later feed() starts waiting normally again
 //   void reset()       forget buffered bytes and the end-of-stream mark; the counters stay
 //                      (a device's counters cover every connection)
+//   pending_bytes()    bytes held back waiting for the rest of a candidate
 //   counters()         FramerCounters below
 //   frame_type         what next() fills
 // A bad candidate drops one byte and the scan restarts after it.

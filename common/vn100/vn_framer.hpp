@@ -62,7 +62,8 @@ class Framer {
 
     const FramerCounters& counters() const { return counters_; }
     const FramerStats& stats() const { return stats_; }
-    size_t buffered() const { return end_ - begin_; }
+    // Bytes held back waiting for the rest of a candidate.
+    size_t pending_bytes() const { return end_ - begin_; }
 
   private:
     enum class Step { kFrame, kWait, kDropped };

@@ -12,6 +12,7 @@ namespace tumble::devices {
 // A decoded sample of device type `Decoded`, as the daemon publishes it.
 template <typename Decoded>
 struct ImuDeviceSample {
+    using decoded_type = Decoded;
     Decoded sample;
     std::span<const uint8_t> frame;  // the whole frame, valid during the callback
     int64_t recv_ns = 0;             // receive stamp of the chunk that completed it

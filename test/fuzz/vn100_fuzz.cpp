@@ -82,6 +82,6 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     const auto& k = f.counters();
     check(k.bytes_in == size);
     check(framed + k.resync_bytes == size);
-    check(k.overflow_bytes == 0 && f.buffered() == 0);
+    check(k.overflow_bytes == 0 && f.pending_bytes() == 0);
     return 0;
 }

@@ -134,7 +134,7 @@ Result run(const Bytes& stream, const std::vector<size_t>& cuts = {}) {
     uint64_t framed = 0;
     for (const auto& fr : r.frames) framed += fr.second.size();
     EXPECT_EQ(framed + k.resync_bytes, stream.size());
-    EXPECT_EQ(f.buffered(), 0u);
+    EXPECT_EQ(f.pending_bytes(), 0u);
     return r;
 }
 
@@ -340,7 +340,7 @@ TEST(Vn100Framer, ResetForgetsTheBytesAndKeepsTheCounters) {
     EXPECT_EQ(f.feed(std::span<const uint8_t>(kE).first(10)), 10u);
     EXPECT_FALSE(f.next(fr));
     f.reset();
-    EXPECT_EQ(f.buffered(), 0u);
+    EXPECT_EQ(f.pending_bytes(), 0u);
     EXPECT_EQ(f.counters().bytes_in, 10u);
     EXPECT_EQ(f.feed(kE), kE.size());
     ASSERT_TRUE(f.next(fr));

@@ -23,19 +23,6 @@ void count_missing(Mti30Counters& c, unsigned lost) {
     c.missing += lost;
 }
 
-bool is_command_state(Mti30State s) {
-    switch (s) {
-        case Mti30State::kGoToConfig:
-        case Mti30State::kReqDid:
-        case Mti30State::kSetBaud:
-        case Mti30State::kReset:
-        case Mti30State::kSetOutput:
-        case Mti30State::kReqOutput:
-        case Mti30State::kGoToMeasurement: return true;
-        default: return false;
-    }
-}
-
 // MTi 10-series ids: 0368xxxx, 0369xxxx, 036Bxxxx (docs/protocols/xbus.md §1.3), a 4-byte id.
 bool is_mti10_id(uint64_t id) {
     const uint64_t family = id >> 16;
@@ -61,8 +48,7 @@ const char* to_string(Mti30State s) {
     return "?";
 }
 
-Mti30Device::Mti30Device(const Mti30Params& p, Mti30Io& io)
-    : p_(p), io_(io), timer_(p.retry), line_baud_(p.initial_baud_bps) {
+Mti30Device::Mti30Device(const Mti30Params& p, Mti30Io& io) : ImuLifecycle(p, io) {
     // Timestamp and status go with every message (0xFFFF); the data at the configured rate.
     const auto rate = static_cast<uint16_t>(std::lround(p.rate_hz));
     requested_.add(kIdPacketCounter, xbus::kRateMax);
@@ -72,44 +58,22 @@ Mti30Device::Mti30Device(const Mti30Params& p, Mti30Io& io)
     requested_.add(kIdAcceleration, rate);
 }
 
-void Mti30Device::on_open(int64_t now_ns) {
-    reset_framer();
-    line_baud_ = p_.initial_baud_bps;
-    io_.set_baud(line_baud_);
-    restart_configuration(now_ns);
-}
-
-void Mti30Device::reset_framer() { framer_.reset(); }
-
-void Mti30Device::on_lost(int64_t now_ns) {
-    reset_framer();
-    enter(Mti30State::kClosed, now_ns);
-}
-
-void Mti30Device::restart_configuration(int64_t now_ns) {
-    have_counter_ = false;
-    if (counters_.configured > 0) ++counters_.reconnects;
-    enter(Mti30State::kGoToConfig, now_ns);
-}
-
-void Mti30Device::enter(Mti30State s, int64_t now_ns) {
-    state_ = s;
-    if (is_command_state(s)) {
-        timer_.start(now_ns);
-        send_for_state();
-    } else if (s == Mti30State::kStreaming) {
-        timer_.configured();
-        ++counters_.configured;
-        last_sample_ns_ = now_ns;
-        streaming_since_ns_ = now_ns;
-    } else if (s == Mti30State::kBackoff || s == Mti30State::kWrongDevice) {
-        timer_.back_off(now_ns);
+bool Mti30Device::is_command_state(Mti30State s) {
+    switch (s) {
+        case Mti30State::kGoToConfig:
+        case Mti30State::kReqDid:
+        case Mti30State::kSetBaud:
+        case Mti30State::kReset:
+        case Mti30State::kSetOutput:
+        case Mti30State::kReqOutput:
+        case Mti30State::kGoToMeasurement: return true;
+        default: return false;
     }
 }
 
-void Mti30Device::send_for_state() {
+std::span<const uint8_t> Mti30Device::command(Mti30State s) {
     size_t n = 0;
-    switch (state_) {
+    switch (s) {
         case Mti30State::kGoToConfig: n = xbus::encode_go_to_config(tx_); break;
         case Mti30State::kReqDid: n = xbus::encode_req_did(tx_); break;
         case Mti30State::kSetBaud: n = xbus::encode_set_baudrate(p_.baud_bps, tx_); break;
@@ -119,57 +83,9 @@ void Mti30Device::send_for_state() {
             break;
         case Mti30State::kReqOutput: n = xbus::encode_req_output_configuration(tx_); break;
         case Mti30State::kGoToMeasurement: n = xbus::encode_go_to_measurement(tx_); break;
-        default: return;
+        default: break;
     }
-    ++counters_.config_attempts;
-    if (n > 0 && !io_.write(std::span<const uint8_t>(tx_.data(), n))) ++counters_.write_failures;
-}
-
-void Mti30Device::step_failed(int64_t now_ns) {
-    ++counters_.config_failures;
-    enter(Mti30State::kBackoff, now_ns);
-}
-
-void Mti30Device::tick(int64_t now_ns) {
-    release_partial(now_ns);
-    if (is_command_state(state_)) {
-        if (!timer_.expired(now_ns)) return;
-        if (timer_.retry(now_ns))
-            send_for_state();
-        else
-            step_failed(now_ns);
-    } else if (state_ == Mti30State::kBackoff || state_ == Mti30State::kWrongDevice) {
-        if (!timer_.expired(now_ns)) return;
-        // A device that reset to its factory rate answers at initial_baud_bps, one that kept
-        // a switched rate at baud_bps: alternate between them on each new start.
-        if (p_.baud_bps != p_.initial_baud_bps) {
-            line_baud_ = line_baud_ == p_.baud_bps ? p_.initial_baud_bps : p_.baud_bps;
-            io_.set_baud(line_baud_);
-        }
-        restart_configuration(now_ns);
-    } else if (state_ == Mti30State::kStreaming) {
-        if (now_ns - last_sample_ns_ > p_.stale_ns) {
-            ++counters_.stale;
-            restart_configuration(now_ns);
-        }
-    }
-}
-
-void Mti30Device::on_bytes(std::span<const uint8_t> bytes, int64_t recv_ns, int64_t now_ns) {
-    last_bytes_ns_ = now_ns;
-    last_recv_ns_ = recv_ns;
-    framer_.feed(bytes);
-    xbus::FrameView f;
-    while (framer_.next(f)) handle_frame(f, recv_ns, now_ns);
-}
-
-void Mti30Device::release_partial(int64_t now_ns) {
-    if (framer_.pending_bytes() == 0 || now_ns - last_bytes_ns_ < p_.partial_frame_timeout_ns)
-        return;
-    ++counters_.partial_timeouts;
-    framer_.finish();
-    xbus::FrameView f;
-    while (framer_.next(f)) handle_frame(f, last_recv_ns_, now_ns);
+    return std::span<const uint8_t>(tx_.data(), n);
 }
 
 bool Mti30Device::output_matches(std::span<const uint8_t> payload) const {
@@ -202,7 +118,7 @@ bool Mti30Device::reply_advances(const xbus::FrameView& f, int64_t now_ns) {
                 enter(Mti30State::kWrongDevice, now_ns);
                 return true;
             }
-            enter(line_baud_ != p_.baud_bps ? Mti30State::kSetBaud : Mti30State::kSetOutput,
+            enter(line_baud_bps() != p_.baud_bps ? Mti30State::kSetBaud : Mti30State::kSetOutput,
                   now_ns);
             return true;
         }
@@ -213,8 +129,7 @@ bool Mti30Device::reply_advances(const xbus::FrameView& f, int64_t now_ns) {
         case Mti30State::kReset:
             if (f.mid != kResetAck) return false;
             // The stored rate takes effect on the reset (docs/protocols/xbus.md §1.1): follow it.
-            line_baud_ = p_.baud_bps;
-            io_.set_baud(line_baud_);
+            set_line_baud(p_.baud_bps);
             enter(Mti30State::kGoToConfig, now_ns);
             return true;
         case Mti30State::kSetOutput:
@@ -246,20 +161,14 @@ void Mti30Device::handle_frame(const xbus::FrameView& f, int64_t recv_ns, int64_
     if (f.mid == xbus::mid::kWakeUp) {
         // Answer within 500 ms to keep the device in Config (docs/protocols/xbus.md §1.3), then
         // configure.
-        const size_t n = xbus::encode_wake_up_ack(tx_);
-        if (!io_.write(std::span<const uint8_t>(tx_.data(), n))) ++counters_.write_failures;
+        write(std::span<const uint8_t>(tx_.data(), xbus::encode_wake_up_ack(tx_)));
         if (state_ != Mti30State::kClosed && state_ != Mti30State::kGoToConfig)
             restart_configuration(now_ns);
         return;
     }
     if (f.mid == xbus::mid::kError) {
         ++counters_.device_errors;
-        if (is_command_state(state_)) {
-            if (timer_.retry(now_ns))
-                send_for_state();
-            else
-                step_failed(now_ns);
-        }
+        retry_step(now_ns);
         return;
     }
     reply_advances(f, now_ns);
@@ -270,34 +179,28 @@ void Mti30Device::handle_mtdata2(const xbus::FrameView& f, int64_t recv_ns) {
         ++counters_.decode_errors;
         return;
     }
-    Mti30Sample s;
-    s.sample = xbus::to_imu_sample(scratch_);
-    s.frame = f.frame;
-    s.recv_ns = recv_ns;
-    ++counters_.samples;
-    if (s.sample.has_packet_counter) {
-        if (have_counter_) {
-            const auto d = static_cast<uint16_t>(s.sample.packet_counter - last_counter_);
-            // A few counts back is a late frame; far back is the device restarting its count
-            // (a reset): take the new count as the reference, or every later frame would look
-            // late and hide the real gaps.
-            if (d == 0)
-                ++counters_.duplicates;
-            else if (d < 0x8000)
-                count_missing(counters_, d - 1u);
-            else if (d >= 0x10000 - kMaxReorder)
-                ++counters_.reorders;
-            else
-                ++counters_.counter_restarts;
-            if (d != 0 && (d < 0x8000 || d < 0x10000 - kMaxReorder))
-                last_counter_ = s.sample.packet_counter;
-        } else {
-            last_counter_ = s.sample.packet_counter;
-            have_counter_ = true;
-        }
+    publish(xbus::to_imu_sample(scratch_), f.frame, recv_ns);
+}
+
+void Mti30Device::count_sequence(const xbus::ImuSample& s) {
+    if (!s.has_packet_counter) return;
+    if (!last_counter_) {
+        last_counter_ = s.packet_counter;
+        return;
     }
-    if (state_ == Mti30State::kStreaming) last_sample_ns_ = recv_ns;
-    io_.on_sample(s);
+    const auto d = static_cast<uint16_t>(s.packet_counter - *last_counter_);
+    // A few counts back is a late frame; far back is the device restarting its count (a
+    // reset): take the new count as the reference, or every later frame would look late and
+    // hide the real gaps.
+    if (d == 0)
+        ++counters_.duplicates;
+    else if (d < 0x8000)
+        count_missing(counters_, d - 1u);
+    else if (d >= 0x10000 - kMaxReorder)
+        ++counters_.reorders;
+    else
+        ++counters_.counter_restarts;
+    if (d != 0 && (d < 0x8000 || d < 0x10000 - kMaxReorder)) last_counter_ = s.packet_counter;
 }
 
 }  // namespace tumble::devices

@@ -12,9 +12,11 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <span>
 
 #include "devices/imu_io.hpp"
+#include "devices/imu_lifecycle.hpp"
 #include "devices/step_timer.hpp"
 #include "xbus/mtdata2.hpp"
 #include "xbus/xbus_framer.hpp"
@@ -77,52 +79,38 @@ struct Mti30Counters {
 using Mti30Sample = ImuDeviceSample<xbus::ImuSample>;
 using Mti30Io = ImuIo<Mti30Sample, xbus::FrameView>;
 
-class Mti30Device {
+class Mti30Device;
+// Its open, loss, retries, back-off and streaming (devices/imu_lifecycle.hpp).
+using Mti30Lifecycle =
+    ImuLifecycle<Mti30Device, Mti30State, Mti30Params, Mti30Counters, Mti30Sample, xbus::Framer>;
+
+class Mti30Device : public Mti30Lifecycle {
   public:
     Mti30Device(const Mti30Params& p, Mti30Io& io);
 
-    void on_open(int64_t now_ns);  // the port is open at initial_baud_bps: configure
-    void on_lost(int64_t now_ns);  // the port went away
-    void on_bytes(std::span<const uint8_t> bytes, int64_t recv_ns, int64_t now_ns);
-    void tick(int64_t now_ns);  // timeouts, retries, staleness
-
-    Mti30State state() const { return state_; }
-    const Mti30Counters& counters() const { return counters_; }
-    // Over the device's whole life: a reconnect resets the framer, not the history.
-    const FramerCounters& framer_counters() const { return framer_.counters(); }
     uint64_t device_id() const { return device_id_; }
-    uint32_t line_baud_bps() const { return line_baud_; }
-    int64_t last_sample_ns() const { return last_sample_ns_; }
     // The configuration asked of the device (for tests and the fake).
     const xbus::OutputConfiguration& requested_output() const { return requested_; }
 
   private:
-    void enter(Mti30State s, int64_t now_ns);
-    void send_for_state();
+    friend Mti30Lifecycle;
+    static constexpr Mti30State kFirstStep = Mti30State::kGoToConfig;
+    static bool is_command_state(Mti30State s);
+    static bool is_waiting_state(Mti30State s) {
+        return s == Mti30State::kBackoff || s == Mti30State::kWrongDevice;
+    }
+    std::span<const uint8_t> command(Mti30State s);
     void handle_frame(const xbus::FrameView& f, int64_t recv_ns, int64_t now_ns);
-    void release_partial(int64_t now_ns);
+    void count_sequence(const xbus::ImuSample& s);
+    void forget_sequence() { last_counter_.reset(); }
+
     void handle_mtdata2(const xbus::FrameView& f, int64_t recv_ns);
     bool reply_advances(const xbus::FrameView& f, int64_t now_ns);
-    void step_failed(int64_t now_ns);
-    void restart_configuration(int64_t now_ns);
-    void reset_framer();
     bool output_matches(std::span<const uint8_t> payload) const;
 
-    Mti30Params p_;
-    Mti30Io& io_;
-    xbus::Framer framer_;
-    StepTimer timer_;
-    Mti30State state_ = Mti30State::kClosed;
     xbus::OutputConfiguration requested_;
     uint64_t device_id_ = 0;
-    uint32_t line_baud_ = 0;
-    int64_t last_sample_ns_ = 0;
-    int64_t last_bytes_ns_ = 0;  // when on_bytes last ran
-    int64_t last_recv_ns_ = 0;   // its chunk's receive stamp
-    int64_t streaming_since_ns_ = 0;
-    bool have_counter_ = false;
-    uint16_t last_counter_ = 0;
-    Mti30Counters counters_;
+    std::optional<uint16_t> last_counter_;  // the packet counter of the newest sample
     std::array<uint8_t, 160> tx_{};
     xbus::MtData2 scratch_{};
 };

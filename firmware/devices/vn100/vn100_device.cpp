@@ -7,11 +7,6 @@ namespace tumble::devices {
 
 namespace {
 
-bool is_command_state(Vn100State s) {
-    return s == Vn100State::kPause || s == Vn100State::kSetBaud || s == Vn100State::kAdorOff ||
-           s == Vn100State::kSetBinary || s == Vn100State::kReadBack || s == Vn100State::kResume;
-}
-
 constexpr uint64_t kRestartBackNs = 1'000'000'000;
 
 // Group indices of vn_binary.hpp: group 1 (common) is 0, group 3 (IMU) is 2.
@@ -35,8 +30,7 @@ const char* to_string(Vn100State s) {
     return "?";
 }
 
-Vn100Device::Vn100Device(const Vn100Params& p, Vn100Io& io)
-    : p_(p), io_(io), timer_(p.retry), line_baud_(p.initial_baud_bps) {
+Vn100Device::Vn100Device(const Vn100Params& p, Vn100Io& io) : ImuLifecycle(p, io) {
     requested_.async_mode = 1;  // port 1
     // 800 Hz / divisor (docs/protocols/vn100.md §2.1); the config limits rate_hz to 1..400 Hz.
     const double rate_hz = std::clamp(p.rate_hz, 1.0, 800.0);
@@ -46,41 +40,14 @@ Vn100Device::Vn100Device(const Vn100Params& p, Vn100Io& io)
                        vn100::imu::kAccel | vn100::imu::kAngularRate | vn100::imu::kSensSat);
 }
 
-void Vn100Device::on_open(int64_t now_ns) {
-    framer_.reset();
-    line_baud_ = p_.initial_baud_bps;
-    io_.set_baud(line_baud_);
-    restart_configuration(now_ns);
+bool Vn100Device::is_command_state(Vn100State s) {
+    return s == Vn100State::kPause || s == Vn100State::kSetBaud || s == Vn100State::kAdorOff ||
+           s == Vn100State::kSetBinary || s == Vn100State::kReadBack || s == Vn100State::kResume;
 }
 
-void Vn100Device::on_lost(int64_t now_ns) {
-    framer_.reset();
-    enter(Vn100State::kClosed, now_ns);
-}
-
-void Vn100Device::restart_configuration(int64_t now_ns) {
-    have_time_ = false;
-    if (counters_.configured > 0) ++counters_.reconnects;
-    enter(Vn100State::kPause, now_ns);
-}
-
-void Vn100Device::enter(Vn100State s, int64_t now_ns) {
-    state_ = s;
-    if (is_command_state(s)) {
-        timer_.start(now_ns);
-        send_for_state();
-    } else if (s == Vn100State::kStreaming) {
-        timer_.configured();
-        ++counters_.configured;
-        last_sample_ns_ = now_ns;
-    } else if (s == Vn100State::kBackoff) {
-        timer_.back_off(now_ns);
-    }
-}
-
-void Vn100Device::send_for_state() {
-    vn100::Command c;
-    switch (state_) {
+std::span<const uint8_t> Vn100Device::command(Vn100State s) {
+    vn100::Command& c = command_;
+    switch (s) {
         case Vn100State::kPause: c = vn100::async_output(false, p_.checksum); break;
         case Vn100State::kSetBaud: c = vn100::write_baud_rate(p_.baud_bps, 0, p_.checksum); break;
         case Vn100State::kAdorOff: c = vn100::write_ador(0, 0, p_.checksum); break;
@@ -91,52 +58,9 @@ void Vn100Device::send_for_state() {
             c = vn100::read_register(vn100::kRegBinaryOutput1, p_.checksum);
             break;
         case Vn100State::kResume: c = vn100::async_output(true, p_.checksum); break;
-        default: return;
+        default: c.len = 0; break;
     }
-    ++counters_.config_attempts;
-    if (!io_.write(std::span<const uint8_t>(reinterpret_cast<const uint8_t*>(c.buf.data()), c.len)))
-        ++counters_.write_failures;
-}
-
-void Vn100Device::step_failed(int64_t now_ns) {
-    ++counters_.config_failures;
-    enter(Vn100State::kBackoff, now_ns);
-}
-
-void Vn100Device::tick(int64_t now_ns) {
-    release_partial(now_ns);
-    if (is_command_state(state_)) {
-        if (!timer_.expired(now_ns)) return;
-        if (timer_.retry(now_ns))
-            send_for_state();
-        else
-            step_failed(now_ns);
-    } else if (state_ == Vn100State::kBackoff) {
-        if (!timer_.expired(now_ns)) return;
-        if (p_.baud_bps != p_.initial_baud_bps) {
-            line_baud_ = line_baud_ == p_.baud_bps ? p_.initial_baud_bps : p_.baud_bps;
-            io_.set_baud(line_baud_);
-        }
-        restart_configuration(now_ns);
-    } else if (state_ == Vn100State::kStreaming && now_ns - last_sample_ns_ > p_.stale_ns) {
-        ++counters_.stale;
-        restart_configuration(now_ns);
-    }
-}
-
-void Vn100Device::on_bytes(std::span<const uint8_t> bytes, int64_t recv_ns, int64_t now_ns) {
-    last_bytes_ns_ = now_ns;
-    last_recv_ns_ = recv_ns;
-    tumble::feed_all(
-        framer_, bytes, [&](const vn100::Frame& f) { handle_frame(f, recv_ns, now_ns); });
-}
-
-// Mti30Device::release_partial: a false start at the end of a burst gives up its hold.
-void Vn100Device::release_partial(int64_t now_ns) {
-    if (framer_.buffered() == 0 || now_ns - last_bytes_ns_ < p_.partial_frame_timeout_ns) return;
-    ++counters_.partial_timeouts;
-    tumble::finish_all(framer_,
-                       [&](const vn100::Frame& f) { handle_frame(f, last_recv_ns_, now_ns); });
+    return std::span<const uint8_t>(reinterpret_cast<const uint8_t*>(c.buf.data()), c.len);
 }
 
 void Vn100Device::handle_frame(const vn100::Frame& f, int64_t recv_ns, int64_t now_ns) {
@@ -151,38 +75,34 @@ void Vn100Device::handle_binary(const vn100::Frame& f, int64_t recv_ns) {
         ++counters_.decode_errors;
         return;
     }
-    Vn100Sample s;
-    s.sample = vn100::to_sample(scratch_);
-    s.frame = f.bytes;
-    s.recv_ns = recv_ns;
-    ++counters_.samples;
-    if (s.sample.has_time_startup) {
-        const uint64_t t = s.sample.time_startup_ns;
-        if (have_time_) {
-            const double period_ns = 1e9 / p_.rate_hz;
-            if (t == last_time_ns_) {
-                ++counters_.duplicates;
-            } else if (t + kRestartBackNs < last_time_ns_) {
-                // TimeStartup far back: the device restarted (reset or power): new reference.
-                ++counters_.time_restarts;
-                last_time_ns_ = t;
-            } else if (t < last_time_ns_) {
-                ++counters_.reorders;
-            } else {
-                const double dt = static_cast<double>(t - last_time_ns_);
-                if (dt > 1.5 * period_ns) {
-                    ++counters_.gap_events;
-                    counters_.missing += static_cast<uint64_t>(std::llround(dt / period_ns)) - 1u;
-                }
-                last_time_ns_ = t;
-            }
-        } else {
-            last_time_ns_ = t;
-            have_time_ = true;
-        }
+    publish(vn100::to_sample(scratch_), f.bytes, recv_ns);
+}
+
+void Vn100Device::count_sequence(const vn100::ImuSample& s) {
+    if (!s.has_time_startup) return;
+    const uint64_t t = s.time_startup_ns;
+    if (!last_time_ns_) {
+        last_time_ns_ = t;
+        return;
     }
-    if (state_ == Vn100State::kStreaming) last_sample_ns_ = recv_ns;
-    io_.on_sample(s);
+    const uint64_t last = *last_time_ns_;
+    const double period_ns = 1e9 / p_.rate_hz;
+    if (t == last) {
+        ++counters_.duplicates;
+    } else if (t + kRestartBackNs < last) {
+        // TimeStartup far back: the device restarted (reset or power): new reference.
+        ++counters_.time_restarts;
+        last_time_ns_ = t;
+    } else if (t < last) {
+        ++counters_.reorders;
+    } else {
+        const double dt = static_cast<double>(t - last);
+        if (dt > 1.5 * period_ns) {
+            ++counters_.gap_events;
+            counters_.missing += static_cast<uint64_t>(std::llround(dt / period_ns)) - 1u;
+        }
+        last_time_ns_ = t;
+    }
 }
 
 void Vn100Device::handle_reply(const vn100::Frame& f, int64_t recv_ns, int64_t now_ns) {
@@ -195,12 +115,7 @@ void Vn100Device::handle_reply(const vn100::Frame& f, int64_t recv_ns, int64_t n
     if (r.is_error()) {
         ++counters_.vn_errors;
         counters_.last_error_code = r.error_code;
-        if (is_command_state(state_)) {
-            if (timer_.retry(now_ns))
-                send_for_state();
-            else
-                step_failed(now_ns);
-        }
+        retry_step(now_ns);
         return;
     }
     const auto is_asy = [&](const char* v) {
@@ -209,14 +124,14 @@ void Vn100Device::handle_reply(const vn100::Frame& f, int64_t recv_ns, int64_t n
     switch (state_) {
         case Vn100State::kPause:
             if (!is_asy("0")) break;
-            enter(line_baud_ != p_.baud_bps ? Vn100State::kSetBaud : Vn100State::kAdorOff, now_ns);
+            enter(line_baud_bps() != p_.baud_bps ? Vn100State::kSetBaud : Vn100State::kAdorOff,
+                  now_ns);
             return;
         case Vn100State::kSetBaud:
             if (r.command != "WRG" || r.reg != vn100::kRegBaudRate) break;
             // The reply leaves at the old rate; the device switches after it
             // (docs/protocols/vn100.md §2.1).
-            line_baud_ = p_.baud_bps;
-            io_.set_baud(line_baud_);
+            set_line_baud(p_.baud_bps);
             enter(Vn100State::kAdorOff, now_ns);
             return;
         case Vn100State::kAdorOff:

@@ -9,9 +9,11 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <span>
 
 #include "devices/imu_io.hpp"
+#include "devices/imu_lifecycle.hpp"
 #include "devices/step_timer.hpp"
 #include "vn100/vn_ascii.hpp"
 #include "vn100/vn_binary.hpp"
@@ -67,46 +69,33 @@ struct Vn100Counters {
 using Vn100Sample = ImuDeviceSample<vn100::ImuSample>;
 using Vn100Io = ImuIo<Vn100Sample, vn100::Frame>;
 
-class Vn100Device {
+class Vn100Device;
+// Its open, loss, retries, back-off and streaming (devices/imu_lifecycle.hpp).
+using Vn100Lifecycle =
+    ImuLifecycle<Vn100Device, Vn100State, Vn100Params, Vn100Counters, Vn100Sample, vn100::Framer>;
+
+class Vn100Device : public Vn100Lifecycle {
   public:
     Vn100Device(const Vn100Params& p, Vn100Io& io);
 
-    void on_open(int64_t now_ns);
-    void on_lost(int64_t now_ns);
-    void on_bytes(std::span<const uint8_t> bytes, int64_t recv_ns, int64_t now_ns);
-    void tick(int64_t now_ns);
-
-    Vn100State state() const { return state_; }
-    const Vn100Counters& counters() const { return counters_; }
-    // Over the device's whole life (vn100::Framer::reset keeps its counters).
-    const FramerCounters& framer_counters() const { return framer_.counters(); }
     const vn100::BinaryOutputConfig& requested_output() const { return requested_; }
-    int64_t last_sample_ns() const { return last_sample_ns_; }
-    uint32_t line_baud_bps() const { return line_baud_; }
 
   private:
-    void enter(Vn100State s, int64_t now_ns);
-    void send_for_state();
+    friend Vn100Lifecycle;
+    static constexpr Vn100State kFirstStep = Vn100State::kPause;
+    static bool is_command_state(Vn100State s);
+    static bool is_waiting_state(Vn100State s) { return s == Vn100State::kBackoff; }
+    std::span<const uint8_t> command(Vn100State s);
     void handle_frame(const vn100::Frame& f, int64_t recv_ns, int64_t now_ns);
-    void release_partial(int64_t now_ns);
+    void count_sequence(const vn100::ImuSample& s);
+    void forget_sequence() { last_time_ns_.reset(); }
+
     void handle_binary(const vn100::Frame& f, int64_t recv_ns);
     void handle_reply(const vn100::Frame& f, int64_t recv_ns, int64_t now_ns);
-    void step_failed(int64_t now_ns);
-    void restart_configuration(int64_t now_ns);
 
-    Vn100Params p_;
-    Vn100Io& io_;
-    vn100::Framer framer_;
-    StepTimer timer_;
-    Vn100State state_ = Vn100State::kClosed;
     vn100::BinaryOutputConfig requested_;
-    uint32_t line_baud_ = 0;
-    int64_t last_sample_ns_ = 0;
-    int64_t last_bytes_ns_ = 0;  // when on_bytes last ran
-    int64_t last_recv_ns_ = 0;   // its chunk's receive stamp
-    bool have_time_ = false;
-    uint64_t last_time_ns_ = 0;
-    Vn100Counters counters_;
+    std::optional<uint64_t> last_time_ns_;  // the TimeStartup of the newest sample
+    vn100::Command command_;
     vn100::Packet scratch_{};
 };
 
