@@ -6,7 +6,7 @@ namespace tumble::emulate {
 
 using namespace vn100;
 
-Vn100Emulator::Vn100Emulator(const Vn100EmulatorParams& p) : p_(p), out_(p.baud_bps) {}
+Vn100Emulator::Vn100Emulator(const Vn100EmulatorParams& p) : SerialEmulator(p) {}
 
 void Vn100Emulator::send_sentence(std::string_view body) {
     const Command c = make_command(body, ChecksumMode::kXor8);
@@ -63,7 +63,7 @@ void Vn100Emulator::handle(const Frame& f) {
                     (cfg.async_mode != 0 && cfg.rate_divisor == 0))
                     return send_error(7);
                 bin_ = cfg;
-                configured_ = true;
+                configured_by_host_ = true;
                 phase_ = 0.0;
                 return send_sentence(echo);
             }
@@ -88,7 +88,7 @@ bool Vn100Emulator::on_recorded_packet(std::span<const uint8_t> packet, int64_t 
         have_t0_ = true;
     }
     if (!async_on_) return false;
-    if (!configured_) {
+    if (!configured_by_host_) {
         out_.push(packet);
         ++counters_.sent_packets;
         return true;
@@ -117,24 +117,12 @@ size_t Vn100Emulator::on_recorded_bytes(std::span<const uint8_t> bytes, int64_t 
         t0_ns_ = now_ns;
         have_t0_ = true;
     }
-    const bool passthrough = async_on_ && !configured_;
-    if (passthrough) {
-        out_.push(bytes);
-        counters_.passthrough_bytes += bytes.size();
-    }
-    size_t sent = 0;
-    tumble::feed_all(recorded_framer_, bytes, [&](const Frame& f) {
-        if (f.kind != FrameKind::kBinary) return;
-        if (passthrough) {
-            ++counters_.sent_packets;
-            ++sent;
-        } else if (on_recorded_packet(f.bytes, now_ns)) {
-            ++sent;
-        } else if (!async_on_) {
-            ++counters_.recorded_dropped;
-        }
-    });
-    return sent;
+    return relay_recorded(
+        bytes,
+        async_on_,
+        counters_.sent_packets,
+        [](const Frame& f) { return f.kind == FrameKind::kBinary; },
+        [&](const Frame& f) { return on_recorded_packet(f.bytes, now_ns); });
 }
 
 }  // namespace tumble::emulate

@@ -13,7 +13,7 @@
 #include <span>
 #include <vector>
 
-#include "emulate/serial_out.hpp"
+#include "emulate/serial_emulator.hpp"
 #include "vn100/vn_ascii.hpp"
 #include "vn100/vn_binary.hpp"
 #include "vn100/vn_framer.hpp"
@@ -37,7 +37,8 @@ struct Vn100EmulatorCounters {
     uint64_t recorded_dropped = 0;   // recorded packets not sent (async off)
 };
 
-class Vn100Emulator {
+class Vn100Emulator
+    : public SerialEmulator<Vn100EmulatorParams, Vn100EmulatorCounters, vn100::Framer> {
   public:
     explicit Vn100Emulator(const Vn100EmulatorParams& p = {});
 
@@ -49,35 +50,23 @@ class Vn100Emulator {
     // capture, logger text and all); afterwards each binary packet in it is re-encoded by
     // on_recorded_packet(). Returns the packets sent.
     size_t on_recorded_bytes(std::span<const uint8_t> bytes, int64_t now_ns);
-    std::span<const uint8_t> output() const { return out_.output(); }
-    void consume(size_t n) { out_.consume(n); }
 
     bool async_on() const { return async_on_; }
-    uint32_t line_baud_bps() const { return out_.line_baud_bps(); }
     const vn100::BinaryOutputConfig& binary_output() const { return bin_; }
-    bool configured_by_host() const { return configured_; }
-    const Vn100EmulatorCounters& counters() const { return counters_; }
-    void set_mute(bool mute) { p_.answer_config = !mute; }
 
   private:
     void handle(const vn100::Frame& f);
     void send_sentence(std::string_view body);
     void send_error(int code);
 
-    Vn100EmulatorParams p_;
-    vn100::Framer host_framer_;
-    vn100::Framer recorded_framer_;
-    SerialOut out_;
     bool async_on_ = true;
     vn100::BinaryOutputConfig bin_;
-    bool configured_ = false;
     double phase_ = 0.0;
     bool have_t0_ = false;
     int64_t t0_ns_ = 0;
     vn100::Packet in_{};
     vn100::Packet outp_{};
     std::array<uint8_t, 700> tx_{};
-    Vn100EmulatorCounters counters_;
 };
 
 }  // namespace tumble::emulate

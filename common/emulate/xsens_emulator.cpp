@@ -7,7 +7,7 @@ namespace tumble::emulate {
 using namespace xbus;
 
 XsensEmulator::XsensEmulator(const XsensEmulatorParams& p)
-    : p_(p), out_(p.baud_bps), measuring_(p.start_in_measurement), stored_baud_(p.baud_bps) {}
+    : SerialEmulator(p), measuring_(p.start_in_measurement), stored_baud_(p.baud_bps) {}
 
 void XsensEmulator::reply(size_t n) { out_.push(std::span<const uint8_t>(tx_).first(n)); }
 
@@ -154,28 +154,12 @@ bool XsensEmulator::on_recorded_sample(std::span<const uint8_t> payload) {
 }
 
 size_t XsensEmulator::on_recorded_bytes(std::span<const uint8_t> bytes) {
-    const bool passthrough = measuring_ && !configured_by_host_;
-    if (passthrough) {
-        out_.push(bytes);
-        counters_.passthrough_bytes += bytes.size();
-    }
-    // The framer runs in every state, so a frame cut across chunks is whole when the mode
-    // changes between them.
-    recorded_framer_.feed(bytes);
-    size_t sent = 0;
-    FrameView f;
-    while (recorded_framer_.next(f)) {
-        if (f.mid != mid::kMtData2) continue;
-        if (passthrough) {
-            ++counters_.sent_frames;
-            ++sent;
-        } else if (on_recorded_sample(f.payload)) {
-            ++sent;
-        } else if (!measuring_) {
-            ++counters_.recorded_dropped;
-        }
-    }
-    return sent;
+    return relay_recorded(
+        bytes,
+        measuring_,
+        counters_.sent_frames,
+        [](const FrameView& f) { return f.mid == mid::kMtData2; },
+        [&](const FrameView& f) { return on_recorded_sample(f.payload); });
 }
 
 }  // namespace tumble::emulate

@@ -12,7 +12,7 @@
 #include <span>
 #include <vector>
 
-#include "emulate/serial_out.hpp"
+#include "emulate/serial_emulator.hpp"
 #include "xbus/mtdata2.hpp"
 #include "xbus/xbus_framer.hpp"
 #include "xbus/xbus_messages.hpp"
@@ -38,7 +38,8 @@ struct XsensEmulatorCounters {
     uint64_t recorded_dropped = 0;   // recorded frames not sent (config state, decode failure)
 };
 
-class XsensEmulator {
+class XsensEmulator
+    : public SerialEmulator<XsensEmulatorParams, XsensEmulatorCounters, xbus::Framer> {
   public:
     explicit XsensEmulator(const XsensEmulatorParams& p = {});
 
@@ -52,38 +53,25 @@ class XsensEmulator {
     // byte-exact replay of a real capture); afterwards each MTData2 frame in it is re-encoded
     // by on_recorded_sample(). Returns the frames sent.
     size_t on_recorded_bytes(std::span<const uint8_t> bytes);
-    // Device bytes waiting to go to the host at line_baud_bps(); call consume() with what was
-    // written. After a Reset the reply still leaves at the old rate: output() stops at the
-    // switch, and consuming up to it moves the line to the new rate.
-    std::span<const uint8_t> output() const { return out_.output(); }
-    void consume(size_t n) { out_.consume(n); }
+    // After a Reset, as after a rate change, the reply still leaves at the old rate
+    // (SerialEmulator::output()).
 
     bool measuring() const { return measuring_; }
-    uint32_t line_baud_bps() const { return out_.line_baud_bps(); }
     const xbus::OutputConfiguration& output_configuration() const { return config_; }
-    bool configured_by_host() const { return configured_by_host_; }
-    const XsensEmulatorCounters& counters() const { return counters_; }
-    void set_mute(bool mute) { p_.answer_config = !mute; }
 
   private:
     void handle(const xbus::FrameView& f);
     void reply(size_t n);
     void reset_device();
 
-    XsensEmulatorParams p_;
-    xbus::Framer host_framer_;
-    xbus::Framer recorded_framer_;
-    SerialOut out_;
     std::array<uint8_t, 2048> tx_{};
     bool measuring_ = true;
     uint32_t stored_baud_;
     xbus::OutputConfiguration config_;
-    bool configured_by_host_ = false;
     std::array<double, xbus::kMaxOutputConfigEntries> phase_{};  // decimation accumulators
     uint16_t packet_counter_ = 0;
     xbus::MtData2 in_{};
     xbus::MtData2 outmsg_{};
-    XsensEmulatorCounters counters_;
 };
 
 }  // namespace tumble::emulate
