@@ -6,6 +6,7 @@
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <exception>
 #include <optional>
 #include <string>
 
@@ -42,6 +43,23 @@ inline int usage_error(const CLI::App& app, const std::string& what) {
     const std::string& prog = app.get_name();
     std::fprintf(stderr, "%s: %s (see %s --help)\n", prog.c_str(), what.c_str(), prog.c_str());
     return kUsage;
+}
+
+// One line on stderr, "PROG: what", for an error found while working; returns `code`.
+inline int fail(const std::string& prog, int code, const std::string& what) {
+    std::fprintf(stderr, "%s: %s\n", prog.c_str(), what.c_str());
+    return code;
+}
+
+// The program's work after parsing: an exception out of it is a failure of the work (kFailure,
+// said on stderr), not an abort.
+template <typename Work>
+int run_guarded(const CLI::App& app, Work&& work) {
+    try {
+        return work();
+    } catch (const std::exception& e) {
+        return fail(app.get_name(), kFailure, e.what());
+    }
 }
 
 // Parses the command line. nullopt: go on. Otherwise the program returns the value: kOk after

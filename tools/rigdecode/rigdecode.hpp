@@ -8,6 +8,7 @@
 #include <span>
 #include <string>
 
+#include "util/framer_counters.hpp"
 #include "util/json.hpp"
 
 namespace tumble::rigdecode {
@@ -21,6 +22,26 @@ struct SerialChunk {
 struct Options {
     bool points = false;  // rs16: one line per point instead of per packet
 };
+
+// Every frame of the serial stream, with the receive stamp of the chunk that completed it;
+// a frame cut off at the end of the stream, with the last chunk's stamp.
+template <typename Framer, typename OnFrame>
+void frame_chunks(Framer& framer, std::span<const SerialChunk> chunks, OnFrame&& on_frame) {
+    using Frame = typename Framer::frame_type;
+    std::optional<int64_t> last_ns;
+    for (const SerialChunk& c : chunks) {
+        last_ns = c.recv_ns;
+        feed_all(framer, c.bytes, [&](const Frame& f) { on_frame(f, c.recv_ns); });
+    }
+    finish_all(framer, [&](const Frame& f) { on_frame(f, last_ns); });
+}
+
+// The framer's rejected candidates, the keys both serial summaries share.
+inline void put_candidate_errors(const FramerCounters& k, Json& summary) {
+    summary["checksum_errors"] = k.checksum_errors;
+    summary["length_errors"] = k.length_errors;
+    summary["resync_bytes"] = k.resync_bytes;
+}
 
 // Each prints one JSON object per frame on `out` and fills `summary` (at least frames,
 // checksum_errors, resync_bytes). A frame's line carries "recv_ns" when its chunk had one.

@@ -127,22 +127,16 @@ void print_frame(const Frame& fr,
 int decode_vn100(std::span<const SerialChunk> chunks, std::FILE* out, Json& summary) {
     Framer framer;
     Stats st;
-    std::optional<int64_t> last_ns;
-    for (const SerialChunk& c : chunks) {
-        last_ns = c.recv_ns;
-        tumble::feed_all(
-            framer, c.bytes, [&](const Frame& fr) { print_frame(fr, c.recv_ns, out, st); });
-    }
-    tumble::finish_all(framer, [&](const Frame& fr) { print_frame(fr, last_ns, out, st); });
+    frame_chunks(framer, chunks, [&](const Frame& fr, std::optional<int64_t> recv_ns) {
+        print_frame(fr, recv_ns, out, st);
+    });
 
     const FramerCounters& k = framer.counters();
     const FramerStats& fs = framer.stats();
     summary["frames"] = k.frames;
     summary["binary_frames"] = st.binary_frames;
     summary["ascii_lines"] = k.ascii_lines;
-    summary["checksum_errors"] = k.checksum_errors;
-    summary["length_errors"] = k.length_errors;
-    summary["resync_bytes"] = k.resync_bytes;
+    put_candidate_errors(k, summary);
     summary["bytes_in"] = k.bytes_in;
     summary["overflow_bytes"] = k.overflow_bytes;
     summary["ascii_checksum_errors"] = fs.ascii_checksum_errors;

@@ -182,22 +182,14 @@ void print_frame(const FrameView& v,
 
 int decode_xbus(std::span<const SerialChunk> chunks, std::FILE* out, Json& summary) {
     Framer framer;
-    FrameView v;
     Stats st;
-    std::optional<int64_t> last_ns;
-    for (const SerialChunk& c : chunks) {
-        framer.feed(c.bytes);
-        last_ns = c.recv_ns;
-        while (framer.next(v)) print_frame(v, c.recv_ns, out, st);
-    }
-    framer.finish();
-    while (framer.next(v)) print_frame(v, last_ns, out, st);
+    frame_chunks(framer, chunks, [&](const FrameView& v, std::optional<int64_t> recv_ns) {
+        print_frame(v, recv_ns, out, st);
+    });
 
     const FramerCounters& k = framer.counters();
     summary["frames"] = k.frames;
-    summary["checksum_errors"] = k.checksum_errors;
-    summary["length_errors"] = k.length_errors;
-    summary["resync_bytes"] = k.resync_bytes;
+    put_candidate_errors(k, summary);
     summary["overflow_bytes"] = k.overflow_bytes;
     summary["truncated"] = k.truncated_at_end;
     summary["unknown_ids"] = st.unknown_ids;

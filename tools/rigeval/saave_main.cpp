@@ -32,10 +32,7 @@ constexpr const char* kAbout =
     "centre of mass moved by +-1 and +-2 cm along each axis.\n"
     "Usually run as `rigeval saave` (tools/rigeval/saave.py), which adds --figures DIR.";
 
-int fail(int code, const std::string& what) {
-    std::fprintf(stderr, "rigeval_saave: %s\n", what.c_str());
-    return code;
-}
+constexpr const char* kProg = "rigeval_saave";
 
 struct Args {
     std::vector<std::string> runs;
@@ -332,7 +329,7 @@ void write_com_csv(const std::string& path, const Evaluation& ev) {
 int write_dump(const std::string& dir, const Evaluation& ev, const std::string& json) {
     std::error_code ec;
     std::filesystem::create_directories(dir, ec);
-    if (ec) return fail(kFailure, dir + ": cannot create: " + ec.message());
+    if (ec) return cli::fail(kProg, kFailure, dir + ": cannot create: " + ec.message());
     std::ofstream(dir + "/summary.json") << json;
     std::ofstream ef(dir + "/errors.csv");
     ef << "run,t_ns,near_impact,err_without_vn,err_with_vn,err_without_truth,err_with_truth\n";
@@ -421,7 +418,7 @@ int run(const Args& a) {
         ev = plan_evaluation(a);
         for (const std::string& d : ev.dirs) evaluate_run(d, a, &ev);
     } catch (const BadRun& e) {
-        return fail(kUsage, e.what());
+        return cli::fail(kProg, kUsage, e.what());
     }
     const std::string json = result_json(ev);
     if (!a.dump.empty())
@@ -439,13 +436,9 @@ int run(const Args& a) {
 }  // namespace
 
 int main(int argc, char** argv) {
-    CLI::App app{kAbout, "rigeval_saave"};
+    CLI::App app{kAbout, kProg};
     Args a;
     add_options(app, a);
     if (const auto rc = cli::parse(app, argc, argv)) return *rc;
-    try {
-        return run(a);
-    } catch (const std::exception& e) {
-        return fail(kFailure, e.what());
-    }
+    return cli::run_guarded(app, [&] { return run(a); });
 }

@@ -34,10 +34,7 @@ constexpr const char* kAbout =
     "[saave] keys, lever_arm_imu_m among them (docs/rig.md \"SAAVE's parameters\"): the same\n"
     "schema rigd and rigmap read.";
 
-int fail(int code, const std::string& what) {
-    std::fprintf(stderr, "rigsaave: %s\n", what.c_str());
-    return code;
-}
+constexpr const char* kProg = "rigsaave";
 
 struct Args {
     std::string log, out, config;
@@ -63,13 +60,13 @@ bool read_text(const std::string& path, std::string& out) {
 int run(const Args& a) {
     std::string config_text;
     if (!a.config.empty() && !read_text(a.config, config_text))
-        return fail(kUsage, a.config + ": cannot read config: " + std::strerror(errno));
+        return cli::fail(kProg, kUsage, a.config + ": cannot read config: " + std::strerror(errno));
 
     rigsaave::LogData log;
     try {
         log = rigsaave::read_log(a.log);
     } catch (const std::exception& e) {
-        return fail(kUsage, e.what());  // unreadable or not an LCM log
+        return cli::fail(kProg, kUsage, e.what());  // unreadable or not an LCM log
     }
     if (log.truncated)
         std::fprintf(stderr,
@@ -89,8 +86,10 @@ int run(const Args& a) {
                      a.log.c_str(),
                      log.decode_errors);
     if (log.mti30.empty())
-        return fail(kUsage,
-                    a.log + ": no MTi-30 samples on channel " + std::string(channels::kImuMti30));
+        return cli::fail(
+            kProg,
+            kUsage,
+            a.log + ": no MTi-30 samples on channel " + std::string(channels::kImuMti30));
 
     rigsaave::Setup setup;
     try {
@@ -121,19 +120,19 @@ int run(const Args& a) {
 
     std::error_code ec;
     std::filesystem::create_directories(a.out, ec);
-    if (ec) return fail(kFailure, a.out + ": cannot create: " + ec.message());
+    if (ec) return cli::fail(kProg, kFailure, a.out + ": cannot create: " + ec.message());
     const std::string csv_path = a.out + "/saave.csv", lcm_path = a.out + "/saave.lcm";
     {
         std::ofstream f(csv_path, std::ios::binary | std::ios::trunc);
         f << rigsaave::csv_header();
         for (const rigsaave::SmoothedSample& s : res.samples) f << rigsaave::csv_row(s);
-        if (!f) return fail(kFailure, csv_path + ": write error");
+        if (!f) return cli::fail(kProg, kFailure, csv_path + ": write error");
     }
     rigsaave::WriteCounts w;
     try {
         w = rigsaave::write_lcm(a.log, lcm_path, res);
     } catch (const std::exception& e) {
-        return fail(kFailure, e.what());
+        return cli::fail(kProg, kFailure, e.what());
     }
     if (w.replaced > 0)
         std::fprintf(stderr,
@@ -163,13 +162,9 @@ int run(const Args& a) {
 }  // namespace
 
 int main(int argc, char** argv) {
-    CLI::App app{kAbout, "rigsaave"};
+    CLI::App app{kAbout, kProg};
     Args a;
     add_options(app, a);
     if (const auto rc = cli::parse(app, argc, argv)) return *rc;
-    try {
-        return run(a);
-    } catch (const std::exception& e) {
-        return fail(kFailure, e.what());
-    }
+    return cli::run_guarded(app, [&] { return run(a); });
 }
