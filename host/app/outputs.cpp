@@ -1,6 +1,7 @@
 #include "outputs.hpp"
 
 #include <filesystem>
+#include <utility>
 
 #include "map/pcd_io.hpp"
 #include "util/json.hpp"
@@ -122,38 +123,61 @@ void Outputs::scan(const pipeline::ScanReport& r) {
 
 namespace {
 
-void put_counts(const pipeline::MapperTotals& t, Json& tot) {
-    tot["rig"] = t.rig_source;
-    tot["events"] = t.events;
-    tot["msop_packets"] = t.msop;
-    tot["msop_timed_by_recv_ns"] = t.msop_from_recv;
-    tot["difop_packets"] = t.difop;
-    tot["imu_samples"] = t.imu;
-    tot["calibration_messages"] = t.calibration;
-    tot["other_events"] = t.other;
-    tot["missing_packets"] = t.missing_packets;
-    tot["scans_assembled"] = t.scans_assembled;
-    tot["scans_processed"] = t.scans_processed;
-    tot["scans_failed"] = t.scans_failed;
-    tot["scans_dropped"] = t.scans_dropped;
-    tot["icp_iterations"] = t.icp_iterations;
-    tot["stretch_fallbacks"] = t.stretch_fallbacks;
-    tot["saave_saturated_samples"] = t.saave_saturated;
-    tot["saave_estimates"] = t.saave_estimates;
+// What the flat keys of summary.json's "totals" are computed from.
+struct TotalsSource {
+    const pipeline::MapperTotals& t;
+    const RunInfo& info;
+    uint64_t map_points;
+    double data_s;
+};
+using Src = const TotalsSource&;
+
+double per_wall_s(Src s, double amount) {
+    return s.info.wall_s > 0.0 ? amount / s.info.wall_s : 0.0;
 }
 
-void put_stage_times(const pipeline::MapperTotals& t, Json& tot) {
-    tot["time_preprocess_s"] = t.time_preprocess_s;
-    tot["time_imu_s"] = t.time_imu_s;
-    tot["time_register_s"] = t.time_register_s;
-    tot["time_map_s"] = t.time_map_s;
-    tot["time_deskew_s"] = t.time_deskew_s;
-    tot["time_match_s"] = t.time_match_s;
-    tot["time_minimise_s"] = t.time_minimise_s;
-    tot["time_place_s"] = t.time_place_s;
-    tot["time_stretch_s"] = t.time_stretch_s;
-    tot["time_map_insert_s"] = t.time_map_insert_s;
-}
+// The flat keys of "totals" (docs/rigmap.md "Outputs"), in their order (ordered_json keeps it).
+constexpr std::pair<const char*, Json (*)(Src)> kTotals[] = {
+    {"input", [](Src s) -> Json { return s.info.input; }},
+    {"registration", [](Src s) -> Json { return s.info.registration; }},
+    {"saave", [](Src s) -> Json { return s.info.saave; }},
+    {"ok", [](Src s) -> Json { return s.info.ok; }},
+    {"rig", [](Src s) -> Json { return s.t.rig_source; }},
+    {"events", [](Src s) -> Json { return s.t.events; }},
+    {"msop_packets", [](Src s) -> Json { return s.t.msop; }},
+    {"msop_timed_by_recv_ns", [](Src s) -> Json { return s.t.msop_from_recv; }},
+    {"difop_packets", [](Src s) -> Json { return s.t.difop; }},
+    {"imu_samples", [](Src s) -> Json { return s.t.imu; }},
+    {"calibration_messages", [](Src s) -> Json { return s.t.calibration; }},
+    {"other_events", [](Src s) -> Json { return s.t.other; }},
+    {"missing_packets", [](Src s) -> Json { return s.t.missing_packets; }},
+    {"scans_assembled", [](Src s) -> Json { return s.t.scans_assembled; }},
+    {"scans_processed", [](Src s) -> Json { return s.t.scans_processed; }},
+    {"scans_failed", [](Src s) -> Json { return s.t.scans_failed; }},
+    {"scans_dropped", [](Src s) -> Json { return s.t.scans_dropped; }},
+    {"icp_iterations", [](Src s) -> Json { return s.t.icp_iterations; }},
+    {"stretch_fallbacks", [](Src s) -> Json { return s.t.stretch_fallbacks; }},
+    {"saave_saturated_samples", [](Src s) -> Json { return s.t.saave_saturated; }},
+    {"saave_estimates", [](Src s) -> Json { return s.t.saave_estimates; }},
+    {"map_points", [](Src s) -> Json { return s.map_points; }},
+    {"data_s", [](Src s) -> Json { return s.data_s; }},
+    {"wall_s", [](Src s) -> Json { return s.info.wall_s; }},
+    {"cpu_s", [](Src s) -> Json { return s.info.cpu_s; }},
+    {"real_time_factor", [](Src s) -> Json { return per_wall_s(s, s.data_s); }},
+    {"scans_per_s",
+     [](Src s) -> Json { return per_wall_s(s, static_cast<double>(s.t.scans_processed)); }},
+    {"time_preprocess_s", [](Src s) -> Json { return s.t.time_preprocess_s; }},
+    {"time_imu_s", [](Src s) -> Json { return s.t.time_imu_s; }},
+    {"time_register_s", [](Src s) -> Json { return s.t.time_register_s; }},
+    {"time_map_s", [](Src s) -> Json { return s.t.time_map_s; }},
+    {"time_deskew_s", [](Src s) -> Json { return s.t.time_deskew_s; }},
+    {"time_match_s", [](Src s) -> Json { return s.t.time_match_s; }},
+    {"time_minimise_s", [](Src s) -> Json { return s.t.time_minimise_s; }},
+    {"time_place_s", [](Src s) -> Json { return s.t.time_place_s; }},
+    {"time_stretch_s", [](Src s) -> Json { return s.t.time_stretch_s; }},
+    {"time_map_insert_s", [](Src s) -> Json { return s.t.time_map_insert_s; }},
+    {"peak_rss_kb", [](Src s) -> Json { return int64_t{s.info.peak_rss_kb}; }},
+};
 
 void put_static_init(const pipeline::MapperTotals& t, Json& tot) {
     if (!t.static_init) return;
@@ -173,25 +197,13 @@ void put_diagnostics(const pipeline::Diagnostics& d, const RunInfo& info, Json& 
     for (const std::string& lw : info.log_warnings) errors.push_back(Json{{"log", lw}});
 }
 
-// summary.json's "totals" (docs/rigmap.md "Outputs"); ordered_json: the keys in this order.
+// summary.json's "totals": the flat keys, then the static initialisation and the diagnostics.
 Json totals_json(const pipeline::Mapper& m, const pipeline::Diagnostics& d, const RunInfo& info) {
     const pipeline::MapperTotals& t = m.totals();
-    const double data_s = t.last_data_s - t.first_data_s;
+    const TotalsSource src{
+        t, info, static_cast<uint64_t>(m.map().size()), t.last_data_s - t.first_data_s};
     Json tot;
-    tot["input"] = info.input;
-    tot["registration"] = info.registration;
-    tot["saave"] = info.saave;
-    tot["ok"] = info.ok;
-    put_counts(t, tot);
-    tot["map_points"] = static_cast<uint64_t>(m.map().size());
-    tot["data_s"] = data_s;
-    tot["wall_s"] = info.wall_s;
-    tot["cpu_s"] = info.cpu_s;
-    tot["real_time_factor"] = info.wall_s > 0.0 ? data_s / info.wall_s : 0.0;
-    tot["scans_per_s"] =
-        info.wall_s > 0.0 ? static_cast<double>(t.scans_processed) / info.wall_s : 0.0;
-    put_stage_times(t, tot);
-    tot["peak_rss_kb"] = int64_t{info.peak_rss_kb};
+    for (const auto& [key, value] : kTotals) tot[key] = value(src);
     put_static_init(t, tot);
     put_diagnostics(d, info, tot);
     return tot;
