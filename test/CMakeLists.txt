@@ -54,7 +54,7 @@ endif()
 file(GLOB TUMBLE_HOST_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/host/*_test.cpp)
 if(TARGET rigmap_core)
   foreach(t ${TUMBLE_HOST_TESTS})
-    tumble_add_test(${t} host rigmap_core)
+    tumble_add_test(${t} host rigmap_core tumble_io)
   endforeach()
 endif()
 

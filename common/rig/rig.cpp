@@ -49,6 +49,26 @@ std::vector<std::string> Rig::validate() const {
             problems.push_back("IMU '" + i.name + "': gyro_saturation_radps must be > 0");
         if (!(i.rate_hz > 0)) problems.push_back("IMU '" + i.name + "': rate_hz must be > 0");
     }
+    for (const auto& i : imus) {
+        for (const auto* C : {&i.gyro_correction, &i.accel_correction}) {
+            // A scale-and-misalignment correction is near the identity (datasheet scale errors
+            // are under 1 %, misalignments under 1 deg); a determinant far from 1 is a typo.
+            if (!C->allFinite() || std::abs(C->determinant() - 1.0) > 0.2)
+                problems.push_back("IMU '" + i.name +
+                                   "': a correction matrix is not finite or its determinant is "
+                                   "not within 0.2 of 1");
+        }
+        if (!i.gyro_bias.radps.allFinite() || !i.gyro_bias.sigma_radps.allFinite() ||
+            (i.gyro_bias.sigma_radps.array() < 0.0).any())
+            problems.push_back("IMU '" + i.name + "': gyro bias not finite or sigma negative");
+    }
+    for (const auto* table : {&beam_elevation_deg, &beam_range_offset_m})
+        if (!table->empty() && table->size() != kLidarBeams)
+            problems.push_back("beam table: " + std::to_string(table->size()) + " entries, the " +
+                               lidar_model + " has " + std::to_string(kLidarBeams));
+    if ((com_sigma_m.array() < 0.0).any()) problems.push_back("com_sigma_m must be >= 0");
+    if (lidar_model != "rs16")
+        problems.push_back("lidar model '" + lidar_model + "': this build decodes the rs16 only");
     if ((cage_min_lidar_m.array() >= cage_max_lidar_m.array()).any())
         problems.push_back("cage box: min must be below max on every axis");
     if (!(mass_kg > 0)) problems.push_back("mass_kg must be > 0");
@@ -58,14 +78,16 @@ std::vector<std::string> Rig::validate() const {
 Rig default_rig() {
     Rig r;
     r.com_rig_m = Eigen::Vector3d(0.0, 0.0, -0.06);
-    SensorPose lidar{"rs16", Eigen::Vector3d::Zero(), Eigen::Quaterniond::Identity()};
+    SensorPose lidar{"rs16", Eigen::Vector3d::Zero(), Eigen::Quaterniond::Identity(), ""};
     // The authors' lever arm (docs/method.md, SAAVE prototype), with the MTi-30 axes on the rig's.
     SensorPose mti{"mti30",
                    r.com_rig_m + Eigen::Vector3d(-0.022, -0.085, 0.055),
-                   Eigen::Quaterniond::Identity()};
+                   Eigen::Quaterniond::Identity(),
+                   ""};
     SensorPose vn{"vn100",
                   r.com_rig_m + Eigen::Vector3d(0.040, 0.070, 0.045),
-                  Eigen::Quaterniond::Identity()};
+                  Eigen::Quaterniond::Identity(),
+                  ""};
     r.sensors = {lidar, mti, vn};
     ImuCalib mti_cal;
     mti_cal.name = "mti30";

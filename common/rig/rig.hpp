@@ -6,18 +6,34 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <cstdint>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
 
 namespace tumble::rigspec {
 
+// Beams of the lidars the rig file knows (the RS-16: 16 channels).
+inline constexpr std::size_t kLidarBeams = 16;
+
 struct SensorPose {
     std::string name;  // "rs16", "mti30", "vn100"
     Eigen::Vector3d p_rig_sensor_m = Eigen::Vector3d::Zero();
     Eigen::Quaterniond q_rig_sensor = Eigen::Quaterniond::Identity();
+    std::string serial;  // the unit's serial number; "" = not stated
 
     Eigen::Isometry3d T_rig_sensor() const;
+};
+
+// The last known gyro bias, subtracted after the correction.
+struct GyroBias {
+    enum class Source : int8_t { kNone = 0, kRigFile = 1, kStillEstimate = 2 };
+    Source source = Source::kNone;
+    int64_t mono_ns = 0;  // when rigd estimated it (kStillEstimate), rig clock [ns]
+    Eigen::Vector3d radps = Eigen::Vector3d::Zero();
+    Eigen::Vector3d sigma_radps = Eigen::Vector3d::Zero();            // 1-sigma per axis
+    double temperature_c = std::numeric_limits<double>::quiet_NaN();  // NaN: not measured
 };
 
 struct ImuCalib {
@@ -29,16 +45,27 @@ struct ImuCalib {
     double gyro_bias_walk = 1.0e-5;         // rad/s^2/sqrt(Hz)
     double accel_bias_walk = 1.0e-4;        // m/s^3/sqrt(Hz)
     double rate_hz = 100.0;                 // output rate
+    // Scale factor and misalignment as calibrated: corrected = C * measured, applied after the
+    // saturation check (saturation belongs to the raw axes). Identity: not calibrated.
+    Eigen::Matrix3d gyro_correction = Eigen::Matrix3d::Identity();
+    Eigen::Matrix3d accel_correction = Eigen::Matrix3d::Identity();
+    GyroBias gyro_bias;
 };
 
 struct Rig {
     std::string name = "tumble-cage";
     Eigen::Vector3d com_rig_m = Eigen::Vector3d::Zero();
+    Eigen::Vector3d com_sigma_m = Eigen::Vector3d::Zero();  // 1-sigma per axis; 0: not stated
     double mass_kg = 6.0;
     std::vector<SensorPose> sensors;
     std::vector<ImuCalib> imus;
     double lidar_rpm = 600.0;
     double lidar_range_resolution_m = 0.0;  // 0: from DIFOP (docs/protocols/rs16.md §1.3)
+    std::string lidar_model = "rs16";
+    // A per-beam calibration over the lidar's own, one entry per channel or none: the
+    // vertical angle replaces the DIFOP's, the offset is added to every range of the beam.
+    std::vector<double> beam_elevation_deg;
+    std::vector<double> beam_range_offset_m;
     Eigen::Vector3d cage_min_lidar_m{-0.5, -0.4, -0.27};
     Eigen::Vector3d cage_max_lidar_m{0.5, 0.4, 0.23};
 

@@ -13,9 +13,11 @@ using config::Reader;
 constexpr const char* kLidars[] = {"rs16"};
 constexpr const char* kImus[] = {"mti30", "vn100"};
 
-void read_vec3(Reader& r, const std::string& key, Eigen::Vector3d& v) {
+bool read_vec3(Reader& r, const std::string& key, Eigen::Vector3d& v) {
     double a[3] = {v.x(), v.y(), v.z()};
-    if (r.get_vec(key, a, 3)) v = Eigen::Vector3d(a[0], a[1], a[2]);
+    if (!r.get_vec(key, a, 3)) return false;
+    v = Eigen::Vector3d(a[0], a[1], a[2]);
+    return true;
 }
 
 template <typename T>
@@ -30,6 +32,7 @@ T& find_or_add(std::vector<T>& list, const std::string& name) {
 // A sensor table present in the file: the sensor's pose, added when the rig lacks it.
 void read_pose(Reader& r, const std::string& table, Rig& rig, const std::string& name) {
     SensorPose& s = find_or_add(rig.sensors, name);
+    r.get(table + ".serial", s.serial);
     read_vec3(r, table + ".p_rig_m", s.p_rig_sensor_m);
     double q[4] = {s.q_rig_sensor.w(), s.q_rig_sensor.x(), s.q_rig_sensor.y(), s.q_rig_sensor.z()};
     if (!r.get_vec(table + ".q_rig_wxyz", q, 4)) return;
@@ -40,9 +43,30 @@ void read_pose(Reader& r, const std::string& table, Rig& rig, const std::string&
         s.q_rig_sensor = Eigen::Quaterniond(q[0], q[1], q[2], q[3]);
 }
 
+void read_matrix3(Reader& r, const std::string& key, Eigen::Matrix3d& m) {
+    double a[9];
+    for (int i = 0; i < 9; ++i) a[i] = m(i / 3, i % 3);
+    if (r.get_vec(key, a, 9))
+        for (int i = 0; i < 9; ++i) m(i / 3, i % 3) = a[i];
+}
+
+void put_matrix3(config::Writer& w, const std::string& key, const Eigen::Matrix3d& m) {
+    double a[9];
+    for (int i = 0; i < 9; ++i) a[i] = m(i / 3, i % 3);
+    w.set(key, a, 9);
+}
+
+void read_beams(Reader& r, const std::string& key, std::vector<double>& table) {
+    std::vector<double> a(kLidarBeams, 0.0);
+    if (r.get_vec(key, a.data(), a.size())) table = a;
+}
+
 void read_lidar(Reader& r, const std::string& name, Rig& rig) {
     const std::string t = "rig." + name;
     read_pose(r, t, rig, name);
+    rig.lidar_model = name;
+    read_beams(r, t + ".beam_elevation_deg", rig.beam_elevation_deg);
+    read_beams(r, t + ".beam_range_offset_m", rig.beam_range_offset_m);
     int rpm = static_cast<int>(rig.lidar_rpm);
     if (r.get(t + ".rpm", rpm, 0, 1200)) {
         if (rpm != 0 && rpm != 300 && rpm != 600 && rpm != 1200)
@@ -72,6 +96,15 @@ void read_imu(Reader& r, const std::string& name, Rig& rig) {
     r.get(t + ".accel_noise_density", c.accel_noise_density, 0.0, 1.0);
     r.get(t + ".gyro_bias_walk", c.gyro_bias_walk, 0.0, 1.0);
     r.get(t + ".accel_bias_walk", c.accel_bias_walk, 0.0, 10.0);
+    read_matrix3(r, t + ".gyro_correction", c.gyro_correction);
+    read_matrix3(r, t + ".accel_correction", c.accel_correction);
+    GyroBias& b = c.gyro_bias;
+    if (read_vec3(r, t + ".gyro_bias_radps", b.radps)) {
+        b.source = GyroBias::Source::kRigFile;
+        b.mono_ns = 0;
+    }
+    read_vec3(r, t + ".gyro_bias_sigma_radps", b.sigma_radps);
+    r.get(t + ".gyro_bias_temperature_c", b.temperature_c, -60.0, 125.0);
 }
 
 bool has_table(const config::Document& doc, const std::string& table) {
@@ -91,6 +124,7 @@ void put3(config::Writer& w, const std::string& key, const Eigen::Vector3d& v) {
 void read_rig(Reader& r, Rig& rig) {
     r.get("rig.name", rig.name);
     read_vec3(r, "rig.com_rig_m", rig.com_rig_m);
+    read_vec3(r, "rig.com_sigma_m", rig.com_sigma_m);
     r.get("rig.mass_kg", rig.mass_kg, 0.01, 1000.0);
     read_vec3(r, "rig.cage_min_lidar_m", rig.cage_min_lidar_m);
     read_vec3(r, "rig.cage_max_lidar_m", rig.cage_max_lidar_m);
@@ -104,11 +138,13 @@ std::string rig_to_toml(const Rig& rig) {
     config::Writer w;
     w.set("rig.name", rig.name);
     put3(w, "rig.com_rig_m", rig.com_rig_m);
+    put3(w, "rig.com_sigma_m", rig.com_sigma_m);
     w.set("rig.mass_kg", rig.mass_kg);
     put3(w, "rig.cage_min_lidar_m", rig.cage_min_lidar_m);
     put3(w, "rig.cage_max_lidar_m", rig.cage_max_lidar_m);
     for (const SensorPose& s : rig.sensors) {
         const std::string t = "rig." + s.name;
+        if (!s.serial.empty()) w.set(t + ".serial", s.serial);
         put3(w, t + ".p_rig_m", s.p_rig_sensor_m);
         const double q[4] = {
             s.q_rig_sensor.w(), s.q_rig_sensor.x(), s.q_rig_sensor.y(), s.q_rig_sensor.z()};
@@ -117,6 +153,14 @@ std::string rig_to_toml(const Rig& rig) {
     if (rig.sensor("rs16")) {
         w.set("rig.rs16.rpm", static_cast<int64_t>(rig.lidar_rpm));
         w.set("rig.rs16.range_resolution_m", rig.lidar_range_resolution_m);
+        if (!rig.beam_elevation_deg.empty())
+            w.set("rig.rs16.beam_elevation_deg",
+                  rig.beam_elevation_deg.data(),
+                  rig.beam_elevation_deg.size());
+        if (!rig.beam_range_offset_m.empty())
+            w.set("rig.rs16.beam_range_offset_m",
+                  rig.beam_range_offset_m.data(),
+                  rig.beam_range_offset_m.size());
     }
     for (const ImuCalib& c : rig.imus) {
         const std::string t = "rig." + c.name;
@@ -127,6 +171,16 @@ std::string rig_to_toml(const Rig& rig) {
         w.set(t + ".accel_noise_density", c.accel_noise_density);
         w.set(t + ".gyro_bias_walk", c.gyro_bias_walk);
         w.set(t + ".accel_bias_walk", c.accel_bias_walk);
+        if (!c.gyro_correction.isIdentity(0.0))
+            put_matrix3(w, t + ".gyro_correction", c.gyro_correction);
+        if (!c.accel_correction.isIdentity(0.0))
+            put_matrix3(w, t + ".accel_correction", c.accel_correction);
+        if (c.gyro_bias.source != GyroBias::Source::kNone) {
+            put3(w, t + ".gyro_bias_radps", c.gyro_bias.radps);
+            put3(w, t + ".gyro_bias_sigma_radps", c.gyro_bias.sigma_radps);
+            if (!std::isnan(c.gyro_bias.temperature_c))
+                w.set(t + ".gyro_bias_temperature_c", c.gyro_bias.temperature_c);
+        }
     }
     return w.str();
 }
@@ -140,6 +194,13 @@ saave::PipelineParams saave_params_from_rig(const Rig& rig, saave::PipelineParam
             saave::discrete_variance_from_density(imu->gyro_noise_density, imu->rate_hz);
     }
     if (auto t = rig.lever_arm_imu_m("mti30")) p.imu.lever_arm_imu_m = {t->x(), t->y(), t->z()};
+    if (const ImuCalib* imu = rig.imu("mti30")) {
+        for (int i = 0; i < 9; ++i) {
+            p.imu.gyro_correction[static_cast<std::size_t>(i)] = imu->gyro_correction(i / 3, i % 3);
+            p.imu.accel_correction[static_cast<std::size_t>(i)] =
+                imu->accel_correction(i / 3, i % 3);
+        }
+    }
     return p;
 }
 

@@ -1,10 +1,13 @@
 // The rig file: one TOML schema for the rig (docs/rig.md "The rig file"), read by rigd, rigmap,
 // rigsaave and written by rigsim with the same code. A rigd.toml's [rig] tables are that file.
 //
-//   [rig]        name, com_rig_m, mass_kg, cage_min_lidar_m, cage_max_lidar_m
-//   [rig.rs16]   p_rig_m, q_rig_wxyz, rpm, range_resolution_m
-//   [rig.mti30]  p_rig_m, q_rig_wxyz, rate_hz, gyro_saturation_radps, accel_saturation_mps2,
-//   [rig.vn100]  gyro_noise_density, accel_noise_density, gyro_bias_walk, accel_bias_walk
+//   [rig]        name, com_rig_m, com_sigma_m, mass_kg, cage_min_lidar_m, cage_max_lidar_m
+//   [rig.rs16]   serial, p_rig_m, q_rig_wxyz, rpm, range_resolution_m, beam_elevation_deg,
+//                beam_range_offset_m
+//   [rig.mti30]  serial, p_rig_m, q_rig_wxyz, rate_hz, gyro_saturation_radps,
+//   [rig.vn100]  accel_saturation_mps2, gyro_noise_density, accel_noise_density, gyro_bias_walk,
+//                accel_bias_walk, gyro_correction, accel_correction, gyro_bias_radps,
+//                gyro_bias_sigma_radps, gyro_bias_temperature_c
 //
 // and the SAAVE parameters that follow from the rig, derived in one place.
 #pragma once

@@ -107,7 +107,8 @@ void convert_msop(const MsopRaw& raw, const SensorModel& m, MsopPoints& out) {
             pt.ring = m.angles.ring[laser];
             pt.intensity = raw.intensity[b][r];
             pt.return_index = dual && r >= kLasers ? 1 : 0;
-            pt.range_m = static_cast<double>(raw.distance_raw[b][r]) * m.range_resolution_m;
+            pt.range_m = static_cast<double>(raw.distance_raw[b][r]) * m.range_resolution_m +
+                         m.range_offset_m[laser];
             pt.valid = raw.distance_raw[b][r] != 0 && pt.range_m >= m.min_range_m &&
                        pt.range_m <= m.max_range_m;
             const double alpha = pt.azimuth_deg * kDegToRad;

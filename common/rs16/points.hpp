@@ -34,6 +34,9 @@ struct SensorModel {
     uint16_t fov_end_cdeg = 36000;
     double min_range_m = 0.4;
     double max_range_m = 200.0;
+    // A per-beam range calibration added to every range of the laser id (the rig file's
+    // beam_range_offset_m); zero: none.
+    std::array<double, kLasers> range_offset_m{};
 };
 
 // Without a DIFOP: nominal angles, 5 mm unless overridden, strongest unless overridden.

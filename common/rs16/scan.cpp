@@ -49,8 +49,7 @@ bool ScanSplitter::crosses(uint16_t prev_cdeg, uint16_t cur_cdeg) const {
     return rel(cur_cdeg) < rel(prev_cdeg);
 }
 
-uint32_t ScanSplitter::gap_from_time(int64_t t_ns, ReturnMode mode) {
-    const ContinuityResult c = continuity_.feed(t_ns, mode);
+uint32_t ScanSplitter::count(const ContinuityResult& c) {
     switch (c.kind) {
         case Continuity::kDuplicate:
         case Continuity::kReorder: ++backsteps_; break;
@@ -78,11 +77,13 @@ uint32_t ScanSplitter::gap_from_azimuth(const MsopRaw& pkt) const {
 
 SplitResult ScanSplitter::feed(const MsopRaw& pkt,
                                std::optional<int64_t> header_utc_ns,
-                               ReturnMode mode) {
+                               ReturnMode mode,
+                               std::optional<ContinuityResult> judged) {
     SplitResult r;
     // Every timed packet moves the continuity reference, the first one too.
-    const uint32_t missing_by_time = header_utc_ns ? gap_from_time(*header_utc_ns, mode) : 0;
-    if (have_prev_) r.missing_packets = header_utc_ns ? missing_by_time : gap_from_azimuth(pkt);
+    if (!judged && header_utc_ns) judged = continuity_.feed(*header_utc_ns, mode);
+    const uint32_t missing_by_time = judged ? count(*judged) : 0;
+    if (have_prev_) r.missing_packets = judged ? missing_by_time : gap_from_azimuth(pkt);
     // The very first block has no predecessor; from then on every block is compared.
     uint16_t prev = have_prev_ ? prev_last_az_ : pkt.azimuth_cdeg[0];
     for (size_t b = 0; b < kBlocks; ++b) {

@@ -61,8 +61,13 @@ class ScanSplitter {
     explicit ScanSplitter(ScanSplitParams p = {});
 
     // `header_utc_ns` from the packet (nullopt if its time was invalid: the gap check then
-    // uses the azimuth). The stream's first block never starts a scan: it has no predecessor.
-    SplitResult feed(const MsopRaw& pkt, std::optional<int64_t> header_utc_ns, ReturnMode mode);
+    // uses the azimuth). `judged`: what rigd decided of the packet's continuity (carried in
+    // lidar_packet_t), taken instead of this splitter's own rule. The stream's first block
+    // never starts a scan: it has no predecessor.
+    SplitResult feed(const MsopRaw& pkt,
+                     std::optional<int64_t> header_utc_ns,
+                     ReturnMode mode,
+                     std::optional<ContinuityResult> judged = std::nullopt);
 
     uint64_t packets() const { return packets_; }
     uint64_t gaps() const { return gaps_; }                 // gap events
@@ -73,7 +78,7 @@ class ScanSplitter {
 
   private:
     bool crosses(uint16_t prev_cdeg, uint16_t cur_cdeg) const;
-    uint32_t gap_from_time(int64_t t_ns, ReturnMode mode);
+    uint32_t count(const ContinuityResult& c);
     PacketContinuity continuity_;
     uint32_t gap_from_azimuth(const MsopRaw& pkt) const;
 

@@ -5,6 +5,8 @@
 #include <array>
 #include <cstdint>
 
+#include "saave/correction.hpp"
+
 namespace tumble::saave {
 
 inline constexpr double kStandardGravity_mps2 = 9.80665;
@@ -32,6 +34,9 @@ struct ImuParams {
     /// Zero by default: until it is configured every estimate is rejected with
     /// kDegenerateLeverArm. The prototype's rig used (−0.022, −0.085, 0.055).
     std::array<double, 3> lever_arm_imu_m{0.0, 0.0, 0.0};
+    /// Scale factor and misalignment (saave/correction.hpp), applied after detection.
+    Correction gyro_correction = kIdentityCorrection;
+    Correction accel_correction = kIdentityCorrection;
 };
 
 /// Saturation detector (docs/design.md "SAAVE").

@@ -74,13 +74,13 @@ PipelineStatus Pipeline::step(const PipelineInput& in, PipelineOutput& out) {
     episodes_.update(in.t_s, det, in.gyro_radps);
 
     EstimatorInput ein;
-    ein.gyro_radps = in.gyro_radps;
-    ein.accel_mps2 = in.accel_mps2;
+    ein.gyro_radps = corrected(params_.imu.gyro_correction, in.gyro_radps);
+    ein.accel_mps2 = corrected(params_.imu.accel_correction, in.accel_mps2);
     ein.saturated = det.gyro_saturated;
     ein.accel_clipped = det.accel_clipped;
     const EstimatorResult res = estimator_.estimate(ein);
 
-    filter_.step(make_measurement(in.t_s, res, in.gyro_radps, params_));
+    filter_.step(make_measurement(in.t_s, res, ein.gyro_radps, params_));
 
     ++counters_.samples;
     if (det.saturated_count > 0) {

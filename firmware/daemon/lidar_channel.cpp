@@ -8,6 +8,7 @@
 #include "daemon/seconds.hpp"
 #include "drivers/mono_clock.hpp"
 #include "lcm/channels.hpp"
+#include "lcm/schema.hpp"
 #include "rs16/scan.hpp"
 
 namespace tumble::rigd {
@@ -120,6 +121,10 @@ int64_t LidarChannel::next_msop_period_ns(size_t batch, int64_t since_last_ns) c
 void LidarChannel::on_msop(const drivers::UdpDatagram& dg) {
     const auto info = dev_.on_msop(payload(dg), dg.user_mono_ns);
     build_message(dg, msop_seq_++, cfg_.msop_port);
+    if (info.continuity) {
+        msg_.continuity = static_cast<int8_t>(info.continuity->kind);
+        msg_.missing_before = static_cast<int32_t>(info.continuity->missing);
+    }
     if (info.header_utc_ns) {
         msg_.device_time_ns = *info.header_utc_ns;
         sync_.add(msg_.device_time_ns, dg.recv_mono_ns);
@@ -157,6 +162,8 @@ void LidarChannel::build_message(const drivers::UdpDatagram& dg, int64_t seq, in
     m.src_ip = static_cast<int32_t>(dg.source_ip);
     m.len = static_cast<int32_t>(dg.size);
     m.data.assign(bytes.begin(), bytes.end());
+    m.continuity = lcmmsg::kContinuityNotJudged;
+    m.missing_before = 0;
 }
 
 void LidarChannel::tick(int64_t now_ns, bool verbose) {

@@ -38,7 +38,30 @@ ImuStatus ImuBuffer::push(const RawImu& s, double* gap_s) {
         }
     }
     raw_.push_back(s);
+    raw_.back().gyro_meas_radps = s.gyro_radps;
+    raw_.back().accel_meas_mps2 = s.accel_mps2;
+    raw_.back().corrected = false;
+    correct_pending();
     return st;
+}
+
+void ImuBuffer::set_params(const ImuBufferParams& params) {
+    params_ = params;
+    configured_ = true;
+    correct_pending();
+}
+
+void ImuBuffer::correct_pending() {
+    if (!configured_) return;
+    const auto apply = [](const saave::Correction& C, const Eigen::Vector3d& v) {
+        const auto c = saave::corrected(C, {v.x(), v.y(), v.z()});
+        return Eigen::Vector3d(c[0], c[1], c[2]);
+    };
+    for (auto it = raw_.rbegin(); it != raw_.rend() && !it->corrected; ++it) {
+        it->gyro_radps = apply(params_.gyro_correction, it->gyro_meas_radps);
+        it->accel_mps2 = apply(params_.accel_correction, it->accel_meas_mps2);
+        it->corrected = true;
+    }
 }
 
 namespace {
@@ -134,13 +157,15 @@ void ImuBuffer::run_estimator() {
     }
     for (; estimated_ < raw_.size(); ++estimated_) {
         const RawImu& s = raw_[estimated_];
-        std::array<double, 3> g{}, gc{}, a{};
+        std::array<double, 3> g{}, gc{}, a{}, a_meas{};
         for (int k = 0; k < 3; ++k) {
-            g[static_cast<std::size_t>(k)] = s.gyro_radps[k];
-            gc[static_cast<std::size_t>(k)] = s.gyro_radps[k] - init_->gyro_bias_radps[k];
-            a[static_cast<std::size_t>(k)] = s.accel_mps2[k];
+            const auto i = static_cast<std::size_t>(k);
+            g[i] = s.gyro_meas_radps[k];
+            gc[i] = s.gyro_radps[k] - init_->gyro_bias_radps[k];
+            a[i] = s.accel_mps2[k];
+            a_meas[i] = s.accel_meas_mps2[k];
         }
-        const saave::Detection det = detector_->detect(g, s.gyro_clip, a, s.accel_clip);
+        const saave::Detection det = detector_->detect(g, s.gyro_clip, a_meas, s.accel_clip);
         saave::EstimatorInput in;
         in.gyro_radps = gc;
         in.accel_mps2 = a;

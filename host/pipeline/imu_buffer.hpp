@@ -23,10 +23,16 @@ namespace tumble::pipeline {
 
 struct RawImu {
     double t_s = 0.0;  ///< measurement instant, CLOCK_MONOTONIC [s]
+    /// As measured when pushed; once the buffer has its parameters, corrected by the IMU's
+    /// scale-and-misalignment correction (ImuBufferParams), the raw values kept below.
     Eigen::Vector3d gyro_radps = Eigen::Vector3d::Zero();
     Eigen::Vector3d accel_mps2 = Eigen::Vector3d::Zero();
     std::array<bool, 3> gyro_clip{false, false, false};
     std::array<bool, 3> accel_clip{false, false, false};
+    /// The raw axes, for the saturation check (saturation is a property of the raw axes).
+    Eigen::Vector3d gyro_meas_radps = Eigen::Vector3d::Zero();
+    Eigen::Vector3d accel_meas_mps2 = Eigen::Vector3d::Zero();
+    bool corrected = false;
 };
 
 /// The instant of an imu_sample_t: t_ns when set, else recv_ns minus the serial latency floor
@@ -68,12 +74,18 @@ struct ImuBufferParams {
     double saave_lead_s = 1.0;  ///< RTS window starts this long before a scan
     double saave_lag_s = 0.3;   ///< and ends this long after it (the smoother's look-ahead)
     double gyro_psd_rad2ps = 2.7416e-7;  ///< datasheet density, when SAAVE is off
+    /// The mapping IMU's scale factor and misalignment (the rig's gyro_correction and
+    /// accel_correction), applied to every sample after the saturation check.
+    saave::Correction gyro_correction = saave::kIdentityCorrection;
+    saave::Correction accel_correction = saave::kIdentityCorrection;
 };
 
 class ImuBuffer {
   public:
     explicit ImuBuffer(const ImuBufferParams& params = {});
-    void set_params(const ImuBufferParams& params) { params_ = params; }
+    /// The samples held so far are corrected with these parameters' corrections, and every
+    /// sample pushed from now on (before the first call samples are kept as measured).
+    void set_params(const ImuBufferParams& params);
     const ImuBufferParams& params() const { return params_; }
 
     /// Appends one sample (kGap: appended, but a gap precedes it; others: refused).
@@ -108,6 +120,8 @@ class ImuBuffer {
     std::size_t index_at_or_before(double t_s) const;
 
     ImuBufferParams params_;
+    bool configured_ = false;
+    void correct_pending();
     std::vector<RawImu> raw_;
     std::vector<saave::SampleMeasurement> meas_;  // per raw sample once estimated
     std::optional<StaticInit> init_;

@@ -8,6 +8,7 @@
 #include "icp/cpu_time.hpp"
 #include "lcm/channels.hpp"
 #include "lcm/decode.hpp"
+#include "lcm/schema.hpp"
 #include "rig/calibration_t.hpp"
 #include "rig/imu_sample_t.hpp"
 #include "rig/lidar_packet_t.hpp"
@@ -90,7 +91,8 @@ void Mapper::on_calibration(std::span<const uint8_t> data, const std::string& at
     ++totals_.calibration;
     if (rig_ready_) return;  // the first one describes the run; rigd repeats it every second
     rig::calibration_t m{};
-    if (!decode(data, m)) {
+    const int schema = lcmmsg::decode_calibration(data, m);
+    if (schema == 0) {
         diag_.warn("decode",
                    at + ": cannot decode rig.calibration_t (" + std::to_string(data.size()) +
                        " bytes): ignored");
@@ -101,6 +103,7 @@ void Mapper::on_calibration(std::span<const uint8_t> data, const std::string& at
     for (const auto& p : problems) diag_.warn("calibration", at + ": " + p);
     rig_ = r;
     totals_.rig_from_message = true;
+    totals_.calibration_schema = schema;
     totals_.rig_source = "calibration message";
     configure_from_rig();
 }
@@ -136,6 +139,8 @@ void Mapper::configure_from_rig() {
     cfg_.filters.cage = filters::Box{rig_.cage_min_lidar_m, rig_.cage_max_lidar_m};
     if (rig_.lidar_range_resolution_m > 0.0)
         assembler_.set_range_resolution(rig_.lidar_range_resolution_m);
+    if (!assembler_.set_beam_calibration(rig_.beam_elevation_deg, rig_.beam_range_offset_m))
+        diag_.warn("calibration", "rig: a beam table has neither 0 nor 16 entries: not used");
     // IMU noise and SAAVE from the rig's IMU calibration.
     ImuBufferParams ip = cfg_.imu_buffer;
     ip.saave = cfg_.saave && cfg_.imu == "mti30";
@@ -145,6 +150,10 @@ void Mapper::configure_from_rig() {
     const rigspec::ImuCalib calib = ic ? *ic : rigspec::ImuCalib{};
     ip.rate_hz = calib.rate_hz > 0.0 ? calib.rate_hz : 100.0;
     ip.gyro_psd_rad2ps = calib.gyro_noise_density * calib.gyro_noise_density;
+    for (int i = 0; i < 9; ++i) {
+        ip.gyro_correction[static_cast<std::size_t>(i)] = calib.gyro_correction(i / 3, i % 3);
+        ip.accel_correction[static_cast<std::size_t>(i)] = calib.accel_correction(i / 3, i % 3);
+    }
     // SAAVE's parameters from the rig (rigspec::saave_params_from_rig, as rigd and rigsaave),
     // then the config's [saave] keys over them.
     ip.saave_params = rigspec::saave_params_from_rig(rig_, ip.saave_params);
@@ -163,7 +172,7 @@ void Mapper::on_difop(std::span<const uint8_t> data, const std::string& at) {
     ++totals_.difop;
     rig::lidar_packet_t m{};
     rs16::Difop d;
-    if (!decode(data, m) ||
+    if (lcmmsg::decode_lidar_packet(data, m) == 0 ||
         rs16::decode_difop(std::span<const uint8_t>(m.data.data(), m.data.size()), d) !=
             rs16::DecodeStatus::kOk) {
         diag_.warn("bad-packet", at + ": not a valid DIFOP: ignored");
@@ -179,7 +188,7 @@ void Mapper::on_difop(std::span<const uint8_t> data, const std::string& at) {
 
 void Mapper::flush_msop() {
     msop_flushed_ = true;
-    for (PendingMsop& p : msop_wait_) feed_msop(p.data, p.t_ns, p.recv_ns, p.event);
+    for (PendingMsop& p : msop_wait_) feed_msop({p.data, p.t_ns, p.recv_ns, p.judged}, p.event);
     msop_wait_.clear();
     msop_wait_.shrink_to_fit();
 }
@@ -187,7 +196,7 @@ void Mapper::flush_msop() {
 void Mapper::on_msop(std::span<const uint8_t> data, int64_t event, const std::string& at) {
     ++totals_.msop;
     rig::lidar_packet_t m{};
-    if (!decode(data, m)) {
+    if (lcmmsg::decode_lidar_packet(data, m) == 0) {
         diag_.warn("decode",
                    at + ": cannot decode rig.lidar_packet_t (" + std::to_string(data.size()) +
                        " bytes): packet dropped");
@@ -196,7 +205,8 @@ void Mapper::on_msop(std::span<const uint8_t> data, int64_t event, const std::st
     if (!msop_flushed_) {
         const double t = static_cast<double>(m.recv_ns) * 1e-9;
         if (msop_wait_.empty()) first_msop_s_ = t;
-        msop_wait_.push_back({std::move(m.data), m.t_ns, m.recv_ns, event});
+        msop_wait_.push_back(
+            {std::move(m.data), m.t_ns, m.recv_ns, event, lcmmsg::judged_continuity(m)});
         if (t - first_msop_s_ > cfg_.difop_wait_s) {
             diag_.warn("missing-channel",
                        at + ": no " + ch_difop_ + " in the first " + fmt_s(cfg_.difop_wait_s) +
@@ -205,17 +215,14 @@ void Mapper::on_msop(std::span<const uint8_t> data, int64_t event, const std::st
         }
         return;
     }
-    feed_msop(m.data, m.t_ns, m.recv_ns, event);
+    feed_msop({m.data, m.t_ns, m.recv_ns, lcmmsg::judged_continuity(m)}, event);
 }
 
-void Mapper::feed_msop(std::span<const uint8_t> data,
-                       int64_t t_ns,
-                       int64_t recv_ns,
-                       int64_t event) {
+void Mapper::feed_msop(const MsopIn& in, int64_t event) {
     bool completed = false;
     rs16::DecodeStatus ds = rs16::DecodeStatus::kOk;
-    const PacketStatus st = assembler_.add(data, t_ns, recv_ns, done_, completed, &ds);
-    const double t_s = static_cast<double>(t_ns != 0 ? t_ns : recv_ns) * 1e-9;
+    const PacketStatus st = assembler_.add(in, done_, completed, &ds);
+    const double t_s = static_cast<double>(in.t_ns != 0 ? in.t_ns : in.recv_ns) * 1e-9;
     if (st == PacketStatus::kDecodeError) {
         diag_.warn("bad-packet",
                    where(ch_msop_, event, t_s) + ": MSOP refused (" + rs16::decode_status_name(ds) +

@@ -68,7 +68,8 @@ struct MapperTotals {
     double time_deskew_s = 0.0, time_match_s = 0.0, time_minimise_s = 0.0, time_place_s = 0.0;
     double time_stretch_s = 0.0, time_map_insert_s = 0.0;
     bool rig_from_message = false;
-    std::string rig_source;  ///< "calibration message", "default", "+ config"
+    int calibration_schema = 0;  ///< of the calibration message taken (0: none taken)
+    std::string rig_source;      ///< "calibration message", "default", "+ config"
     std::optional<StaticInit> static_init;
     uint64_t saave_saturated = 0, saave_estimates = 0;
     uint64_t missing_packets = 0;
@@ -100,12 +101,13 @@ class Mapper {
     struct PendingMsop {
         std::vector<uint8_t> data;
         int64_t t_ns, recv_ns, event;
+        std::optional<rs16::ContinuityResult> judged;
     };
     std::string where(std::string_view channel, int64_t event, double t_s) const;
     void on_calibration(std::span<const uint8_t> data, const std::string& at);
     void on_difop(std::span<const uint8_t> data, const std::string& at);
     void on_msop(std::span<const uint8_t> data, int64_t event, const std::string& at);
-    void feed_msop(std::span<const uint8_t> data, int64_t t_ns, int64_t recv_ns, int64_t event);
+    void feed_msop(const MsopIn& in, int64_t event);
     void on_imu(std::span<const uint8_t> data, int64_t event, const std::string& at);
     void flush_msop();
     void see_time(double t_s);

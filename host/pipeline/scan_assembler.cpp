@@ -17,7 +17,30 @@ ScanAssembler::ScanAssembler(const ScanAssemblerParams& params)
 void ScanAssembler::set_difop(const rs16::Difop& difop) {
     model_ = rs16::make_sensor_model(params_.decode, &difop);
     if (forced_resolution_m_) model_.range_resolution_m = *forced_resolution_m_;
+    apply_beam_calibration();
     has_difop_ = true;
+}
+
+bool ScanAssembler::set_beam_calibration(const std::vector<double>& elevation_deg,
+                                         const std::vector<double>& range_offset_m) {
+    const auto fits = [](const std::vector<double>& v) {
+        return v.empty() || v.size() == rs16::kLasers;
+    };
+    if (!fits(elevation_deg) || !fits(range_offset_m)) return false;
+    beam_elevation_deg_.reset();
+    if (!elevation_deg.empty()) {
+        beam_elevation_deg_.emplace();
+        std::copy(elevation_deg.begin(), elevation_deg.end(), beam_elevation_deg_->begin());
+    }
+    beam_range_offset_m_.fill(0.0);
+    std::copy(range_offset_m.begin(), range_offset_m.end(), beam_range_offset_m_.begin());
+    apply_beam_calibration();
+    return true;
+}
+
+void ScanAssembler::apply_beam_calibration() {
+    if (beam_elevation_deg_) model_.angles = rs16::make_vertical_angles(*beam_elevation_deg_, true);
+    model_.range_offset_m = beam_range_offset_m_;
 }
 
 void ScanAssembler::set_range_resolution(double resolution_m) {
@@ -79,17 +102,15 @@ void ScanAssembler::close(RawScan& done, bool& completed) {
     current_.missing_packets = 0;
 }
 
-PacketStatus ScanAssembler::add(std::span<const uint8_t> data,
-                                int64_t t_ns,
-                                int64_t recv_ns,
+PacketStatus ScanAssembler::add(const MsopIn& in,
                                 RawScan& done,
                                 bool& completed,
                                 rs16::DecodeStatus* decode_status) {
     completed = false;
-    const rs16::DecodeStatus st = rs16::decode_msop(data, raw_);
+    const rs16::DecodeStatus st = rs16::decode_msop(in.data, raw_);
     if (decode_status) *decode_status = st;
     if (st != rs16::DecodeStatus::kOk) return PacketStatus::kDecodeError;
-    const PacketTime pt = packet_base_time(t_ns, recv_ns, model_.mode);
+    const PacketTime pt = packet_base_time(in.t_ns, in.recv_ns, model_.mode);
     if (last_base_ns_ && pt.base_ns < *last_base_ns_ - params_.backwards_tolerance_ns) {
         return PacketStatus::kTimeBackwards;
     }
@@ -97,7 +118,8 @@ PacketStatus ScanAssembler::add(std::span<const uint8_t> data,
     ++packets_;
     if (!pt.from_sync) ++packets_from_recv_;
     rs16::convert_msop(raw_, model_, pts_);
-    const rs16::SplitResult split = splitter_.feed(raw_, pts_.header_utc_ns, model_.mode);
+    const rs16::SplitResult split =
+        splitter_.feed(raw_, pts_.header_utc_ns, model_.mode, in.judged);
     current_.missing_packets += split.missing_packets;
     // A scan that grew too long (stalled motor, a jump of the clock) is closed here.
     const auto max_ns = static_cast<int64_t>(params_.max_scan_duration_s * 1e9);

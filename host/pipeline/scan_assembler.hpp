@@ -7,6 +7,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <span>
@@ -50,6 +51,15 @@ struct ScanAssemblerParams {
     int64_t backwards_tolerance_ns = 1'000'000;
 };
 
+/// One MSOP datagram as the log carries it (the fields of rig.lidar_packet_t used here).
+struct MsopIn {
+    std::span<const uint8_t> data;
+    int64_t t_ns = 0;
+    int64_t recv_ns = 0;
+    /// rigd's verdict on its header time's continuity; nullopt (old logs): decided here.
+    std::optional<rs16::ContinuityResult> judged;
+};
+
 enum class PacketStatus : uint8_t {
     kOk,
     kDecodeError,    ///< not a valid MSOP (size, magic, flags, azimuth, tail)
@@ -66,12 +76,15 @@ class ScanAssembler {
     /// Forces the range resolution (the rig's lidar_range_resolution_m when non-zero).
     void set_range_resolution(double resolution_m);
     bool has_difop() const { return has_difop_; }
+    /// The rig's per-beam calibration (calibration_t's beam tables, one entry per laser id or
+    /// empty for none): the elevations replace the DIFOP's, the offsets are added to ranges.
+    /// Returns false (nothing changed) when a table has neither 0 nor 16 entries.
+    bool set_beam_calibration(const std::vector<double>& elevation_deg,
+                              const std::vector<double>& range_offset_m);
 
     /// One datagram. When it completes a scan, `done` receives it and true is returned in
     /// `completed`. The partial scan before the first split is dropped (it is not a rotation).
-    PacketStatus add(std::span<const uint8_t> data,
-                     int64_t t_ns,
-                     int64_t recv_ns,
+    PacketStatus add(const MsopIn& in,
                      RawScan& done,
                      bool& completed,
                      rs16::DecodeStatus* decode_status = nullptr);
@@ -89,6 +102,9 @@ class ScanAssembler {
     ScanAssemblerParams params_;
     rs16::SensorModel model_;
     std::optional<double> forced_resolution_m_;
+    std::optional<std::array<double, rs16::kLasers>> beam_elevation_deg_;
+    std::array<double, rs16::kLasers> beam_range_offset_m_{};
+    void apply_beam_calibration();
     bool has_difop_ = false;
     rs16::ScanSplitter splitter_;
     rs16::MsopRaw raw_{};

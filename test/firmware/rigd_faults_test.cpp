@@ -12,6 +12,7 @@
 #include "rig/imu_sample_t.hpp"
 #include "rig/lidar_packet_t.hpp"
 #include "rigd_fakes.hpp"
+#include "rs16/scan.hpp"
 
 namespace {
 
@@ -71,6 +72,39 @@ TEST(RigdFaults, ForeignAndWrongSizeDatagramsDroppedAndCounted) {
         ASSERT_EQ(log[i].src_ip, static_cast<int32_t>(0x7F000001));
     }
     EXPECT_EQ(d.stats().msop, static_cast<uint64_t>(kGood));
+}
+
+// Lost MSOP (header times 3 packets apart): rigd decides the gap once and carries it in the
+// message (lidar_packet_t.continuity, missing_before), the same count its health gives.
+TEST(RigdFaults, LostPacketsAreJudgedByRigdAndCarried) {
+    TestRig tr;
+    LcmTap tap(tr.lcm_url);
+    DaemonThread d;
+    d.start(tr.config(true, false, false));
+    ASSERT_TRUE(wait_bound(tr.msop_port));
+    LidarFake lidar(tr.msop_port, tr.difop_port, "127.0.0.1");
+    std::vector<uint32_t> sent;
+    for (uint32_t i = 0; i < 40; ++i) {
+        if (i >= 20 && i < 23) continue;  // lost on the way
+        lidar.send_msop(i);
+        sent.push_back(i);
+        sleep_ns(kMs);
+    }
+    const bool counted = wait_device(
+        tap, "rs16", [](const rig::device_health_t& h) { return h.gaps == 3; }, 2 * kSec);
+    d.stop();
+    tap.stop();
+    EXPECT_TRUE(counted) << "health rs16.gaps never reached 3";
+    const auto log =
+        decode_events<rig::lidar_packet_t>(read_log_dir(tr.log_dir), channels::kRs16Msop);
+    ASSERT_EQ(log.size(), sent.size());
+    for (size_t k = 0; k < log.size(); ++k) {
+        const auto want = k == 0          ? rs16::Continuity::kFirst
+                          : sent[k] == 23 ? rs16::Continuity::kGap
+                                          : rs16::Continuity::kNext;
+        EXPECT_EQ(log[k].continuity, static_cast<int8_t>(want)) << "packet " << sent[k];
+        EXPECT_EQ(log[k].missing_before, sent[k] == 23 ? 3 : 0) << "packet " << sent[k];
+    }
 }
 
 // Unplug (master closed, link removed) for 1.5 s, then a fresh, unconfigured device under

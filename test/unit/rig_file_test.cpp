@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 namespace {
 
 using namespace tumble;
@@ -35,7 +37,12 @@ void expect_equal(const rigspec::Rig& a, const rigspec::Rig& b) {
         ASSERT_NE(t, nullptr) << s.name;
         EXPECT_EQ(s.p_rig_sensor_m, t->p_rig_sensor_m) << s.name;
         EXPECT_EQ(s.q_rig_sensor.coeffs(), t->q_rig_sensor.coeffs()) << s.name;
+        EXPECT_EQ(s.serial, t->serial) << s.name;
     }
+    EXPECT_EQ(a.com_sigma_m, b.com_sigma_m);
+    EXPECT_EQ(a.lidar_model, b.lidar_model);
+    EXPECT_EQ(a.beam_elevation_deg, b.beam_elevation_deg);
+    EXPECT_EQ(a.beam_range_offset_m, b.beam_range_offset_m);
     ASSERT_EQ(a.imus.size(), b.imus.size());
     for (const auto& i : a.imus) {
         const rigspec::ImuCalib* j = b.imu(i.name);
@@ -47,6 +54,14 @@ void expect_equal(const rigspec::Rig& a, const rigspec::Rig& b) {
         EXPECT_EQ(i.accel_noise_density, j->accel_noise_density);
         EXPECT_EQ(i.gyro_bias_walk, j->gyro_bias_walk);
         EXPECT_EQ(i.accel_bias_walk, j->accel_bias_walk);
+        EXPECT_EQ(i.gyro_correction, j->gyro_correction);
+        EXPECT_EQ(i.accel_correction, j->accel_correction);
+        EXPECT_EQ(i.gyro_bias.radps, j->gyro_bias.radps);
+        EXPECT_EQ(i.gyro_bias.sigma_radps, j->gyro_bias.sigma_radps);
+        EXPECT_EQ(std::isnan(i.gyro_bias.temperature_c), std::isnan(j->gyro_bias.temperature_c));
+        if (!std::isnan(i.gyro_bias.temperature_c)) {
+            EXPECT_EQ(i.gyro_bias.temperature_c, j->gyro_bias.temperature_c);
+        }
     }
 }
 
@@ -56,6 +71,16 @@ TEST(RigFile, WrittenRigReadsBackExactly) {
     rig.com_rig_m = Eigen::Vector3d(0.1, 1.0 / 3.0, -0.06);  // digits that need all 17
     rig.sensors[1].q_rig_sensor = Eigen::Quaterniond(0.5, 0.5, -0.5, 0.5);
     rig.imus[0].rate_hz = 400.0;
+    rig.com_sigma_m = Eigen::Vector3d(0.01, 0.01, 0.02);
+    rig.sensors[0].serial = "RS16-0042";
+    rig.beam_elevation_deg.assign(16, -1.0 / 3.0);
+    rig.beam_range_offset_m.assign(16, 0.002);
+    rig.imus[0].gyro_correction(0, 1) = 1e-3;
+    rig.imus[1].accel_correction(2, 2) = 1.003;
+    rig.imus[0].gyro_bias.source = rigspec::GyroBias::Source::kRigFile;
+    rig.imus[0].gyro_bias.radps = Eigen::Vector3d(1e-3, -2e-3, 0.0);
+    rig.imus[0].gyro_bias.sigma_radps = Eigen::Vector3d(1e-4, 1e-4, 1e-4);
+    rig.imus[0].gyro_bias.temperature_c = 24.5;
     std::vector<std::string> errors;
     const rigspec::Rig back = read_over(rigspec::rig_to_toml(rig), rigspec::Rig{}, &errors);
     EXPECT_TRUE(errors.empty()) << errors.front();
@@ -107,6 +132,13 @@ TEST(RigFile, ASensorTableAddsTheSensor) {
     ASSERT_NE(r.imu("mti30"), nullptr);
     EXPECT_EQ(r.sensor("mti30")->p_rig_sensor_m.x(), 0.1);
     EXPECT_EQ(r.imu("mti30")->gyro_saturation_radps, rigspec::ImuCalib{}.gyro_saturation_radps);
+}
+
+TEST(RigFile, ABeamTableHasSixteenEntries) {
+    std::vector<std::string> errors;
+    read_over("[rig.rs16]\nbeam_range_offset_m = [0.0, 0.1]\n", rigspec::default_rig(), &errors);
+    ASSERT_FALSE(errors.empty());
+    EXPECT_NE(errors.front().find("beam_range_offset_m"), std::string::npos) << errors.front();
 }
 
 }  // namespace

@@ -16,6 +16,7 @@
 #include "io/lcm_log.hpp"
 #include "lcm/channels.hpp"
 #include "lcm/decode.hpp"
+#include "lcm/schema.hpp"
 #include "pipeline/scan_assembler.hpp"
 #include "rig/lidar_packet_t.hpp"
 #include "rs16/difop.hpp"
@@ -25,7 +26,7 @@ namespace {
 using namespace tumble;
 
 bool decode(const std::vector<uint8_t>& data, rig::lidar_packet_t& m) {
-    return lcmmsg::decode_exact(std::span<const uint8_t>(data), m);
+    return lcmmsg::decode_lidar_packet(data, m) != 0;
 }
 
 // The first DIFOP of the log gives the sensor model (vertical angles, resolution), as rigmap
@@ -96,11 +97,7 @@ int main(int argc, char** argv) {
     while (ok && reader.next(ev)) {
         if (ev.channel != channels::kRs16Msop || !decode(ev.data, m)) continue;
         bool completed = false;
-        assembler.add(std::span<const uint8_t>(m.data.data(), m.data.size()),
-                      m.t_ns,
-                      m.recv_ns,
-                      done,
-                      completed);
+        assembler.add({m.data, m.t_ns, m.recv_ns, lcmmsg::judged_continuity(m)}, done, completed);
         if (completed) {
             ok = write_scan(out, done);
             ++scans;

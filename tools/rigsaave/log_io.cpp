@@ -7,6 +7,7 @@
 #include "io/lcm_log.hpp"
 #include "lcm/channels.hpp"
 #include "lcm/decode.hpp"
+#include "lcm/schema.hpp"
 #include "rig/saave_state_t.hpp"
 #include "rigsaave.hpp"
 
@@ -42,7 +43,7 @@ LogData read_log(const std::string& path) {
             (e.channel == mti ? d.mti30 : d.vn100).push_back(std::move(s));
         } else if (e.channel == cal && !d.calibration) {
             rig::calibration_t c{};
-            if (decode(e, c))
+            if (lcmmsg::decode_calibration(e.data, c) != 0)
                 d.calibration = std::move(c);
             else
                 ++d.decode_errors;

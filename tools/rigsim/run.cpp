@@ -19,6 +19,7 @@
 #include "capture/serial_capture.hpp"
 #include "config/writer.hpp"
 #include "lcm/channels.hpp"
+#include "lcm/schema.hpp"
 #include "pcap/pcap.hpp"
 #include "rig/calibration_t.hpp"
 #include "rig/imu_sample_t.hpp"
@@ -28,6 +29,7 @@
 #include "rig/rig_lcm.hpp"
 #include "rs16/difop.hpp"
 #include "rs16/msop.hpp"
+#include "rs16/scan.hpp"
 #include "vn100/vn_binary.hpp"
 #include "xbus/mtdata2.hpp"
 #include "xbus/xbus_framer.hpp"
@@ -216,7 +218,7 @@ rigspec::Rig rig_spec(const RigParams& rig, const ImuSpec& mti, const ImuSpec& v
     r.com_rig_m = rig.com_rig_m;
     r.mass_kg = rig.mass_kg;
     const auto pose = [](const char* name, const Pose& T) {
-        return rigspec::SensorPose{name, T.t, T.q};
+        return rigspec::SensorPose{name, T.t, T.q, ""};
     };
     r.sensors = {pose("rs16", rig.T_rig_lidar),
                  pose("mti30", rig.T_rig_mti30),
@@ -637,6 +639,8 @@ class Rs16Stream {
     pcap::UdpFrameSpec spec_;
     std::array<uint8_t, rs16::kPacketBytes> buf_{};
     int64_t prev_recv_ = 0, seq_msop_ = 0, seq_difop_ = 0;
+    // The header-time rule rigd judges every MSOP by (its DIFOP says strongest return).
+    rs16::PacketContinuity continuity_;
 };
 
 void Rs16Stream::emit(double t_depart_s, bool msop, int64_t device_time_ns, double t_first_s) {
@@ -658,6 +662,13 @@ void Rs16Stream::emit(double t_depart_s, bool msop, int64_t device_time_ns, doub
         m.src_ip = static_cast<int32_t>(spec_.src_ip);
         m.len = static_cast<int32_t>(buf_.size());
         m.data.assign(buf_.begin(), buf_.end());
+        m.continuity = lcmmsg::kContinuityNotJudged;
+        m.missing_before = 0;
+        if (msop) {
+            const auto c = continuity_.feed(device_time_ns, rs16::ReturnMode::kStrongest);
+            m.continuity = static_cast<int8_t>(c.kind);
+            m.missing_before = static_cast<int32_t>(c.missing);
+        }
         add_event(ev_, recv, msop ? channels::kRs16Msop : channels::kRs16Difop, m);
     }
     (msop ? seq_msop_ : seq_difop_)++;

@@ -35,7 +35,7 @@ rs16::ReturnMode Rs16Device::return_mode() const {
 // Continuity from the header time by the rule rigmap's scan splitter uses too
 // (rs16::PacketContinuity, docs/protocols/rs16.md §2.1: a packet spans 1332 us single, 666 us
 // dual; later by more than 1.5 packets is a gap of round(dt / packet) - 1 packets).
-void Rs16Device::check_continuity(int64_t t_ns) {
+rs16::ContinuityResult Rs16Device::check_continuity(int64_t t_ns) {
     const rs16::ContinuityResult c = continuity_.feed(t_ns, return_mode());
     switch (c.kind) {
         case rs16::Continuity::kDuplicate: ++counters_.duplicates; break;
@@ -48,6 +48,7 @@ void Rs16Device::check_continuity(int64_t t_ns) {
         case rs16::Continuity::kFirst:
         case rs16::Continuity::kNext: break;
     }
+    return c;
 }
 
 Rs16MsopInfo Rs16Device::on_msop(std::span<const uint8_t> datagram, int64_t now_ns) {
@@ -60,7 +61,7 @@ Rs16MsopInfo Rs16Device::on_msop(std::span<const uint8_t> datagram, int64_t now_
     ++counters_.msop;
     info.ok = true;
     info.header_utc_ns = rs16::ymd_to_utc_ns(header_time);
-    if (info.header_utc_ns) check_continuity(*info.header_utc_ns);
+    if (info.header_utc_ns) info.continuity = check_continuity(*info.header_utc_ns);
     last_msop_ns_ = now_ns;
     seen_msop_ = true;
     if (state_ == Rs16State::kStale) state_ = Rs16State::kStreaming;

@@ -54,6 +54,8 @@ struct Rs16Counters {
 struct Rs16MsopInfo {
     bool ok = false;
     std::optional<int64_t> header_utc_ns;  // first point's time, lidar clock
+    // The header time against the MSOP before it (rs16::PacketContinuity), when it has one.
+    std::optional<rs16::ContinuityResult> continuity;
 };
 
 class Rs16Io {
@@ -79,7 +81,7 @@ class Rs16Device {
 
   private:
     void send_ucwp();
-    void check_continuity(int64_t t_ns);
+    rs16::ContinuityResult check_continuity(int64_t t_ns);
 
     Rs16Params p_;
     Rs16Io& io_;
