@@ -143,6 +143,7 @@ constexpr std::pair<const char*, Json (*)(Src)> kTotals[] = {
     {"saave", [](Src s) -> Json { return s.info.saave; }},
     {"ok", [](Src s) -> Json { return s.info.ok; }},
     {"rig", [](Src s) -> Json { return s.t.rig_source; }},
+    {"calibration_schema", [](Src s) -> Json { return s.t.calibration_schema; }},
     {"events", [](Src s) -> Json { return s.t.events; }},
     {"msop_packets", [](Src s) -> Json { return s.t.msop; }},
     {"msop_timed_by_recv_ns", [](Src s) -> Json { return s.t.msop_from_recv; }},

@@ -6,6 +6,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -217,6 +221,30 @@ TEST(LcmSchema, BeamCalibrationMovesEveryPoint) {
     // A wrong-sized table is refused.
     tumble::pipeline::ScanAssembler a;
     EXPECT_FALSE(a.set_beam_calibration(std::vector<double>(15, 0.0), {}));
+}
+
+}  // namespace
+
+namespace {
+
+// rigmap as a user runs it on the schema-1 log: its summary names the schema it read and the
+// packet its own rule found missing (too short a log to map: no scan completes).
+TEST(LcmSchema, RigmapReadsASchema1Log) {
+    const auto out =
+        std::filesystem::temp_directory_path() /
+        ("tumble_schema1_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()));
+    std::filesystem::remove_all(out);
+    const std::string cmd = std::string(TUMBLE_BINARY_DIR) + "/host/app/rigmap " + kSchema1Log +
+                            " --out " + out.string() + " >/dev/null 2>&1";
+    ASSERT_NE(std::system(cmd.c_str()), -1);
+    std::ifstream f(out / "summary.json");
+    ASSERT_TRUE(f.good());
+    std::stringstream ss;
+    ss << f.rdbuf();
+    const std::string js = ss.str();
+    EXPECT_NE(js.find("\"calibration_schema\": 1"), std::string::npos) << js;
+    EXPECT_NE(js.find("\"missing_packets\": 1,"), std::string::npos) << js;
+    std::filesystem::remove_all(out);
 }
 
 }  // namespace
