@@ -73,7 +73,11 @@ TEST(StretchRigsim, StretchIsNoWorseThanIcpAndContinuousOnAHardRun) {
     const fs::path dir =
         fs::temp_directory_path() / ("stretch_rigsim_" + std::to_string(::getpid()));
     fs::remove_all(dir);
-    ASSERT_EQ(run(rigsim + " tigs --seed 3 --duration 4 --lcm --out " + (dir / "run").string()), 0);
+    // The exact calibration: these regressions judge the registration, not the calibration
+    // (with the measured one, docs/slam-evaluation.md "Calibration as measured").
+    ASSERT_EQ(run(rigsim + " tigs --seed 3 --duration 4 --lcm --calibration exact --out " +
+                  (dir / "run").string()),
+              0);
     const std::vector<Pose> truth = read_tum(dir / "run" / "truth.tum");
     ASSERT_GT(truth.size(), 1000u);
     Error err[2];
@@ -145,7 +149,9 @@ TEST(StretchRigsim, WholeTumbleEndsNearTheTruthWithSmoothBoundaries) {
     const fs::path dir =
         fs::temp_directory_path() / ("stretch_whole_" + std::to_string(::getpid()));
     fs::remove_all(dir);
-    ASSERT_EQ(run(rigsim + " tigs --seed 4 --lcm --out " + (dir / "run").string()), 0);
+    ASSERT_EQ(
+        run(rigsim + " tigs --seed 4 --lcm --calibration exact --out " + (dir / "run").string()),
+        0);
     const std::vector<Pose> truth = read_tum(dir / "run" / "truth.tum");
     ASSERT_GT(truth.size(), 9000u);  // >= 10 s at 1 kHz: the whole run, rest to rest
     const char* methods[2] = {"icp", "stretch"};

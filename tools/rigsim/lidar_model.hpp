@@ -24,8 +24,25 @@ struct LidarParams {
     double range_resolution_m = 0.005;  // 0.5 cm firmware (docs/protocols/rs16.md §1.3)
     double clock_drift_ppm_sigma = 30.0;
     double optical_rx_m = 0.03825;  // docs/protocols/rs16.md §1.5
-    std::array<double, 16> elevation_deg{
-        -15, -13, -11, -9, -7, -5, -3, -1, 15, 13, 11, 9, 7, 5, 3, 1};  // docs/protocols/rs16.md §3
+    // The vertical angle of each laser (RoboSense's laser order, docs/protocols/rs16.md §3): the
+    // angles measured for the RS-16 of the paper lab's rig, which its DIFOP carries
+    // (docs/rigsim.md "Lidar angles"), within 0.04 deg of the nominal -15..-1, 15..1.
+    std::array<double, 16> elevation_deg{-15.0328,
+                                         -13.0106,
+                                         -11.0239,
+                                         -9.0100,
+                                         -7.0086,
+                                         -5.0255,
+                                         -3.0303,
+                                         -1.0276,
+                                         14.9860,
+                                         12.9970,
+                                         10.9756,
+                                         8.9960,
+                                         6.9945,
+                                         4.9758,
+                                         2.9803,
+                                         0.9775};
 };
 
 inline constexpr double kSeqS = 55.5e-6;        // firing sequence (docs/protocols/rs16.md §2.1)

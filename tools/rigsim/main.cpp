@@ -44,6 +44,14 @@ void add_run_options(CLI::App& cmd, Args& a) {
         ->type_name("HZ")
         ->capture_default_str()
         ->check(tumble::cli::positive());
+    cmd.add_option_function<std::string>(
+           "--calibration",
+           [&a](const std::string& v) { a.opt.calibration_errors = v == "measured"; },
+           "the log's calibration: measured (COM and sensor poses with drawn errors, "
+           "docs/rigsim.md) or exact (the truth)")
+        ->type_name("measured|exact")
+        ->default_str("measured")
+        ->check(CLI::IsMember({"measured", "exact"}));
 }
 
 void add_suite_arg(CLI::App& cmd, Args& a) {

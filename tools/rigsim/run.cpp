@@ -410,17 +410,37 @@ void put_statistics(YAML::Emitter& y, const RunStats& st) {
     y << YAML::EndMap;
 }
 
+// run.yaml's `calibration_error`: what the log's calibration got wrong (measured - true).
+void put_calibration_error(YAML::Emitter& y, bool measured, const CalibrationError& e) {
+    y << YAML::Key << "calibration" << YAML::Value << (measured ? "measured" : "exact");
+    y << YAML::Key << "calibration_error" << YAML::Value << YAML::BeginMap;
+    y << YAML::Key << "com_m" << YAML::Value;
+    put_vec(y, e.com_m);
+    for (const SensorCalibrationError& s : e.sensors) {
+        y << YAML::Key << s.name << YAML::Value << YAML::Flow << YAML::BeginMap;
+        y << YAML::Key << "p_m" << YAML::Value;
+        put_vec(y, s.p_m);
+        y << YAML::Key << "rot_deg" << YAML::Value;
+        put_vec(y, s.rot_deg);
+        y << YAML::EndMap;
+    }
+    y << YAML::EndMap;
+}
+
 // run.yaml (docs/rigsim.md): the seed, rig, sensors, scene parameters and statistics.
 std::string run_yaml(const Scenario& sc,
                      const ImuModel& mti,
                      const ImuModel& vn,
-                     const RunStats& st) {
+                     const RunStats& st,
+                     bool measured,
+                     const CalibrationError& cal_err) {
     YAML::Emitter y;
     y << YAML::Comment("rigsim run (docs/rigsim.md)") << YAML::BeginMap;
     y << YAML::Key << "suite" << YAML::Value << sc.suite;
     y << YAML::Key << "seed" << YAML::Value << sc.seed;
     y << YAML::Key << "clock_monotonic_start_s" << YAML::Value << kMonoStartNs / 1000000000LL;
     put_rig(y, sc.rig);
+    put_calibration_error(y, measured, cal_err);
     put_sensors(y, mti, vn);
     put_scene(y, sc.description);
     put_statistics(y, st);
@@ -743,8 +763,11 @@ void write_scene(const Scenario& sc, RunOutput* out) {
 void write_run_yaml_and_rigd_toml(const Scenario& sc,
                                   const ImuStreams& imus,
                                   const rigspec::Rig& spec,
+                                  const RunOptions& opt,
+                                  const CalibrationError& cal_err,
                                   RunOutput* out) {
-    const std::string ys = run_yaml(sc, imus.mti, imus.vn, out->stats);
+    const std::string ys =
+        run_yaml(sc, imus.mti, imus.vn, out->stats, opt.calibration_errors, cal_err);
     out->files["run.yaml"].assign(ys.begin(), ys.end());
     const std::string rt = rigd_toml(spec, sc.seed, sc.suite);
     out->files["rigd.toml"].assign(rt.begin(), rt.end());
@@ -780,8 +803,12 @@ RunOutput simulate_run(const Scenario& sc, const RunOptions& opt) {
     out.seconds_lidar = since(t0);
 
     write_scene(sc, &out);
-    const rigspec::Rig spec = rig_spec(sc.rig, imus.s_mti, imus.s_vn);
-    write_run_yaml_and_rigd_toml(sc, imus, spec, &out);
+    // What the log and rigd.toml say of the rig: the truth as its owner measured it.
+    CalibrationError cal_err;
+    if (opt.calibration_errors)
+        cal_err = draw_calibration_error(opt.calibration, sc.seed, {"rs16", "mti30", "vn100"});
+    const rigspec::Rig spec = as_measured(rig_spec(sc.rig, imus.s_mti, imus.s_vn), cal_err);
+    write_run_yaml_and_rigd_toml(sc, imus, spec, opt, cal_err, &out);
     if (opt.lcm) order_lcm_events(spec, &out.lcm_events);
     return out;
 }

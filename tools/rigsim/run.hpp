@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "calibration_error.hpp"
 #include "imu_model.hpp"
 #include "lidar_model.hpp"
 #include "scenes.hpp"
@@ -20,6 +21,10 @@ struct RunOptions {
     double imu_rate_hz = 100.0;
     bool lidar = true;
     bool lcm = false;  // also run.lcm
+    // The calibration message and rigd.toml as measured (docs/rigsim.md "Calibration as
+    // measured"); false: the truth itself.
+    bool calibration_errors = true;
+    CalibrationErrorParams calibration;
 };
 
 struct RunStats {
