@@ -50,6 +50,8 @@ TEST(RigevalSlam, StartToEndErrorOfAKnownTransform) { run_class("StartEnd"); }
 TEST(RigevalSlam, MapOverlapWithAKnownOutlierFraction) { run_class("MapOverlap"); }
 TEST(RigevalSlam, BoundarySpeedErrorOfAKnownJump) { run_class("BoundarySpeed"); }
 TEST(RigevalSlam, Helpers) { run_class("Helpers"); }
+TEST(RigevalSlam, ScanMotionOfKnownSpins) { run_class("ScanMotion"); }
+TEST(RigevalSlam, KissIcpPassesThePositiveControl) { run_class("PositiveControl"); }
 TEST(RigevalSlam, QuickPathEndToEnd) { run_class("QuickPath"); }
 
 }  // namespace

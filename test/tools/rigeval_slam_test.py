@@ -17,6 +17,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.dirname(os.path.dirname(HERE))
 sys.path.insert(0, os.path.join(REPO, "tools", "rigeval"))
 import kiss  # noqa: E402
+import motion  # noqa: E402
 import slam  # noqa: E402
 
 BUILD = os.environ.get("TUMBLE_BINARY_DIR", os.path.join(REPO, "build"))
@@ -117,6 +118,34 @@ class MapOverlap(unittest.TestCase):
         scene = self.plane_scene()
         pts = np.array([[0.0, 0.0, 0.24], [1.0, 0.0, 0.26]])  # above grid points
         self.assertAlmostEqual(slam.map_overlap(pts, scene)["overlap"], 0.5)
+
+    def test_points_beyond_the_scene_coverage_lower_the_overlap(self):
+        """Every map point is judged: 250 points on the plane's continuation 12-14 m from a
+        path at the origin, where the scene (a 10 m disc) has no surface, are outliers now;
+        the old rule left them out (overlap_covered_only)."""
+        g = np.arange(-10.0, 10.0, 0.1)
+        x, y = np.meshgrid(g, g)
+        disc = np.stack([x.ravel(), y.ravel(), np.zeros(x.size)], axis=1)
+        disc = disc[np.hypot(disc[:, 0], disc[:, 1]) <= 10.0]
+        t = 1000.0 + np.arange(11) / 10.0  # still at the origin, 1 s
+        truth = slam.Trajectory(t, np.zeros((11, 3)), np.tile([0.0, 0.0, 0.0, 1.0], (11, 1)))
+        inner = self.map_points(900, 100)
+        inner = inner * np.array([0.7, 0.7, 1.0])  # within 8.8 * 0.7 * sqrt(2) < 9 m
+        az = np.arange(250) * (2 * math.pi / 250)
+        rad = 12.0 + 2.0 * (np.arange(250) % 5) / 4.0  # 12-14 m, one point a 0.15 m voxel
+        far = np.stack([rad * np.cos(az), rad * np.sin(az), np.zeros(250)], axis=1)
+        r = slam.map_overlap(np.concatenate([inner, far]), disc, truth)
+        self.assertEqual(r["points"], 1250)
+        self.assertEqual(r["points_beyond_coverage"], 250)
+        self.assertAlmostEqual(r["overlap"], 900 / 1250, places=12)
+        self.assertTrue(r["failure"])  # 28 % outliers
+        self.assertAlmostEqual(r["overlap_covered_only"], 0.9, places=12)
+        self.assertFalse(r["failure_covered_only"])  # the old rule: 10 % of the judged points
+        self.assertEqual(r["overlap_rule"], slam.OVERLAP_RULE)
+        # Without the far points both rules agree.
+        r = slam.map_overlap(inner, disc, truth)
+        self.assertEqual(r["points_beyond_coverage"], 0)
+        self.assertAlmostEqual(r["overlap"], r["overlap_covered_only"], places=12)
 
     def test_map_is_put_in_the_world_by_the_truth(self):
         """evaluate_output on files: a map in the map frame (first pose ≠ identity) with 10 %
@@ -239,6 +268,49 @@ class Helpers(unittest.TestCase):
             shutil.rmtree(d)
 
 
+class ScanMotion(unittest.TestCase):
+    """rigeval motion (tools/rigeval/motion.py) on trajectories with a known answer."""
+
+    def test_constant_spin_is_predicted_exactly(self):
+        # A screw: 2 rad/s about z and 1 m/s along z, 1.2 s: 0.2 rad and 0.1 m a 10 Hz scan, the
+        # same motion in the body frame every scan, so the prediction error is 0 (to rounding).
+        # (spin_truth's travel along world x turns in the body frame: not constant velocity.)
+        truth = spin_truth()
+        truth = slam.Trajectory(truth.t, truth.p[:, [1, 2, 0]], truth.q)
+        m = motion.scan_motion(truth, 10.0, max_range_m=20.0)
+        self.assertEqual(len(m["rotation_rad"]), 11)  # 13 scan poses: 12 scans, 11 predicted
+        np.testing.assert_allclose(m["rotation_rad"], 0.2, atol=1e-9)
+        np.testing.assert_allclose(m["travel_m"], 0.1, atol=1e-9)
+        self.assertLess(float(np.max(m["cv_error_rad"])), 1e-9)
+        self.assertLess(float(np.max(m["cv_error_m"])), 1e-9)
+
+    def test_a_change_of_spin_rate_is_the_prediction_error(self):
+        # 1 rad/s about z for 0.5 s, then 3 rad/s: scans turn 0.1 rad, then 0.3 rad; the scan
+        # after the change is predicted at 0.1 rad and is off by 0.2 rad; a point at 20 m moves
+        # 2 * 20 * sin(0.1) = 3.99 m (KISS-ICP's model deviation); the rest are exact.
+        t = 1000.0 + np.arange(1001) / 1000.0
+        s = t - 1000.0
+        angle = np.where(s <= 0.5, s, 0.5 + 3.0 * (s - 0.5))
+        q = np.array([slam.quat_from_axis_angle([0, 0, 1], a) for a in angle])
+        m = motion.scan_motion(slam.Trajectory(t, np.zeros((len(t), 3)), q), 10.0, 20.0)
+        np.testing.assert_allclose(np.sort(m["rotation_rad"]), [0.1] * 4 + [0.3] * 5, atol=1e-9)
+        err = m["cv_error_rad"]
+        self.assertAlmostEqual(float(np.max(err)), 0.2, places=9)
+        self.assertEqual(int(np.count_nonzero(err > 1e-9)), 1)
+        self.assertAlmostEqual(float(np.max(m["cv_displacement_at_max_range_m"])),
+                               40.0 * math.sin(0.1), places=9)
+
+    def test_rest_is_left_out(self):
+        # At rest for 1 s, then the spin: only scans while it moves (and the one predicted from
+        # the last still scan) count.
+        t = 1000.0 + np.arange(2201) / 1000.0
+        s = np.maximum(t - 1001.0, 0.0)
+        q = np.array([slam.quat_from_axis_angle([0, 0, 1], 2.0 * a) for a in s])
+        m = motion.scan_motion(slam.Trajectory(t, np.zeros((len(t), 3)), q), 10.0)
+        self.assertEqual(len(m["rotation_rad"]), 12)  # scans 10-21 of 0-21
+        self.assertNotIn("cv_displacement_at_max_range_m", m)
+
+
 class QuickPath(unittest.TestCase):
     """`rigeval slam --quick` end to end: rigsim makes 2 short runs, rigmap maps them."""
 
@@ -276,6 +348,44 @@ class QuickPath(unittest.TestCase):
             # KISS-ICP either ran or says why not (no venv / dumper in CI).
             k = doc["runs"][0]["configs"]["kiss"]
             self.assertTrue(k.get("ok") or "skipped" in k, k)
+        finally:
+            shutil.rmtree(d)
+
+
+class PositiveControl(unittest.TestCase):
+    """The harness can pass a peer: KISS-ICP maps hrmc seed 0's static start (--duration 2.0:
+    the rig still until 2.0 s), with no failure and a start-to-end error near zero. No moving
+    rigsim segment was found that KISS-ICP maps (docs/slam-evaluation.md "KISS-ICP, measured");
+    this control shows that a KISS-ICP failure elsewhere is its own, not the alignment's, the
+    timestamps' or the overlap's. About 10 s."""
+
+    def test_kiss_maps_the_static_start(self):
+        rigsim = os.path.join(BUILD, "tools", "rigsim", "rigsim")
+        dumper = os.path.join(BUILD, "tools", "rigeval", "rigeval_scans")
+        venv_py = os.environ.get("RIGEVAL_KISS_PYTHON",
+                                 os.path.join(BUILD, "rigeval-kiss-venv", "bin", "python"))
+        for exe in (rigsim, dumper, venv_py):
+            if not os.access(exe, os.X_OK):
+                self.skipTest(f"{exe} is not there (tools/rigeval/setup-kiss makes the venv)")
+        d = tempfile.mkdtemp(prefix="rigeval_slam_control_")
+        try:
+            run = os.path.join(d, "hrmc", "run_000")
+            subprocess.run([rigsim, "hrmc", "--seed", "0", "--duration", "2.0", "--lcm",
+                            "--out", run], check=True, capture_output=True, timeout=120)
+            r = subprocess.run([sys.executable, os.path.join(REPO, "tools", "rigeval", "rigeval"),
+                                "slam", run, "--out", os.path.join(d, "eval"), "--json",
+                                "--no-figures", "--configs", "kiss", "--scan-dumper", dumper,
+                                "--kiss-python", venv_py],
+                               capture_output=True, text=True, timeout=300)
+            self.assertEqual(r.returncode, 0, r.stderr)
+            k = json.loads(r.stdout)["runs"][0]["configs"]["kiss"]
+            self.assertTrue(k["ok"], k)
+            self.assertEqual(k["kiss_settings"]["max_range_m"], 20.0)  # the hrmc room's
+            self.assertFalse(k["map"]["failure"], k["map"])
+            self.assertGreater(k["map"]["overlap"], 0.95)
+            # Measured 0.001 m, 0.000 rad; 2 cm / 0.01 rad leave room for KISS-ICP's rounding.
+            self.assertLess(k["start_end_translation_m"], 0.02)
+            self.assertLess(k["start_end_rotation_rad"], 0.01)
         finally:
             shutil.rmtree(d)
 

@@ -34,7 +34,12 @@ DENSITY_VOXEL_M = 0.15       # density filter on the map before measuring (rigma
 ALONG_RUN_RATE_HZ = 100.0    # docs/design.md "speed error along the run at >= 100 Hz"
 LARGE_LINEAR_ERROR_MPS = 3.0  # paper §6.4, Fig. 14
 REPEATED_TIME_S = 1e-9      # times closer than this are one instant (printed with 1 ns)
-SCENE_MARGIN_M = 1.0         # map points this close to the scene's coverage edge are not judged
+SCENE_MARGIN_M = 1.0         # a map point this close to the scene's coverage edge is "covered"
+# Every map point is judged; one with no scene point within the threshold is an outlier,
+# including points beyond scene.pcd's coverage (rigsim samples the surfaces within 30 m tigs /
+# 25 m hrmc of the path; judging those points against the surfaces out to the lidar's 150 m
+# would need a bigger scene.pcd from rigsim). docs/slam-evaluation.md "Definitions".
+OVERLAP_RULE = "all points; beyond the scene's coverage = outlier"
 
 # config name -> (rigmap arguments, label as in the paper)
 CONFIGS = {
@@ -272,29 +277,35 @@ def scene_coverage(scene_xyz, truth):
 
 def map_overlap(map_world_xyz, scene_xyz, truth=None, voxel_m=DENSITY_VOXEL_M,
                 threshold_m=OVERLAP_THRESHOLD_M):
-    """Fraction of (density-filtered) map points within threshold_m of a scene point. With
-    `truth`, map points beyond the scene's coverage (minus SCENE_MARGIN_M) are left out:
-    the scene has no surface there to judge them against."""
+    """Fraction of ALL (density-filtered) map points within threshold_m of a scene point
+    (OVERLAP_RULE): a point beyond the scene's coverage has no true surface near it in
+    scene.pcd, so it counts as an outlier rather than being left out; a mapper cannot raise
+    its figure by spreading points past the scene. With `truth`, the points beyond the coverage
+    (minus SCENE_MARGIN_M) are counted, and the figure of the old rule, those points left out,
+    is kept as overlap_covered_only so the change shows."""
     from scipy.spatial import cKDTree
     pts = voxel_filter(np.asarray(map_world_xyz, dtype=float), voxel_m)
-    judged = len(pts)
-    uncovered = 0
+    inside = np.ones(len(pts), dtype=bool)
     if truth is not None and len(pts):
         radius, path_tree = scene_coverage(scene_xyz, truth)
         d_path, _ = path_tree.query(pts)
         inside = d_path <= radius - SCENE_MARGIN_M
-        uncovered = int(np.count_nonzero(~inside))
-        pts = pts[inside]
-        judged = len(pts)
-    if judged == 0:
-        return {"overlap": 0.0, "outlier_fraction": 1.0, "failure": True, "points": 0,
-                "points_uncovered": uncovered}
+    beyond = int(np.count_nonzero(~inside))
+    res = {"overlap_rule": OVERLAP_RULE, "points": int(len(pts)),
+           "points_beyond_coverage": beyond}
+    if len(pts) == 0:
+        return dict(res, overlap=0.0, outlier_fraction=1.0, failure=True,
+                    overlap_covered_only=0.0, failure_covered_only=True)
     d, _ = cKDTree(scene_xyz).query(pts, distance_upper_bound=threshold_m)
-    inliers = int(np.count_nonzero(np.isfinite(d)))
-    overlap = inliers / judged
-    return {"overlap": overlap, "outlier_fraction": 1.0 - overlap,
-            "failure": bool(1.0 - overlap > FAILURE_OUTLIER_FRACTION), "points": judged,
-            "points_uncovered": uncovered}
+    near = np.isfinite(d)
+    overlap = int(np.count_nonzero(near)) / len(pts)
+    covered = int(np.count_nonzero(inside))
+    overlap_covered = int(np.count_nonzero(near & inside)) / covered if covered else 0.0
+    res.update(overlap=overlap, outlier_fraction=1.0 - overlap,
+               failure=bool(1.0 - overlap > FAILURE_OUTLIER_FRACTION),
+               overlap_covered_only=overlap_covered,
+               failure_covered_only=bool(1.0 - overlap_covered > FAILURE_OUTLIER_FRACTION))
+    return res
 
 
 def interval_speeds(p_a, q_a, p_b, q_b, dt):
@@ -385,6 +396,13 @@ def run_suite_name(run_dir):
     return str(read_run_yaml(run_dir).get("suite", "unknown"))
 
 
+def no_map():
+    """The map result of a run whose mapper wrote no usable map: a failure with 0 % overlap."""
+    return {"overlap_rule": OVERLAP_RULE, "overlap": 0.0, "overlap_covered_only": 0.0,
+            "outlier_fraction": 1.0, "failure": True, "failure_covered_only": True, "points": 0,
+            "points_beyond_coverage": 0}
+
+
 def evaluate_output(run_dir, out_dir, scene=None, along_samples=True):
     """Metrics of one mapper output folder (trajectory.tum, scans.tum, map.pcd) against the
     run's truth.tum and scene.pcd."""
@@ -392,13 +410,13 @@ def evaluate_output(run_dir, out_dir, scene=None, along_samples=True):
     traj_path = os.path.join(out_dir, "trajectory.tum")
     if not os.path.exists(traj_path) or os.path.getsize(traj_path) == 0:
         res["reason"] = "no trajectory"
-        res["map"] = {"overlap": 0.0, "outlier_fraction": 1.0, "failure": True, "points": 0}
+        res["map"] = no_map()
         return res
     truth = read_tum(os.path.join(run_dir, "truth.tum"))
     est = read_tum(traj_path)
     if not (np.all(np.isfinite(est.p)) and np.all(np.isfinite(est.q))):
         res["reason"] = "diverged (non-finite poses)"
-        res["map"] = {"overlap": 0.0, "outlier_fraction": 1.0, "failure": True, "points": 0}
+        res["map"] = no_map()
         return res
     trans, rot = start_end_error(est, truth)
     res.update(ok=True, start_end_translation_m=trans, start_end_rotation_rad=rot,
@@ -412,7 +430,7 @@ def evaluate_output(run_dir, out_dir, scene=None, along_samples=True):
         world = quat_rotate(np.broadcast_to(q_wm, (len(xyz), 4)), xyz) + p_wm
         res["map"] = map_overlap(world, scene, truth)
     else:
-        res["map"] = {"overlap": 0.0, "outlier_fraction": 1.0, "failure": True, "points": 0}
+        res["map"] = no_map()
     scans_path = os.path.join(out_dir, "scans.tum")
     if os.path.exists(scans_path) and os.path.getsize(scans_path) > 0:
         starts = read_tum(scans_path).t
@@ -434,9 +452,12 @@ def evaluate_output(run_dir, out_dir, scene=None, along_samples=True):
     if os.path.exists(summ):
         try:
             with open(summ) as f:
-                tot = json.load(f).get("totals", {})
+                doc = json.load(f)
+            tot = doc.get("totals", {})
             res["mapper"] = {k: tot.get(k) for k in ("ok", "scans_processed", "scans_failed",
                                                      "real_time_factor", "wall_s")}
+            if "kiss" in doc:  # KISS-ICP's ranges and voxel for this run (kiss.py)
+                res["kiss_settings"] = doc["kiss"]
         except (OSError, ValueError):
             pass
     return res
@@ -485,8 +506,10 @@ def run_kiss(opts, run_dir, out_dir):
     scans = os.path.join(tmp, "scans.bin")
     subprocess.run([dumper, os.path.join(run_dir, "run.lcm"), scans], check=True,
                    stdout=subprocess.DEVNULL)
-    r = subprocess.run([py, os.path.join(HERE, "kiss.py"), scans, tmp], stdout=subprocess.DEVNULL,
-                       stderr=subprocess.PIPE, text=True)
+    # The run's suite sets KISS-ICP's ranges and voxel (kiss.py RANGES_BY_SUITE_M).
+    r = subprocess.run([py, os.path.join(HERE, "kiss.py"), scans, tmp,
+                        "--suite", run_suite_name(run_dir)],
+                       stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     with open(os.path.join(tmp, "kiss.stderr"), "w") as f:
         f.write(r.stderr)
     os.remove(scans)
@@ -551,7 +574,16 @@ def aggregate(per_run, configs):
                 "start_end_rotation_median_rad": median_or_none(
                     [x["start_end_rotation_rad"] for x in ok]),
                 "overlap_mean": float(np.mean([x["map"]["overlap"] for x in res])),
+                # The old rule's figure (points beyond the scene's coverage left out) and the
+                # share of points that rule did not judge, so the change can be shown.
+                "overlap_covered_only_mean": float(np.mean(
+                    [x["map"].get("overlap_covered_only", 0.0) for x in res])),
+                "beyond_coverage_fraction": float(
+                    sum(x["map"].get("points_beyond_coverage", 0) for x in res)
+                    / max(1, sum(x["map"].get("points", 0) for x in res))),
                 "failures": int(sum(bool(x["map"]["failure"]) for x in res)),
+                "failures_covered_only": int(sum(
+                    bool(x["map"].get("failure_covered_only", True)) for x in res)),
                 "boundary_linear_median_mps": median_or_none(bl),
                 "boundary_angular_median_radps": median_or_none(ba),
                 "boundaries": len(bl),
@@ -578,10 +610,10 @@ def table_markdown(agg, configs):
     for suite, per in agg.items():
         lines.append(f"### {suite} ({max((a['runs'] for a in per.values()), default=0)} runs)\n")
         lines.append("| method | start-end trans. median [m] | rot. median [rad] | map overlap "
-                     "mean (paper) | failures (paper) | boundary lin. median [m/s] (paper) | "
+                     "mean (paper) | covered only: overlap / failures, points beyond | failures (paper) | boundary lin. median [m/s] (paper) | "
                      "boundary ang. median [rad/s] (paper) | boundary jump median [mm / mrad] | "
                      "along-run lin. > 3 m/s | along-run lin./ang. median |")
-        lines.append("|---|---|---|---|---|---|---|---|---|---|")
+        lines.append("|---|---|---|---|---|---|---|---|---|---|---|")
         for c in configs:
             if c not in per:
                 continue
@@ -593,12 +625,17 @@ def table_markdown(agg, configs):
             lines.append(
                 f"| {CONFIGS[c][1]} | {fmt(a['start_end_translation_median_m'])} | "
                 f"{fmt(a['start_end_rotation_median_rad'])} | {a['overlap_mean'] * 100:.1f} %{po} | "
+                f"{a['overlap_covered_only_mean'] * 100:.1f} % / {a['failures_covered_only']}, "
+                f"{a['beyond_coverage_fraction'] * 100:.1f} % | "
                 f"{a['failures']}/{a['runs']}{pf} | {fmt(a['boundary_linear_median_mps'], '%.2f')}{pbl} | "
                 f"{fmt(a['boundary_angular_median_radps'], '%.2f')}{pba} | "
                 f"{jump_mm(a['boundary_jump_median_m'])} / {jump_mm(a['boundary_jump_median_rad'])} | "
                 f"{a['along_linear_above_3mps']}/{a['along_samples']} | "
                 f"{fmt(a['along_linear_median_mps'], '%.2f')} / {fmt(a['along_angular_median_radps'], '%.2f')} |")
         lines.append("")
+    lines.append(f"Map overlap: {OVERLAP_RULE} (a failure is outliers > "
+                 f"{FAILURE_OUTLIER_FRACTION * 100:.0f} %); \"covered only\" leaves out the points "
+                 f"beyond the scene's coverage, \"points beyond\" is their share of the map.\n")
     lines.append("Paper (TIGS/HRMC, real data): Point-LIO overlap 71.3 %, 19/32 failures; "
                  "KISS-ICP diverged on all 32 TIGS runs (§6.1).")
     return "\n".join(lines) + "\n"
@@ -621,6 +658,7 @@ def figures_data(per_run, configs):
                 "start_end_translation_m": sorted(x["start_end_translation_m"] for x in res),
                 "start_end_rotation_rad": sorted(x["start_end_rotation_rad"] for x in res),
                 "overlap": [x["map"]["overlap"] for x in res],
+                "overlap_covered_only": [x["map"].get("overlap_covered_only") for x in res],
                 "boundary_linear_mps": [v for x in res for v in x.get("boundary", {}).get("linear_mps", [])],
                 "boundary_angular_radps": [v for x in res for v in x.get("boundary", {}).get("angular_radps", [])],
                 "angular_error_by_speed": binned(ta, aa, 1.0),
@@ -814,6 +852,8 @@ def main(argv=None):
             s["configs"][c] = res
         slim.append(s)
     doc = {"definitions": {"overlap_threshold_m": OVERLAP_THRESHOLD_M,
+                           "overlap_rule": OVERLAP_RULE,
+                           "scene_margin_m": SCENE_MARGIN_M,
                            "failure_outlier_fraction": FAILURE_OUTLIER_FRACTION,
                            "density_voxel_m": DENSITY_VOXEL_M,
                            "along_run_rate_hz": ALONG_RUN_RATE_HZ,
