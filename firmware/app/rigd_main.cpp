@@ -5,12 +5,14 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <string>
 #include <vector>
 
 #include "cli.hpp"
 #include "daemon/config.hpp"
+#include "daemon/replay.hpp"
 #include "daemon/rigd.hpp"
 #include "util/json.hpp"
 
@@ -25,10 +27,13 @@ constexpr const char* kAbout =
     "everything on CLOCK_MONOTONIC, runs SAAVE on the MTi-30 stream, publishes on LCM, sends\n"
     "the SAAVE state on SocketCAN and writes its own LCM log.\n"
     "  rigd --config FILE [--log-dir DIR] [--no-log] [--duration S] [--stats FILE] [-v]\n"
-    "  rigd --check-config FILE";
+    "  rigd --check-config FILE\n"
+    "  rigd --replay RUNDIR --out DIR [--config FILE]   offline: a run folder's captures\n"
+    "       (rs16.pcap, mti30.cap, vn100.cap) through rigd on their own receive stamps into\n"
+    "       DIR/rigd.lcm (config: RUNDIR/rigd.toml unless given; docs/rigd.md \"Replay\")";
 
 struct Args {
-    std::string config, check, stats_path;
+    std::string config, check, stats_path, replay, out;
     bool no_log = false;
     tumble::rigd::RunOptions opt;
 };
@@ -47,6 +52,10 @@ void add_options(CLI::App& app, Args& a) {
     app.add_option("--stats", a.stats_path, "write run statistics as JSON to FILE at exit")
         ->type_name("FILE");
     app.add_flag("-v", a.opt.verbose, "print device state changes");
+    app.add_option("--replay", a.replay, "replay the run folder RUNDIR offline (needs --out)")
+        ->type_name("RUNDIR")
+        ->check(CLI::ExistingDirectory);
+    app.add_option("--out", a.out, "with --replay: write DIR/rigd.lcm")->type_name("DIR");
     app.footer("SIGINT and SIGTERM stop it cleanly (the log is flushed and closed): exit 0.");
 }
 
@@ -86,6 +95,37 @@ void write_stats(const std::string& path, const tumble::rigd::RunStats& s) {
     std::ofstream(path) << tumble::json_pretty(j);
 }
 
+// rigd --replay RUNDIR --out DIR: the log rigd would have written from the run's captures.
+int replay_main(const Args& a) {
+    if (a.out.empty()) {
+        std::fprintf(stderr, "rigd: --replay needs --out DIR\n");
+        return tumble::kUsage;
+    }
+    const std::string config = a.config.empty() ? a.replay + "/rigd.toml" : a.config;
+    std::error_code ec;
+    std::filesystem::create_directories(a.out, ec);
+    const std::string out = a.out + "/rigd.lcm";
+    tumble::rigd::ReplayResult r;
+    std::string error;
+    if (!tumble::rigd::replay_run_folder(a.replay, config, out, r, error)) {
+        std::fprintf(stderr, "rigd: %s\n", error.c_str());
+        return tumble::kFailure;
+    }
+    for (const auto& w : r.warnings) std::fprintf(stderr, "rigd: warning: %s\n", w.c_str());
+    std::fprintf(stderr,
+                 "rigd: replayed %llu events (%llu MSOP, %llu DIFOP, %llu MTi-30, %llu VN-100 "
+                 "frames, %llu SAAVE states; %llu other datagrams left out) into %s\n",
+                 static_cast<unsigned long long>(r.stats.events),
+                 static_cast<unsigned long long>(r.stats.msop),
+                 static_cast<unsigned long long>(r.stats.difop),
+                 static_cast<unsigned long long>(r.stats.mti_frames),
+                 static_cast<unsigned long long>(r.stats.vn_frames),
+                 static_cast<unsigned long long>(r.stats.saave),
+                 static_cast<unsigned long long>(r.other_datagrams),
+                 out.c_str());
+    return tumble::kOk;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -94,6 +134,7 @@ int main(int argc, char** argv) {
     add_options(app, args);
     if (const auto rc = tumble::cli::parse(app, argc, argv)) return *rc;
     const std::string& check = args.check;
+    if (!args.replay.empty()) return replay_main(args);
     tumble::rigd::RunOptions opt = args.opt;
     opt.log_enabled = !args.no_log;
     const std::string file = !check.empty() ? check : args.config;

@@ -93,8 +93,19 @@ ImuChannel<Kind>::ImuChannel(const ImuDeviceConfig& cfg, Publisher& pub)
     : port_(serial_config(cfg)),
       dev_(Kind::params(cfg), *this),
       sync_(time::PassiveSyncParams{}),
-      pub_(pub) {
+      pub_(pub),
+      configured_baud_bps_(static_cast<uint32_t>(cfg.baud)),
+      half_period_ns_(static_cast<int64_t>(0.5e9 / cfg.rate_hz)) {
     msg_.raw.reserve(1024);
+}
+
+template <typename Kind>
+void ImuChannel<Kind>::replay(std::span<const uint8_t> bytes, int64_t recv_ns) {
+    if (!replaying_) {
+        replaying_ = true;
+        dev_.on_open(recv_ns);
+    }
+    dev_.on_bytes(bytes, recv_ns, recv_ns);
 }
 
 template <typename Kind>
@@ -164,7 +175,13 @@ void ImuChannel<Kind>::on_sample(const Sample& s) {
 template <typename Kind>
 void ImuChannel<Kind>::build_message(const Sample& s) {
     rig::imu_sample_t& m = msg_;
-    const int64_t floor_ns = serial_floor_ns(s.frame.size(), port_.baud_bps());
+    // The parts of the sample -> receipt delay rigd can know (docs/rigd.md "Times"): the frame's
+    // bytes on the wire, and half the output period, since the device time marks the middle
+    // of the period the output averages (docs/rigsim.md "IMUs"). The device's processing and
+    // the USB adapter's delay are not known here and stay in t_ns.
+    const int64_t floor_ns =
+        serial_floor_ns(s.frame.size(), replaying_ ? configured_baud_bps_ : port_.baud_bps()) +
+        half_period_ns_;
     m.recv_ns = s.recv_ns;
     m.device_time_ns = 0;
     m.t_ns = s.recv_ns - floor_ns;

@@ -85,6 +85,10 @@ class ImuChannel final : public Kind::Io {
     void read(int64_t now_ns);
     // The device's timers; a state change goes to stderr when verbose.
     void tick(int64_t now_ns, bool verbose);
+    // The replay (daemon/replay.hpp): one captured chunk as if the port had read it, stamped
+    // with the capture's receive time. The port stays closed: the device's commands go
+    // nowhere (counted as write failures) and the line runs at the configured baud.
+    void replay(std::span<const uint8_t> bytes, int64_t recv_ns);
     bool streaming() const { return dev_.state() == decltype(dev_.state())::kStreaming; }
 
     const Device& device() const { return dev_; }
@@ -112,6 +116,9 @@ class ImuChannel final : public Kind::Io {
     rig::imu_sample_t msg_{};
     int64_t seq_ = 0;
     bool open_ = false;
+    bool replaying_ = false;
+    uint32_t configured_baud_bps_;
+    int64_t half_period_ns_;  // half the output period [ns]
     StateNote state_note_;
     std::array<uint8_t, 4096> buf_{};
     uint64_t frames_ = 0;

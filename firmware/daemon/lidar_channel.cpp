@@ -17,10 +17,15 @@ namespace {
 
 using drivers::IoStatus;
 
-// Latency floor subtracted by the sync filter (docs/design.md "One clock"): an RS-16 MSOP
-// packet leaves the sensor 1.332 ms after its first firing (docs/protocols/rs16.md §2.1, single
-// return).
-constexpr int64_t kRs16FloorNs = rs16::packet_duration_ns(rs16::ReturnMode::kStrongest);
+// The parts of the first firing -> receipt delay that rigd can know (docs/rigd.md "Times"):
+// an MSOP packet leaves the sensor one packet span after its first firing (1.332 ms single
+// return, docs/protocols/rs16.md §2.1), then takes its frame's time on the RS-16's 100 Mbit/s
+// Ethernet (1248 B of payload in 1290 B of Ethernet, IPv4 and UDP: 103.2 us). What the switch,
+// NIC and kernel add is not known here and stays in t_ns.
+constexpr int64_t kRs16LinkBitNs = 10;  // 100 Mbit/s
+constexpr int64_t kRs16WireNs = static_cast<int64_t>(rs16::kPacketBytes + 42) * 8 * kRs16LinkBitNs;
+constexpr int64_t kRs16FloorNs =
+    rs16::packet_duration_ns(rs16::ReturnMode::kStrongest) + kRs16WireNs;
 
 drivers::UdpReceiverConfig receiver_config(const Rs16Config& r, int port) {
     drivers::UdpReceiverConfig rc;
@@ -128,10 +133,12 @@ void LidarChannel::on_msop(const drivers::UdpDatagram& dg) {
     if (info.header_utc_ns) {
         msg_.device_time_ns = *info.header_utc_ns;
         sync_.add(msg_.device_time_ns, dg.recv_mono_ns);
-        // The filter removes the single-return span (kRs16FloorNs); a dual-return packet spans
-        // half of it, so its receipt-to-header floor is that much smaller (rs16.md §2.1).
+        // The filter removes the single-return span and the wire time (kRs16FloorNs); a
+        // dual-return packet spans half as long, so its floor is that much smaller (rs16.md
+        // §2.1).
         if (sync_.valid())
-            msg_.t_ns = sync_.to_mono(msg_.device_time_ns) + kRs16FloorNs -
+            msg_.t_ns = sync_.to_mono(msg_.device_time_ns) +
+                        rs16::packet_duration_ns(rs16::ReturnMode::kStrongest) -
                         rs16::packet_duration_ns(dev_.return_mode());
     }
     pub_.publish(channels::kRs16Msop, msg_, dg.recv_mono_ns);
@@ -154,8 +161,8 @@ void LidarChannel::build_message(const drivers::UdpDatagram& dg, int64_t seq, in
     m.recv_user_ns = dg.user_mono_ns;
     m.device_time_ns = 0;
     // Without a synced header time: receipt less the packet's span (docs/protocols/rs16.md
-    // §2.1: 24 sequences single return, 12 dual), the same rule rigmap applies to old logs.
-    m.t_ns = dg.recv_mono_ns - rs16::packet_duration_ns(dev_.return_mode());
+    // §2.1: 24 sequences single return, 12 dual) and its wire time.
+    m.t_ns = dg.recv_mono_ns - rs16::packet_duration_ns(dev_.return_mode()) - kRs16WireNs;
     m.seq = seq;
     m.src_port = static_cast<int16_t>(dg.source_port);
     m.dst_port = static_cast<int16_t>(dst_port);

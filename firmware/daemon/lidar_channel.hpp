@@ -55,6 +55,10 @@ class LidarChannel final : public devices::Rs16Io {
     uint64_t difop_count() const { return difop_count_; }
     const LatencyHistogram& msop_latency() const { return msop_latency_; }
 
+    // The replay (daemon/replay.hpp): one captured datagram as if the socket had it, its
+    // stamps the capture's.
+    void replay(const drivers::UdpDatagram& dg, bool msop) { msop ? on_msop(dg) : on_difop(dg); }
+
     // devices::Rs16Io
     bool send_ucwp(std::span<const uint8_t> packet) override;
 

@@ -42,7 +42,18 @@ struct LogCounters {
     uint64_t syncs = 0;
 };
 
-class LogWriter {
+// Where published events go besides the bus: rigd's own log (LogWriter, live) or a file
+// written in order (the replay, daemon/replay.hpp).
+class LogSink {
+  public:
+    virtual ~LogSink() = default;
+    // One event; false when refused (counted by the publisher as log_dropped).
+    virtual bool submit(std::string_view channel,
+                        int64_t timestamp_us,
+                        std::span<const uint8_t> data) = 0;
+};
+
+class LogWriter final : public LogSink {
   public:
     explicit LogWriter(LogWriterParams p);
     ~LogWriter();
@@ -53,7 +64,9 @@ class LogWriter {
     // cannot be created.
     bool start();
     // Receive path: queue one event. Never blocks; false when dropped (counted).
-    bool submit(std::string_view channel, int64_t timestamp_us, std::span<const uint8_t> data);
+    bool submit(std::string_view channel,
+                int64_t timestamp_us,
+                std::span<const uint8_t> data) override;
     // Writes what is queued, syncs, closes. Idempotent.
     void stop();
 

@@ -20,8 +20,8 @@ struct PublishCounters {
 
 class Publisher {
   public:
-    // `log` may be null (logging disabled).
-    Publisher(lcm::LCM& lcm, LogWriter* log) : lcm_(lcm), log_(log) { buf_.reserve(4096); }
+    // `lcm` may be null (the replay: no bus), `log` too (logging disabled).
+    Publisher(lcm::LCM* lcm, LogSink* log) : lcm_(lcm), log_(log) { buf_.reserve(4096); }
 
     template <typename Msg>
     void publish(const char* channel, const Msg& msg, int64_t timestamp_ns) {
@@ -37,14 +37,15 @@ class Publisher {
     void send(const char* channel, size_t n, int64_t timestamp_ns) {
         ++c_.messages;
         c_.bytes += n;
-        if (lcm_.publish(channel, buf_.data(), static_cast<unsigned>(n)) != 0) ++c_.lcm_errors;
+        if (lcm_ && lcm_->publish(channel, buf_.data(), static_cast<unsigned>(n)) != 0)
+            ++c_.lcm_errors;
         if (log_ &&
             !log_->submit(channel, timestamp_ns / 1000, std::span<const uint8_t>(buf_.data(), n)))
             ++c_.log_dropped;
     }
 
-    lcm::LCM& lcm_;
-    LogWriter* log_;
+    lcm::LCM* lcm_;
+    LogSink* log_;
     std::vector<uint8_t> buf_;
     PublishCounters c_;
 };

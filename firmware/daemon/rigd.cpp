@@ -51,16 +51,21 @@ struct PollSet {
 
 class Daemon {
   public:
-    Daemon(const RigdConfig& cfg, const RunOptions& opt)
-        : cfg_(cfg), opt_(opt), lcm_(cfg.lcm.url) {}
+    Daemon(const RigdConfig& cfg, const RunOptions& opt) : cfg_(cfg), opt_(opt) {}
 
     int setup();
     void loop(std::atomic<bool>& stop);
     void shutdown(RunStats* stats);
+    // The replay: the same channels fed from captures on a virtual clock.
+    void setup_replay(LogSink& sink, int64_t start_ns);
+    bool replay(const std::vector<ReplayEvent>& events);
+    void collect_replay_stats(ReplayStats& s) const;
 
   private:
     void start_log();
     bool setup_channels();
+    void setup_saave();
+    void feed(const ReplayEvent& e);
     void setup_can();
     int64_t poll_once(int64_t now);
     void read_ready(const PollSet& p, int64_t now);
@@ -76,7 +81,7 @@ class Daemon {
 
     const RigdConfig& cfg_;
     RunOptions opt_;
-    lcm::LCM lcm_;
+    std::unique_ptr<lcm::LCM> lcm_;  // live only
     std::unique_ptr<LogWriter> log_;
     std::unique_ptr<Publisher> pub_;
     Notifier notifier_;
@@ -94,23 +99,100 @@ class Daemon {
 };
 
 int Daemon::setup() {
-    if (!lcm_.good()) {
+    lcm_ = std::make_unique<lcm::LCM>(cfg_.lcm.url);
+    if (!lcm_->good()) {
         std::fprintf(stderr, "rigd: cannot open LCM at %s\n", cfg_.lcm.url.c_str());
         return 1;
     }
     start_log();
-    pub_ = std::make_unique<Publisher>(lcm_, log_ ? log_.get() : nullptr);
+    pub_ = std::make_unique<Publisher>(lcm_.get(), log_ ? log_.get() : nullptr);
     if (!setup_channels()) return 1;
     setup_can();
-    if (mti30_) {
-        saave_ = std::make_unique<SaaveStage>(cfg_.saave, *pub_, can_.get(), mti30_->device());
-        mti30_->set_tap(saave_.get());
-    }
+    setup_saave();
     start_ns_ = drivers::mono_now_ns();
     next_health_ns_ = start_ns_ + kSecond;
+    // The log describes its rig from its first event on (then once a second).
+    publish_calibration(start_ns_);
     // READY=1 waits for every enabled sensor to be fresh (periodic()): systemd's start
     // timeout then catches a rig that never comes up.
     return 0;
+}
+
+void Daemon::setup_saave() {
+    if (!mti30_) return;
+    saave_ = std::make_unique<SaaveStage>(cfg_.saave, *pub_, can_.get(), mti30_->device());
+    mti30_->set_tap(saave_.get());
+}
+
+void Daemon::setup_replay(LogSink& sink, int64_t start_ns) {
+    pub_ = std::make_unique<Publisher>(nullptr, &sink);
+    // The channels without their sockets and ports: nothing is bound or opened.
+    if (cfg_.rs16.enabled) rs16_ = std::make_unique<LidarChannel>(cfg_.rs16, *pub_);
+    if (cfg_.mti30.enabled) mti30_ = std::make_unique<Mti30Channel>(cfg_.mti30, *pub_);
+    if (cfg_.vn100.enabled) vn100_ = std::make_unique<Vn100Channel>(cfg_.vn100, *pub_);
+    setup_saave();
+    start_ns_ = start_ns;
+    next_health_ns_ = start_ns_ + kSecond;
+    publish_calibration(start_ns_);
+}
+
+// Before each event: the device timers and the once-a-second calibration up to its stamp.
+bool Daemon::replay(const std::vector<ReplayEvent>& events) {
+    int64_t last_ns = start_ns_;
+    for (const ReplayEvent& e : events) {
+        if (e.recv_ns < last_ns) {
+            std::fprintf(stderr, "rigd: replay: events out of receive-stamp order\n");
+            return false;
+        }
+        last_ns = e.recv_ns;
+        while (next_health_ns_ <= e.recv_ns) {
+            publish_calibration(next_health_ns_);
+            next_health_ns_ += seconds_to_ns(cfg_.health_period_s);
+        }
+        tick_devices(e.recv_ns);
+        feed(e);
+        ++wakeups_;
+    }
+    return true;
+}
+
+void Daemon::feed(const ReplayEvent& e) {
+    using Source = ReplayEvent::Source;
+    const std::span<const uint8_t> bytes(e.bytes);
+    switch (e.source) {
+        case Source::kMsop:
+        case Source::kDifop: {
+            if (!rs16_) return;
+            drivers::UdpDatagram dg;
+            dg.data = e.bytes.data();
+            dg.size = e.bytes.size();
+            dg.recv_mono_ns = dg.user_mono_ns = e.recv_ns;
+            dg.source_ip = e.src_ip;
+            dg.source_port = e.src_port;
+            rs16_->replay(dg, e.source == Source::kMsop);
+            return;
+        }
+        case Source::kMti30:
+            if (mti30_) mti30_->replay(bytes, e.recv_ns);
+            return;
+        case Source::kVn100:
+            if (vn100_) vn100_->replay(bytes, e.recv_ns);
+            return;
+    }
+}
+
+void Daemon::collect_replay_stats(ReplayStats& s) const {
+    s = ReplayStats{};
+    s.events = wakeups_;
+    if (rs16_) {
+        s.msop = rs16_->msop_count();
+        s.difop = rs16_->difop_count();
+    }
+    if (mti30_) s.mti_frames = mti30_->frames();
+    if (vn100_) s.vn_frames = vn100_->frames();
+    if (saave_) s.saave = saave_->published();
+    s.published = pub_->counters().messages;
+    s.log_dropped = pub_->counters().log_dropped;
 }
 
 void Daemon::start_log() {
@@ -333,6 +415,17 @@ int run_daemon(const RigdConfig& cfg,
     d.loop(stop);
     d.shutdown(stats);
     return 0;
+}
+
+int replay_daemon(const RigdConfig& cfg,
+                  const std::vector<ReplayEvent>& events,
+                  LogSink& sink,
+                  ReplayStats* stats) {
+    Daemon d(cfg, RunOptions{});
+    d.setup_replay(sink, events.empty() ? 0 : events.front().recv_ns);
+    const bool ok = d.replay(events);
+    if (stats) d.collect_replay_stats(*stats);
+    return ok ? 0 : 1;
 }
 
 }  // namespace tumble::rigd

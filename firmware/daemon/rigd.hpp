@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "daemon/config.hpp"
 #include "daemon/latency_histogram.hpp"
@@ -43,5 +44,33 @@ int run_daemon(const RigdConfig& cfg,
                const RunOptions& opt,
                std::atomic<bool>& stop,
                RunStats* stats = nullptr);
+
+class LogSink;
+
+// One captured datagram or serial chunk, as the replay feeds it (daemon/replay.hpp).
+struct ReplayEvent {
+    enum class Source : uint8_t { kMsop, kDifop, kMti30, kVn100 };
+    Source source = Source::kMsop;
+    int64_t recv_ns = 0;  // the capture's receive stamp, CLOCK_MONOTONIC of the rig
+    uint32_t src_ip = 0;  // datagrams: IPv4 source, host byte order
+    uint16_t src_port = 0;
+    std::vector<uint8_t> bytes;
+};
+
+struct ReplayStats {
+    uint64_t events = 0, msop = 0, difop = 0, mti_frames = 0, vn_frames = 0, saave = 0;
+    uint64_t published = 0, log_dropped = 0;
+};
+
+// rigd offline (docs/rigd.md "Replay"): the events, in receive-stamp order, through the same
+// channels as live (decoding, stamping, passive sync, SAAVE) on a virtual clock that is the
+// stamp of the event being fed; nothing is read from a clock, nothing goes on a bus, device
+// commands go nowhere. Every message goes to `sink` with its stamp, the calibration first and
+// then once a second of the virtual clock; health and the clock mapping, which describe the
+// machine rigd runs on, are not made. Returns 0, or 1 when an event is out of order.
+int replay_daemon(const RigdConfig& cfg,
+                  const std::vector<ReplayEvent>& events,
+                  LogSink& sink,
+                  ReplayStats* stats = nullptr);
 
 }  // namespace tumble::rigd

@@ -4,11 +4,14 @@
 #include "calibration_error.hpp"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
+#include <filesystem>
 #include <string>
 
+#include "io/lcm_log.hpp"
 #include "lcm/channels.hpp"
 #include "lcm/schema.hpp"
 #include "rig/rig_lcm.hpp"
@@ -29,14 +32,23 @@ Logged run(uint64_t seed, bool errors) {
     opt.lidar = false;
     opt.lcm = true;
     opt.calibration_errors = errors;
-    const RunOutput out = simulate_run(make_tigs(seed, 0.5), opt);
+    const Scenario sc = make_tigs(seed, 0.5);
+    RunOutput out = simulate_run(sc, opt);
+    const auto dir = std::filesystem::temp_directory_path() /
+                     ("tumble_calerr_" + std::to_string(::getpid()) + "_" + std::to_string(seed));
+    write_run_folder(dir.string(), sc, opt, out);
     Logged l;
     const auto& y = out.files.at("run.yaml");
     l.yaml = YAML::Load(std::string(y.begin(), y.end()));
-    EXPECT_EQ(out.lcm_events.at(0).channel, channels::kCalibration);
+    io::LogReader log;
+    EXPECT_TRUE(log.open((dir / "run.lcm").string()));
+    io::LogEvent e;
+    EXPECT_TRUE(log.next(e));
+    EXPECT_EQ(e.channel, channels::kCalibration);
     rig::calibration_t m{};
-    EXPECT_EQ(lcmmsg::decode_calibration(out.lcm_events.at(0).data, m), 2);
+    EXPECT_EQ(lcmmsg::decode_calibration(e.data, m), 2);
     EXPECT_TRUE(rigspec::from_message(m, l.rig).empty());
+    std::filesystem::remove_all(dir);
     return l;
 }
 

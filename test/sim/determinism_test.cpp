@@ -1,4 +1,5 @@
 // rigsim: same seed -> identical bytes of every output file; different seed -> different.
+// (run.lcm, rigd's replay of the folder: test/sim/rigd_replay_test.cpp.)
 #include <gtest/gtest.h>
 
 #include "run.hpp"
@@ -25,11 +26,6 @@ TEST(Determinism, SameSeedSameBytesDifferentSeedDifferentBytes) {
             if (bytes == c.files.at(name))
                 ADD_FAILURE() << "seeds 7 and 8 give the same " << suite << "/" << name;
         }
-        ASSERT_EQ(a.lcm_events.size(), b.lcm_events.size());
-        for (size_t i = 0; i < a.lcm_events.size(); ++i) {
-            EXPECT_EQ(a.lcm_events[i].ts_us, b.lcm_events[i].ts_us);
-            ASSERT_TRUE(a.lcm_events[i].data == b.lcm_events[i].data) << i;
-        }
-        EXPECT_EQ(a.lcm_events.front().channel, "RIG_CALIBRATION");
+        EXPECT_TRUE(a.msop_true_ns == b.msop_true_ns);
     }
 }

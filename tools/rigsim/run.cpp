@@ -9,7 +9,6 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <lcm/lcm-cpp.hpp>
 #include <span>
 #include <sstream>
 #include <stdexcept>
@@ -18,6 +17,7 @@
 
 #include "capture/serial_capture.hpp"
 #include "config/writer.hpp"
+#include "daemon/replay.hpp"
 #include "lcm/channels.hpp"
 #include "lcm/schema.hpp"
 #include "pcap/pcap.hpp"
@@ -198,16 +198,6 @@ std::vector<uint8_t> pcd_binary(const std::vector<Eigen::Vector3f>& pts) {
                 &out[h + i * 12 + static_cast<size_t>(a) * 4], &v, 4);  // little-endian host
         }
     return out;
-}
-
-template <class Msg>
-void add_event(std::vector<LcmEvent>* ev, int64_t recv_ns, const char* channel, const Msg& m) {
-    LcmEvent e;
-    e.ts_us = recv_ns / 1000;
-    e.channel = channel;
-    e.data.resize(static_cast<size_t>(m.getEncodedSize()));
-    m.encode(e.data.data(), 0, static_cast<int>(e.data.size()));
-    ev->push_back(std::move(e));
 }
 
 // The rig as the rest of the system describes it (common/rig): the one source of both the
@@ -582,37 +572,10 @@ std::vector<SerialFrame> serial_frames(const std::vector<ImuOutput>& outs,
     return frames;
 }
 
-// run.lcm's imu_sample_t of one frame: the values as the frame carries them (float32).
-rig::imu_sample_t imu_sample_message(const ImuOutput& o,
-                                     const SerialFrame& fr,
-                                     size_t seq,
-                                     bool xsens) {
-    rig::imu_sample_t m;
-    m.device = xsens ? rig::imu_sample_t::DEVICE_MTI30 : rig::imu_sample_t::DEVICE_VN100;
-    m.recv_ns = fr.recv_ns;
-    m.device_time_ns = xsens ? static_cast<int64_t>(std::floor(o.device_time_s * 1e4)) * 100000
-                             : static_cast<int64_t>(std::llround(o.device_time_s * 1e9));
-    m.t_ns = mono_ns(o.t_center_s);
-    m.seq = static_cast<int64_t>(seq);
-    m.packet_counter =
-        static_cast<int32_t>(xsens ? (o.index & 0xFFFF) : (static_cast<int64_t>(seq) & 0xFFFF));
-    for (int a = 0; a < 3; ++a) {
-        m.gyro_radps[a] = static_cast<double>(static_cast<float>(o.gyro_radps[a]));
-        m.accel_mps2[a] = static_cast<double>(static_cast<float>(o.accel_mps2[a]));
-        m.gyro_clip[a] = o.gyro_clip[a];
-        m.accel_clip[a] = o.accel_clip[a];
-    }
-    m.status = xsens ? static_cast<int32_t>(xsens_status(o)) : vn_senssat(o);
-    m.raw_len = static_cast<int32_t>(fr.bytes.size());
-    m.raw.assign(fr.bytes.begin(), fr.bytes.end());
-    return m;
-}
-
-// One device's .cap file and, with run.lcm, its imu_sample_t events; lat is shared by both
-// devices, so the order of the calls is part of the run's bytes.
+// One device's .cap file, and the true instants of its frames' samples (in memory, for the
+// tests); lat is shared by both devices, so the order of the calls is part of the run's bytes.
 void simulate_serial(const std::vector<ImuOutput>& outs,
                      const SerialDevice& dev,
-                     bool lcm,
                      Rng* lat,
                      RunOutput* out) {
     std::vector<SerialFrame> frames = serial_frames(outs, dev);
@@ -622,76 +585,48 @@ void simulate_serial(const std::vector<ImuOutput>& outs,
     capture::Writer w;
     for (const SerialChunkOut& c : chunks) w.append(c.recv_ns, c.bytes);
     out->files[dev.file] = w.bytes();
-    if (!lcm) return;
-    const char* channel = dev.xsens ? channels::kImuMti30 : channels::kImuVn100;
-    size_t fi = 0;
-    for (const ImuOutput& o : outs) {
-        if (o.t_end_s < 0.0) continue;
-        const SerialFrame& fr = frames[fi];
-        add_event(&out->lcm_events, fr.recv_ns, channel, imu_sample_message(o, fr, fi, dev.xsens));
-        ++fi;
-    }
+    std::vector<int64_t>& truth = dev.xsens ? out->mti30_true_ns : out->vn100_true_ns;
+    for (const ImuOutput& o : outs)
+        if (o.t_end_s >= 0.0) truth.push_back(mono_ns(o.t_center_s));
 }
 
 // ---- RS-16 ------------------------------------------------------------------------------
 
-// The RS-16's UDP packets as the host receives them: rs16.pcap and, with run.lcm, the
-// lidar_packet_t events. Network: 1290-byte frame at 100 Mbit/s (103 µs), then switch, NIC and
-// kernel (floor 40 µs) plus an exponential jitter (mean 30 µs); FIFO.
+// The RS-16's UDP packets as the host receives them: rs16.pcap (receive stamps in ns) and
+// the true instants of each MSOP's first firing (in memory, for the tests). Network: 1290-byte
+// frame at 100 Mbit/s (103 µs), then switch, NIC and kernel (floor 40 µs) plus an exponential
+// jitter (mean 30 µs); FIFO.
 class Rs16Stream {
   public:
-    Rs16Stream(uint64_t seed, bool lcm, std::vector<LcmEvent>* ev)
-        : net_(seed, 31), lcm_(lcm), ev_(ev) {
+    explicit Rs16Stream(uint64_t seed, std::vector<int64_t>* msop_true_ns)
+        : net_(seed, 31), pw_(pcap::TimeResolution::kNano), msop_true_ns_(msop_true_ns) {
         spec_.src_mac = {0x40, 0x2C, 0x76, 0x08, 0x4A, 0xCC};
         spec_.dst_mac = {0xDC, 0xA6, 0x32, 0x11, 0x22, 0x33};
     }
     std::span<uint8_t, rs16::kPacketBytes> payload() { return buf_; }
     // Sends the payload as it stands: a MSOP (t_first_s: its first firing) or a DIFOP.
-    void emit(double t_depart_s, bool msop, int64_t device_time_ns, double t_first_s);
+    void emit(double t_depart_s, bool msop, double t_first_s);
     const std::vector<uint8_t>& pcap_bytes() const { return pw_.bytes(); }
 
   private:
     static constexpr double kWireS = 1290.0 * 8.0 / 100e6, kFloorS = 40e-6, kJitterS = 30e-6;
     Rng net_;
-    bool lcm_;
-    std::vector<LcmEvent>* ev_;
     pcap::Writer pw_;
+    std::vector<int64_t>* msop_true_ns_;
     pcap::UdpFrameSpec spec_;
     std::array<uint8_t, rs16::kPacketBytes> buf_{};
-    int64_t prev_recv_ = 0, seq_msop_ = 0, seq_difop_ = 0;
-    // The header-time rule rigd judges every MSOP by (its DIFOP says strongest return).
-    rs16::PacketContinuity continuity_;
+    int64_t prev_recv_ = 0, packets_ = 0;
 };
 
-void Rs16Stream::emit(double t_depart_s, bool msop, int64_t device_time_ns, double t_first_s) {
+void Rs16Stream::emit(double t_depart_s, bool msop, double t_first_s) {
     int64_t recv = mono_ns(t_depart_s + kWireS + kFloorS + net_.exponential(kJitterS));
     recv = std::max(recv, prev_recv_ + static_cast<int64_t>(kWireS * 1e9));
     prev_recv_ = recv;
     spec_.src_port = spec_.dst_port = msop ? 6699 : 7788;
-    spec_.ip_id = static_cast<uint16_t>(seq_msop_ + seq_difop_);
+    spec_.ip_id = static_cast<uint16_t>(packets_);
     pw_.append_udp(recv, spec_, buf_);
-    if (lcm_) {
-        rig::lidar_packet_t m;
-        m.recv_ns = recv;
-        m.recv_user_ns = recv + 15000;
-        m.device_time_ns = device_time_ns;
-        m.t_ns = msop ? mono_ns(t_first_s) : 0;
-        m.seq = msop ? seq_msop_ : seq_difop_;
-        m.src_port = static_cast<int16_t>(spec_.src_port);
-        m.dst_port = static_cast<int16_t>(spec_.dst_port);
-        m.src_ip = static_cast<int32_t>(spec_.src_ip);
-        m.len = static_cast<int32_t>(buf_.size());
-        m.data.assign(buf_.begin(), buf_.end());
-        m.continuity = lcmmsg::kContinuityNotJudged;
-        m.missing_before = 0;
-        if (msop) {
-            const auto c = continuity_.feed(device_time_ns, rs16::ReturnMode::kStrongest);
-            m.continuity = static_cast<int8_t>(c.kind);
-            m.missing_before = static_cast<int32_t>(c.missing);
-        }
-        add_event(ev_, recv, msop ? channels::kRs16Msop : channels::kRs16Difop, m);
-    }
-    (msop ? seq_msop_ : seq_difop_)++;
+    if (msop) msop_true_ns_->push_back(mono_ns(t_first_s));
+    ++packets_;
 }
 
 void encode_difop_at(const LidarModel& lidar,
@@ -729,7 +664,7 @@ void encode_msop_of(const LidarModel& lidar,
 
 // Without the lidar, rs16.pcap is a capture with no packets.
 void simulate_rs16(const Scenario& sc, const RunOptions& opt, RunOutput* out) {
-    Rs16Stream stream(sc.seed, opt.lcm, &out->lcm_events);
+    Rs16Stream stream(sc.seed, &out->msop_true_ns);
     if (opt.lidar) {
         LidarModel lidar(LidarParams{}, sc, sc.seed);
         double next_difop = lidar.firing_time(0, 0, 0) + 0.5;
@@ -738,11 +673,11 @@ void simulate_rs16(const Scenario& sc, const RunOptions& opt, RunOutput* out) {
             const double t_depart = lp.t_first_s + kPacketS;
             if (t_depart >= next_difop) {  // DIFOP once a second
                 encode_difop_at(lidar, next_difop, stream.payload());
-                stream.emit(next_difop, false, lidar.utc_ns(next_difop), next_difop);
+                stream.emit(next_difop, false, next_difop);
                 next_difop += 1.0;
             }
             encode_msop_of(lidar, lp, stream.payload());
-            stream.emit(t_depart, true, lp.header_utc_ns / 1000 * 1000, lp.t_first_s);
+            stream.emit(t_depart, true, lp.t_first_s);
             ++out->stats.msop_packets;
         }
         out->stats.rays = lidar.rays_cast();
@@ -773,17 +708,6 @@ void write_run_yaml_and_rigd_toml(const Scenario& sc,
     out->files["rigd.toml"].assign(rt.begin(), rt.end());
 }
 
-// run.lcm as rigd logs it: the calibration first, then everything by receive stamp.
-void order_lcm_events(const rigspec::Rig& spec, std::vector<LcmEvent>* ev) {
-    const rig::calibration_t c = rigspec::to_message(spec, kMonoStartNs);
-    std::stable_sort(ev->begin(), ev->end(), [](const LcmEvent& a, const LcmEvent& b) {
-        return a.ts_us < b.ts_us;
-    });
-    std::vector<LcmEvent> first;
-    add_event(&first, kMonoStartNs, channels::kCalibration, c);
-    ev->insert(ev->begin(), first.begin(), first.end());
-}
-
 }  // namespace
 
 RunOutput simulate_run(const Scenario& sc, const RunOptions& opt) {
@@ -795,8 +719,8 @@ RunOutput simulate_run(const Scenario& sc, const RunOptions& opt) {
     out.seconds_imu = since(t0);
 
     Rng lat(sc.seed, 21);
-    simulate_serial(imus.o_mti, kMti30Serial, opt.lcm, &lat, &out);
-    simulate_serial(imus.o_vn, kVn100Serial, opt.lcm, &lat, &out);
+    simulate_serial(imus.o_mti, kMti30Serial, &lat, &out);
+    simulate_serial(imus.o_vn, kVn100Serial, &lat, &out);
 
     t0 = Clock::now();
     simulate_rs16(sc, opt, &out);
@@ -809,7 +733,6 @@ RunOutput simulate_run(const Scenario& sc, const RunOptions& opt) {
         cal_err = draw_calibration_error(opt.calibration, sc.seed, {"rs16", "mti30", "vn100"});
     const rigspec::Rig spec = as_measured(rig_spec(sc.rig, imus.s_mti, imus.s_vn), cal_err);
     write_run_yaml_and_rigd_toml(sc, imus, spec, opt, cal_err, &out);
-    if (opt.lcm) order_lcm_events(spec, &out.lcm_events);
     return out;
 }
 
@@ -825,20 +748,13 @@ void write_run_folder(const std::string& dir,
                 static_cast<std::streamsize>(bytes.size()));
         if (!f) throw std::runtime_error("cannot write " + dir + "/" + name);
     }
+    // run.lcm is what rigd makes of the captures: its replay (firmware/daemon/replay.hpp),
+    // with the rigd.toml just written, so that every time in it is rigd's, never the truth.
     if (opt.lcm) {
-        const std::string path = dir + "/run.lcm";
-        std::filesystem::remove(path);
-        lcm::LogFile log(path, "w");
-        if (!log.good()) throw std::runtime_error("cannot write " + path);
-        for (LcmEvent& e : out.lcm_events) {
-            lcm::LogEvent le;
-            le.eventnum = 0;
-            le.timestamp = e.ts_us;
-            le.channel = e.channel;
-            le.datalen = static_cast<int32_t>(e.data.size());
-            le.data = e.data.data();
-            log.writeEvent(&le);
-        }
+        rigd::ReplayResult r;
+        std::string error;
+        if (!rigd::replay_run_folder(dir, dir + "/rigd.toml", dir + "/run.lcm", r, error))
+            throw std::runtime_error("run.lcm: rigd's replay failed: " + error);
     }
     out.seconds_write = since(t0);
 }

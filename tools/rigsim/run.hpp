@@ -46,24 +46,21 @@ struct SerialChunkOut {  // one USB read of a serial device
     std::vector<uint8_t> bytes;
 };
 
-struct LcmEvent {  // one event of run.lcm, already encoded
-    int64_t ts_us = 0;
-    std::string channel;
-    std::vector<uint8_t> data;
-};
-
 struct RunOutput {
     std::map<std::string, std::vector<uint8_t>> files;  // run-folder name -> bytes
-    std::vector<LcmEvent> lcm_events;                   // with RunOptions::lcm
+    // The true instants, in memory only (tests; the truth files hold what users get): each
+    // MSOP's first firing, each MTi-30 and VN-100 frame's sample, in capture order.
+    std::vector<int64_t> msop_true_ns, mti30_true_ns, vn100_true_ns;
     RunStats stats;
     double seconds_physics = 0, seconds_imu = 0, seconds_lidar = 0, seconds_write = 0;
 };
 
 // Simulates sensors and builds every file of the run folder in memory (run.lcm is written by
-// write_run_folder, since the LCM log API writes files).
+// write_run_folder: rigd's replay of the written folder).
 RunOutput simulate_run(const Scenario& sc, const RunOptions& opt);
 
-// Writes the files into dir (created); with opt.lcm also dir/run.lcm.
+// Writes the files into dir (created); with opt.lcm also dir/run.lcm, the log rigd makes of
+// the folder's captures (rigd --replay DIR gives the same bytes).
 void write_run_folder(const std::string& dir,
                       const Scenario& sc,
                       const RunOptions& opt,
