@@ -27,9 +27,9 @@ import slam  # noqa: E402  (the TUM and PCD writers, the density filter)
 # cage could return: it must exceed the farthest cage point from the lidar.
 #   suite -> (min_range_m, max_range_m)
 RANGES_BY_SUITE_M = {
-    # Box cage, half 0.3 m, lidar 0.05 m above its centre: farthest bar corner 0.55 m. The scene
-    # (scene.pcd) covers 30 m around the path; points beyond count as outliers in the overlap.
-    "tigs": (0.6, 30.0),
+    # Box cage, half 0.3 m, lidar 0.05 m above its centre: farthest bar corner 0.55 m. The hill's
+    # returns reach ~65 m, and scene.pcd covers 80 m around the path (tools/rigsim/run.cpp).
+    "tigs": (0.6, 80.0),
     # Sphere cage, radius 0.36 m: 0.41 m from the lidar. Room 16 x 16 x 8 m, the rig within
     # 4 m of its centre: the farthest corner is sqrt(12^2 + 12^2 + 8^2) = 18.8 m away.
     "hrmc": (0.5, 20.0),

@@ -687,12 +687,17 @@ void simulate_rs16(const Scenario& sc, const RunOptions& opt, RunOutput* out) {
 
 // ---- scene and run.yaml ------------------------------------------------------------------
 
+// scene.pcd reaches as far as the lidar does, so that the map's every point can be judged
+// against it (docs/slam-evaluation.md "Definitions"): on the TIGS hill returns come from up to
+// ~65 m (80 m kept, 0.15 m grid: within 0.11 m of any surface point, under the 0.25 m overlap
+// threshold), the HRMC room is within 25 m (0.1 m grid).
 void write_scene(const Scenario& sc, RunOutput* out) {
     std::vector<Eigen::Vector2d> keep;
     for (size_t k = 0; k < sc.traj.size(); k += 2000) keep.push_back(sc.traj[k].s.p_m.head<2>());
     keep.push_back(sc.traj.back().s.p_m.head<2>());
+    const bool tigs = sc.suite == "tigs";
     out->files["scene.pcd"] =
-        pcd_binary(sc.world.sample_surfaces(0.1, keep, sc.suite == "tigs" ? 30.0 : 25.0));
+        pcd_binary(sc.world.sample_surfaces(tigs ? 0.15 : 0.1, keep, tigs ? 80.0 : 25.0));
 }
 
 void write_run_yaml_and_rigd_toml(const Scenario& sc,
