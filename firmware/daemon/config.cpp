@@ -45,6 +45,7 @@ void read_rs16(Reader& r, RigdConfig& c) {
     r.get("rs16.stale_after_s", d.stale_after_s, 0.01, 60.0);
     // Bounded well under the staleness and a 100 ms scan (10 Hz at 600 rpm).
     r.get("rs16.batch_period_s", d.batch_period_s, 0.0, 0.05);
+    r.get("rs16.sync_device_clock", d.sync_device_clock);
     // The lidar's settings are the rig's ([rig.rs16]): one value for the device and the log.
     d.rpm = static_cast<int>(c.rig.lidar_rpm);
     d.range_resolution_m = c.rig.lidar_range_resolution_m;
@@ -75,6 +76,7 @@ void read_imu(Reader& r,
     r.get(name + ".backoff_max_s", d.backoff_max_s, 0.1, 600.0);
     r.get(name + ".reopen_max_s", d.reopen_max_s, 0.01, 60.0);
     if (name == "mti30") r.get(name + ".require_mti10_id", d.require_mti10_id);
+    r.get(name + ".sync_device_clock", d.sync_device_clock);
     // The output rate asked of the device is the rig's ([rig.NAME] rate_hz).
     if (const rigspec::ImuCalib* cal = c.rig.imu(name)) d.rate_hz = cal->rate_hz;
     if (d.rate_hz > max_rate_hz)

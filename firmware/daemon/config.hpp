@@ -26,6 +26,10 @@ struct Rs16Config {
     // instead of one per datagram. Costs up to this much publish delay, not stamp accuracy
     // (the kernel stamps receipt). 0: read every datagram as it comes.
     double batch_period_s = 0.01;
+    // t_ns from the header time through the passive sync filter (docs/rigd.md "Times"); false:
+    // from the receive stamp alone, less the known delays (the paper's rig, §5: "timestamped
+    // upon reception").
+    bool sync_device_clock = true;
 };
 
 struct ImuDeviceConfig {
@@ -44,6 +48,9 @@ struct ImuDeviceConfig {
     // MTi-30 only: accept only MTi 10-series device ids (docs/protocols/xbus.md §1.3). Off to drive
     // another Xsens family speaking the same Xbus (the MTi-G-710 of the test captures).
     bool require_mti10_id = true;
+    // As Rs16Config::sync_device_clock: the device time through the sync filter, or false for
+    // the receive stamp alone.
+    bool sync_device_clock = true;
 };
 
 struct LcmConfig {

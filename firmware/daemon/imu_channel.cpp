@@ -95,7 +95,8 @@ ImuChannel<Kind>::ImuChannel(const ImuDeviceConfig& cfg, Publisher& pub)
       sync_(time::PassiveSyncParams{}),
       pub_(pub),
       configured_baud_bps_(static_cast<uint32_t>(cfg.baud)),
-      half_period_ns_(static_cast<int64_t>(0.5e9 / cfg.rate_hz)) {
+      half_period_ns_(static_cast<int64_t>(0.5e9 / cfg.rate_hz)),
+      sync_device_clock_(cfg.sync_device_clock) {
     msg_.raw.reserve(1024);
 }
 
@@ -188,7 +189,8 @@ void ImuChannel<Kind>::build_message(const Sample& s) {
     if (const auto device_ns = kind_.device_time_ns(s.sample)) {
         m.device_time_ns = *device_ns;
         sync_.add(m.device_time_ns, s.recv_ns);
-        if (sync_.valid()) m.t_ns = sync_.to_mono(m.device_time_ns) - floor_ns;
+        if (sync_device_clock_ && sync_.valid())
+            m.t_ns = sync_.to_mono(m.device_time_ns) - floor_ns;
     }
     m.seq = seq_++;
     Kind::fill(m, s.sample);

@@ -119,6 +119,7 @@ class ImuChannel final : public Kind::Io {
     bool replaying_ = false;
     uint32_t configured_baud_bps_;
     int64_t half_period_ns_;  // half the output period [ns]
+    bool sync_device_clock_;
     StateNote state_note_;
     std::array<uint8_t, 4096> buf_{};
     uint64_t frames_ = 0;

@@ -136,7 +136,7 @@ void LidarChannel::on_msop(const drivers::UdpDatagram& dg) {
         // The filter removes the single-return span and the wire time (kRs16FloorNs); a
         // dual-return packet spans half as long, so its floor is that much smaller (rs16.md
         // §2.1).
-        if (sync_.valid())
+        if (cfg_.sync_device_clock && sync_.valid())
             msg_.t_ns = sync_.to_mono(msg_.device_time_ns) +
                         rs16::packet_duration_ns(rs16::ReturnMode::kStrongest) -
                         rs16::packet_duration_ns(dev_.return_mode());

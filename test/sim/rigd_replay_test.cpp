@@ -38,12 +38,13 @@ struct Folder {
     ~Folder() { fs::remove_all(dir); }
 };
 
-void make(Folder& f, uint64_t seed, double duration_s) {
+void make(Folder& f, uint64_t seed, double duration_s, bool sync = true) {
     f.dir = fs::temp_directory_path() /
             ("tumble_replay_" + std::to_string(::getpid()) + "_" + std::to_string(seed));
     fs::remove_all(f.dir);
     RunOptions opt;
     opt.lcm = true;
+    opt.sync_device_clocks = sync;
     const Scenario sc = make_tigs(seed, duration_s);
     f.out = simulate_run(sc, opt);
     write_run_folder(f.dir.string(), sc, opt, f.out);
@@ -145,6 +146,37 @@ TEST(RigdReplay, TimesAreRigdsNotTheTruth) {
     // The receipt follows the packet's last firing (1.332 ms after its first) and the wire.
     EXPECT_GT(quantile(latency_us, 0.0), 1332.0);
     EXPECT_LT(quantile(latency_us, 0.5), 1332.0 + 400.0);
+}
+
+// The paper's timing (receive stamps alone): the MSOP's t_ns then carries the network
+// jitter, which the sync filter removes; the device time is still logged.
+TEST(RigdReplay, ReceiveTimingKeepsTheJitter) {
+    const auto spread_us = [](bool sync) {
+        Folder f;
+        make(f, 13, 3.0, sync);
+        io::LogReader log;
+        EXPECT_TRUE(log.open((f.dir / "run.lcm").string()));
+        io::LogEvent e;
+        std::vector<double> d;
+        size_t k = 0;
+        while (log.next(e)) {
+            if (e.channel != channels::kRs16Msop) continue;
+            rig::lidar_packet_t m{};
+            EXPECT_EQ(lcmmsg::decode_lidar_packet(e.data, m), 2);
+            EXPECT_NE(m.device_time_ns, 0);
+            const double truth = static_cast<double>(f.out.msop_true_ns.at(k++));
+            if (truth > static_cast<double>(f.out.msop_true_ns.front()) + 1e9)
+                d.push_back((static_cast<double>(m.t_ns) - truth) * 1e-3);
+        }
+        return quantile(d, 0.95) - quantile(d, 0.05);
+    };
+    const double synced = spread_us(true), received = spread_us(false);
+    std::printf(
+        "MSOP t_ns - truth, p5..p95 spread: sync %.1f us, receive %.1f us\n", synced, received);
+    EXPECT_LT(synced, 20.0);  // includes the drift fit settling early in the run
+    EXPECT_LT(synced, received / 4.0);
+    // rigsim's network jitter is exponential, mean 30 us: p5..p95 spans 3 means (88 us).
+    EXPECT_GT(received, 60.0);
 }
 
 }  // namespace

@@ -52,6 +52,14 @@ void add_run_options(CLI::App& cmd, Args& a) {
         ->type_name("measured|exact")
         ->default_str("measured")
         ->check(CLI::IsMember({"measured", "exact"}));
+    cmd.add_option_function<std::string>(
+           "--timing",
+           [&a](const std::string& v) { a.opt.sync_device_clocks = v == "sync"; },
+           "run.lcm's times: sync (rigd syncs the device clocks) or receive (receive stamps "
+           "alone, as the paper's rig had them)")
+        ->type_name("sync|receive")
+        ->default_str("sync")
+        ->check(CLI::IsMember({"sync", "receive"}));
 }
 
 void add_suite_arg(CLI::App& cmd, Args& a) {

@@ -236,9 +236,13 @@ rigspec::Rig rig_spec(const RigParams& rig, const ImuSpec& mti, const ImuSpec& v
 // the rig file's tables written by the code every reader shares (rigspec::rig_to_toml), then
 // the device tables. What rigd publishes from it is the calibration run.lcm starts with. The
 // device paths, the LCM URL and the log folder belong to whoever runs rigd against the replay.
-std::string rigd_toml(const rigspec::Rig& r, uint64_t seed, const std::string& suite) {
+std::string rigd_toml(const rigspec::Rig& r,
+                      uint64_t seed,
+                      const std::string& suite,
+                      bool sync_device_clocks) {
     config::Writer w;
     w.set("rs16.enabled", true);
+    w.set("rs16.sync_device_clock", sync_device_clocks);
     w.set("rs16.lidar_address", std::string("127.0.0.1"));  // rigreplay sends from here
     w.set("rs16.msop_port", int64_t{6699});
     w.set("rs16.difop_port", int64_t{7788});
@@ -250,6 +254,7 @@ std::string rigd_toml(const rigspec::Rig& r, uint64_t seed, const std::string& s
         w.set(c.name + ".enabled", true);
         w.set(c.name + ".device", "/tmp/rigsim-" + c.name);
         w.set(c.name + ".baud", baud);
+        w.set(c.name + ".sync_device_clock", sync_device_clocks);
     }
     w.set("lcm.url", std::string("udpm://239.255.76.67:7667?ttl=0"));
     w.set("log.enabled", true);
@@ -401,8 +406,9 @@ void put_statistics(YAML::Emitter& y, const RunStats& st) {
 }
 
 // run.yaml's `calibration_error`: what the log's calibration got wrong (measured - true).
-void put_calibration_error(YAML::Emitter& y, bool measured, const CalibrationError& e) {
+void put_calibration_error(YAML::Emitter& y, bool measured, bool sync, const CalibrationError& e) {
     y << YAML::Key << "calibration" << YAML::Value << (measured ? "measured" : "exact");
+    y << YAML::Key << "timing" << YAML::Value << (sync ? "sync" : "receive");
     y << YAML::Key << "calibration_error" << YAML::Value << YAML::BeginMap;
     y << YAML::Key << "com_m" << YAML::Value;
     put_vec(y, e.com_m);
@@ -423,6 +429,7 @@ std::string run_yaml(const Scenario& sc,
                      const ImuModel& vn,
                      const RunStats& st,
                      bool measured,
+                     bool sync,
                      const CalibrationError& cal_err) {
     YAML::Emitter y;
     y << YAML::Comment("rigsim run (docs/rigsim.md)") << YAML::BeginMap;
@@ -430,7 +437,7 @@ std::string run_yaml(const Scenario& sc,
     y << YAML::Key << "seed" << YAML::Value << sc.seed;
     y << YAML::Key << "clock_monotonic_start_s" << YAML::Value << kMonoStartNs / 1000000000LL;
     put_rig(y, sc.rig);
-    put_calibration_error(y, measured, cal_err);
+    put_calibration_error(y, measured, sync, cal_err);
     put_sensors(y, mti, vn);
     put_scene(y, sc.description);
     put_statistics(y, st);
@@ -706,10 +713,10 @@ void write_run_yaml_and_rigd_toml(const Scenario& sc,
                                   const RunOptions& opt,
                                   const CalibrationError& cal_err,
                                   RunOutput* out) {
-    const std::string ys =
-        run_yaml(sc, imus.mti, imus.vn, out->stats, opt.calibration_errors, cal_err);
+    const std::string ys = run_yaml(
+        sc, imus.mti, imus.vn, out->stats, opt.calibration_errors, opt.sync_device_clocks, cal_err);
     out->files["run.yaml"].assign(ys.begin(), ys.end());
-    const std::string rt = rigd_toml(spec, sc.seed, sc.suite);
+    const std::string rt = rigd_toml(spec, sc.seed, sc.suite, opt.sync_device_clocks);
     out->files["rigd.toml"].assign(rt.begin(), rt.end());
 }
 

@@ -24,6 +24,9 @@ struct RunOptions {
     // The calibration message and rigd.toml as measured (docs/rigsim.md "Calibration as
     // measured"); false: the truth itself.
     bool calibration_errors = true;
+    // rigd's times through the passive sync of the device clocks (true), or from the receive
+    // stamps alone, as the paper's rig had them (§5): rigd.toml's sync_device_clock keys.
+    bool sync_device_clocks = true;
     CalibrationErrorParams calibration;
 };
 
