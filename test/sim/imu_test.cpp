@@ -136,3 +136,28 @@ TEST(Imu, WhiteNoiseVarianceIsDensitySquaredTimesRate) {
     EXPECT_NEAR(var / expect, 1.0, 0.10);
     EXPECT_NEAR(static_cast<double>(outs.size()), 6000.0, 2.0);
 }
+
+TEST(Imu, GSensitivityIsARateErrorProportionalToSpecificForce) {
+    // Noise and bias off: the gyro reads the unit's g-sensitivity matrix times the specific
+    // force, within the datasheet magnitude per entry (xbus.md §1.6: 0.006 deg/s/g), and
+    // changes sign with the force.
+    ImuSpec spec = ImuSpec::mti30();
+    spec.gyro_noise_density = spec.accel_noise_density = 0.0;
+    spec.gyro_bias_sigma_radps = spec.accel_bias_sigma_mps2 = 0.0;
+    spec.gyro_bias_walk = spec.accel_bias_walk = 0.0;
+    spec.gyro_lsb_radps = 1e-9;  // quantisation below the effect
+    const auto mean_gyro = [&](const Vec3& f) {
+        ImuModel m(spec, Pose{}, 10000.0, 5, 1);
+        std::vector<ImuOutput> outs;
+        for (int k = 0; k < 10000; ++k)
+            m.push(static_cast<double>(k) * 1e-4, Vec3::Zero(), f, &outs);
+        Vec3 sum = Vec3::Zero();
+        for (size_t i = 10; i < outs.size(); ++i) sum += outs[i].gyro_radps;
+        return Vec3(sum / static_cast<double>(outs.size() - 10));
+    };
+    const Vec3 up = mean_gyro(Vec3(0, 0, 100.0)), down = mean_gyro(Vec3(0, 0, -100.0));
+    EXPECT_GT(up.norm(), 0.1 * spec.gyro_g_sensitivity * 100.0);
+    EXPECT_LE(up.cwiseAbs().maxCoeff(), spec.gyro_g_sensitivity * 100.0 * (1.0 + 1e-6));
+    EXPECT_LT((up + down).norm(), 1e-9);
+    EXPECT_NEAR(spec.gyro_g_sensitivity, 1.068e-5, 1e-8);
+}

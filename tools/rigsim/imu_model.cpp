@@ -8,6 +8,8 @@ ImuSpec ImuSpec::mti30(double gyro_clip_radps) {
     ImuSpec s;  // xbus.md §1.6; the clip point is configuration (paper §5: 10.5 rad/s)
     s.name = "mti30";
     s.gyro_clip_radps = gyro_clip_radps;
+    // 0.006 deg/s/g (calibrated, xbus.md §1.6) = 1.07e-5 rad/s per m/s^2.
+    s.gyro_g_sensitivity = 0.006 * M_PI / 180.0 / 9.80665;
     return s;
 }
 
@@ -66,6 +68,11 @@ ImuModel::ImuModel(
         fg_[a].design(spec.gyro_bw_hz, physics_hz);
         fa_[a].design(spec.accel_bw_hz, physics_hz);
     }
+    // The unit's g-sensitivity from a stream of its own, so that the other draws stay as they
+    // were (stream + 1000: the IMU streams are small numbers).
+    Rng gs(seed, stream + 1000);
+    for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) g_sens_(r, c) = spec.gyro_g_sensitivity * gs.uniform(-1.0, 1.0);
     lsb_g_ = spec.gyro_lsb_radps > 0 ? spec.gyro_lsb_radps : 2.0 * spec.gyro_clip_radps / 65536.0;
     lsb_a_ = spec.accel_lsb_mps2 > 0 ? spec.accel_lsb_mps2 : 2.0 * spec.accel_clip_mps2 / 65536.0;
     // First output period ends at the next multiple of the period in device time.
@@ -104,6 +111,7 @@ void ImuModel::push(double t_s,
     const double sq = std::sqrt(1.0 / dt_);
     Vec3 g = w_true, f = f_true;
     if (!ideal_) {
+        g += g_sens_ * f_true;
         for (int a = 0; a < 3; ++a) {
             bg_[a] += spec_.gyro_bias_walk * std::sqrt(dt_) * rng_.normal();
             ba_[a] += spec_.accel_bias_walk * std::sqrt(dt_) * rng_.normal();

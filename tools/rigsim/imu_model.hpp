@@ -33,6 +33,9 @@ struct ImuSpec {
     double gyro_lsb_radps = 0.0;  // 0: derived as 2 * clip / 65536
     double accel_lsb_mps2 = 0.0;
     double clock_drift_ppm_sigma = 20.0;  // device oscillator vs CLOCK_MONOTONIC
+    // Gyro g-sensitivity: a rate error proportional to the specific force, [rad/s per m/s^2].
+    // Each unit's 3x3 matrix is drawn with entries uniform in +-this (docs/rigsim.md "IMUs").
+    double gyro_g_sensitivity = 0.0;
 
     static ImuSpec mti30(double gyro_clip_radps = 10.5);
     static ImuSpec vn100();
@@ -95,6 +98,7 @@ class ImuModel {
     bool started_ = false;
     double drift_ = 0.0, boot_s_ = 0.0;
     Vec3 bg_, ba_;
+    Mat3 g_sens_ = Mat3::Zero();  // this unit's g-sensitivity [rad/s per m/s^2]
     Biquad fg_[3], fa_[3];
     double lsb_g_, lsb_a_;
     // accumulation of the current output period
