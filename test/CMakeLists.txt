@@ -30,7 +30,7 @@ endforeach()
 file(GLOB TUMBLE_TOOL_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tools/*_test.cpp)
 if(TUMBLE_BUILD_TOOLS)
   foreach(t ${TUMBLE_TOOL_TESTS})
-    tumble_add_test(${t} tools tumble_common tumble_emulate)
+    tumble_add_test(${t} tools tumble_common tumble_emulate tumble_io)
   endforeach()
 endif()
 

@@ -1,5 +1,6 @@
 #include "emulate/vn100_emulator.hpp"
 
+#include <cstring>
 #include <string>
 
 namespace tumble::emulate {
@@ -82,6 +83,27 @@ void Vn100Emulator::handle(const Frame& f) {
     send_error(4);  // invalid command
 }
 
+namespace {
+
+// The IMU group's AngularRate and Accel carry the same compensated values as the Common
+// group's (docs/protocols/vn100.md §2.3; rigd's to_sample takes either): a recording with one
+// group answers a host that configured the other, instead of sending zeros.
+void fill_equivalent_fields(const Packet& in, Packet& out) {
+    const auto copy3 = [](float* dst, const float* src) {
+        std::memcpy(dst, src, 3 * sizeof(float));
+    };
+    const bool imu_rate = in.sel.has(kImu, imu::kAngularRate);
+    const bool common_rate = in.sel.has(kCommon, common::kAngularRate);
+    if (!imu_rate && common_rate) copy3(out.imu.angular_rate_radps, in.common.angular_rate_radps);
+    if (imu_rate && !common_rate) copy3(out.common.angular_rate_radps, in.imu.angular_rate_radps);
+    const bool imu_accel = in.sel.has(kImu, imu::kAccel);
+    const bool common_accel = in.sel.has(kCommon, common::kAccel);
+    if (!imu_accel && common_accel) copy3(out.imu.accel_mps2, in.common.accel_mps2);
+    if (imu_accel && !common_accel) copy3(out.common.accel_mps2, in.imu.accel_mps2);
+}
+
+}  // namespace
+
 bool Vn100Emulator::on_recorded_packet(std::span<const uint8_t> packet, int64_t now_ns) {
     if (!have_t0_) {
         t0_ns_ = now_ns;
@@ -103,6 +125,7 @@ bool Vn100Emulator::on_recorded_packet(std::span<const uint8_t> packet, int64_t 
     if (decode_packet(packet, in_) != DecodeStatus::kOk) return false;
     outp_ = in_;
     outp_.sel = bin_.sel;
+    fill_equivalent_fields(in_, outp_);
     if (!in_.sel.has(0, common::kTimeStartup))
         outp_.common.time_startup_ns = static_cast<uint64_t>(now_ns - t0_ns_) + 1'000'000'000u;
     const size_t n = encode_packet(outp_, tx_);
