@@ -20,7 +20,7 @@ struct FlightError {
 // Torque-free tumble for 1 s about a mostly intermediate axis (unstable: a hard case).
 FlightError flight(double dt) {
     const RigParams rig = RigParams::tigs();
-    RigidBody b(rig, nullptr, ContactParams{}, dt);
+    RigidBody b(rig, nullptr, ContactParams{}, dt, AeroParams{.enabled = false});  // in vacuo
     b.set_gravity(false);
     b.set_sleep(SleepParams{}, false);
     BodyState s;
@@ -49,7 +49,7 @@ TEST(Dynamics, FlightConservesEnergyAndMomentumToFourthOrder) {
 }
 
 TEST(Dynamics, BallisticCentreOfMass) {
-    RigidBody b(RigParams::tigs(), nullptr, ContactParams{}, 1e-4);
+    RigidBody b(RigParams::tigs(), nullptr, ContactParams{}, 1e-4, AeroParams{.enabled = false});
     b.set_sleep(SleepParams{}, false);
     BodyState s;
     s.v_mps = Vec3(1.0, 0.0, 3.0);
@@ -58,6 +58,45 @@ TEST(Dynamics, BallisticCentreOfMass) {
     const double t = 0.5;  // RK4 integrates a parabola exactly
     EXPECT_NEAR(b.state().p_m.z(), 3.0 * t - 0.5 * kGravity * t * t, 1e-9);
     EXPECT_NEAR(b.state().p_m.x(), 1.0 * t, 1e-12);
+}
+
+namespace {
+
+// Speed after `t_s` of flight without gravity from v0 (translation) and w0 (rotation).
+BodyState coast(const Vec3& v0, const Vec3& w0, double t_s) {
+    RigidBody b(RigParams::tigs(), nullptr, ContactParams{}, 1e-4);
+    b.set_gravity(false);
+    b.set_sleep(SleepParams{}, false);
+    BodyState s;
+    s.v_mps = v0;
+    s.w_radps = w0;
+    b.set_state(s, 0.0);
+    const int n = static_cast<int>(std::lround(t_s / 1e-4));
+    for (int i = 0; i < n; ++i) b.step();
+    return b.state();
+}
+
+}  // namespace
+
+// Drag on the cage's bars: it opposes the motion and grows with the square of the speed;
+// at a tumbling rig's 5 m/s it decelerates the 7 kg cage by a few tenths of m/s^2 (12 bars of
+// 24 mm, most of them across the flow: 1/2 rho C_d d L v^2 / m with L of order 3-5 m).
+TEST(Dynamics, AirDragOpposesMotionAsTheSquareOfSpeed) {
+    const double t = 0.01;
+    const Vec3 dv1 = coast(Vec3(5.0, 0, 0), Vec3::Zero(), t).v_mps - Vec3(5.0, 0, 0);
+    const Vec3 dv2 = coast(Vec3(10.0, 0, 0), Vec3::Zero(), t).v_mps - Vec3(10.0, 0, 0);
+    const double a1 = -dv1.x() / t, a2 = -dv2.x() / t;
+    std::printf("drag deceleration at 5 m/s: %.3f m/s^2, at 10 m/s: %.3f m/s^2\n", a1, a2);
+    EXPECT_GT(a1, 0.1);
+    EXPECT_LT(a1, 1.0);
+    EXPECT_NEAR(a2 / a1, 4.0, 0.05);
+    EXPECT_LT(std::abs(dv1.y()) + std::abs(dv1.z()), 1e-3 * std::abs(dv1.x()) + 1e-12);
+    // A spin slows down too (the bars move through the air), and nothing moves: no drag.
+    const BodyState spun = coast(Vec3::Zero(), Vec3(0, 0, 15.0), 0.1);
+    EXPECT_LT(spun.w_radps.norm(), 15.0);
+    EXPECT_GT(spun.w_radps.norm(), 14.0);
+    const BodyState still = coast(Vec3::Zero(), Vec3::Zero(), 0.01);
+    EXPECT_EQ(still.v_mps, Vec3::Zero());
 }
 
 namespace {

@@ -1,5 +1,6 @@
 #include "dynamics.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace tumble::rigsim {
@@ -7,11 +8,41 @@ namespace tumble::rigsim {
 RigidBody::RigidBody(const RigParams& rig,
                      const World* world,
                      const ContactParams& contact,
-                     double dt_s)
-    : rig_(rig), world_(world), cp_(contact), dt_(dt_s) {
+                     double dt_s,
+                     const AeroParams& aero)
+    : rig_(rig), world_(world), cp_(contact), dt_(dt_s), aero_(aero) {
     I_ = rig.inertia_com_kgm2;
     I_inv_ = I_.inverse();
     bound_m_ = cage_bounding_radius_m(rig);
+    if (!aero_.enabled) return;
+    const int n = std::max(aero_.segments_per_bar, 1);
+    for (const Bar& b : cage_bars(rig)) {
+        const Vec3 ab = b.b_m - b.a_m;
+        const double len = ab.norm();
+        if (len <= 0.0) continue;
+        for (int k = 0; k < n; ++k) {
+            const Vec3 mid = b.a_m + ab * ((k + 0.5) / n);
+            drag_.push_back({mid - rig.com_rig_m, ab / len, 2.0 * b.r_m * len / n});
+        }
+    }
+}
+
+// In the rig frame (no rotation per segment), then turned once into the world.
+void RigidBody::add_drag(const BodyState& s, const Mat3& R, Vec3& f, Vec3& tau_world) const {
+    if (drag_.empty()) return;
+    const Vec3 v_rig = R.transpose() * s.v_mps;
+    const Vec3& w = s.w_radps;  // rig frame
+    const double k = 0.5 * aero_.air_density_kgpm3 * aero_.bar_drag_coefficient;
+    Vec3 f_rig = Vec3::Zero(), tau_rig = Vec3::Zero();
+    for (const DragSegment& d : drag_) {
+        const Vec3 v = v_rig + w.cross(d.r_m);
+        const Vec3 v_perp = v - v.dot(d.axis) * d.axis;
+        const Vec3 fd = (-k * d.area_m2 * v_perp.norm()) * v_perp;
+        f_rig += fd;
+        tau_rig += d.r_m.cross(fd);
+    }
+    f += R * f_rig;
+    tau_world += R * tau_rig;
 }
 
 void RigidBody::set_state(const BodyState& s, double t_s, bool asleep) {
@@ -71,6 +102,7 @@ RigidBody::Deriv RigidBody::derivative(double t, const BodyState& s) const {
                          cp_.spin_arm_m * fn / std::sqrt(wn.squaredNorm() + e2) * wn;
         }
     }
+    add_drag(s, R, f, tau_world);
     for (const Push& p : pushes_) {
         if (t < p.t0_s || t >= p.t1_s) continue;
         // half-sine force profile: a hand's push has no step

@@ -56,6 +56,21 @@ struct ContactParams {
     double k_Npm() const { return 1.0 / (1.0 / k_ground_Npm + 1.0 / k_cage_Npm); }
 };
 
+// Air drag on the cage's bars (docs/rigsim.md "Model"): each bar is a cylinder in cross-flow
+// through still air; the velocity's part across the bar, at each of its segments (the rig's
+// translation and rotation), meets F = -1/2 rho C_d d L |v_perp| v_perp. Free flight is then
+// not exact: the accelerometer at the COM reads the drag (paper §3.1 assumes it negligible).
+struct AeroParams {
+    bool enabled = true;
+    double air_density_kgpm3 = 1.225;  // ISA sea level, 15 deg C
+    // A smooth circular cylinder in cross-flow for 1e3 < Re < 2e5 (a 24 mm bar at 0.6-12 m/s:
+    // Re 1e3-2e4): C_d ~ 1.2 (textbook value, e.g. White, Fluid Mechanics, Fig. 7.16).
+    double bar_drag_coefficient = 1.2;
+    // The speed along a bar varies linearly with the rotation: 2 midpoint segments keep the
+    // integral of |v|v within a few per cent (C_d itself is known to 10-20 %).
+    int segments_per_bar = 2;
+};
+
 struct SleepParams {
     double v_mps = 0.03;    // below this speed ...
     double w_radps = 0.08;  // ... and this angular speed ...
@@ -74,7 +89,11 @@ inline Vec3 gravity_world() { return {0.0, 0.0, -kGravity}; }
 
 class RigidBody {
   public:
-    RigidBody(const RigParams& rig, const World* world, const ContactParams& contact, double dt_s);
+    RigidBody(const RigParams& rig,
+              const World* world,
+              const ContactParams& contact,
+              double dt_s,
+              const AeroParams& aero = {});
 
     // asleep: the body stays exactly at rest until a push wakes it (a settled start).
     void set_state(const BodyState& s, double t_s, bool asleep = false);
@@ -103,6 +122,9 @@ class RigidBody {
         int contacts = 0;
     };
     Deriv derivative(double t, const BodyState& s) const;
+    // The drag of every bar segment: force and torque about the COM, world frame.
+    void add_drag(const BodyState& s, const Mat3& R, Vec3& f, Vec3& tau_world) const;
+
     bool pushing(double t) const;
 
     RigParams rig_;
@@ -119,6 +141,12 @@ class RigidBody {
     bool sleep_enabled_ = true;
     bool asleep_ = false;
     double slow_s_ = 0.0;
+    AeroParams aero_;
+    struct DragSegment {  // rig frame, from the COM
+        Vec3 r_m, axis;
+        double area_m2;  // diameter x length
+    };
+    std::vector<DragSegment> drag_;
 };
 
 }  // namespace tumble::rigsim
