@@ -1,0 +1,247 @@
+#include "saave/lever_arm.hpp"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+
+namespace tumble::saave {
+
+const char* lever_arm_reject_name(LeverArmReject r) {
+    switch (r) {
+        case LeverArmReject::kNone: return "none";
+        case LeverArmReject::kSaturated: return "saturated";
+        case LeverArmReject::kAccelClipped: return "accel_clipped";
+        case LeverArmReject::kSlow: return "slow";
+        case LeverArmReject::kTimeGap: return "time_gap";
+        case LeverArmReject::kResidual: return "residual";
+        case LeverArmReject::kNonFinite: return "non_finite";
+    }
+    return "unknown";
+}
+
+namespace {
+
+Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
+    Eigen::Matrix3d S;
+    S << 0.0, -v.z(), v.y(), v.z(), 0.0, -v.x(), -v.y(), v.x(), 0.0;
+    return S;
+}
+
+bool finite3(const std::array<double, 3>& v) {
+    return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]);
+}
+
+Eigen::Vector3d vec(const std::array<double, 3>& v) { return {v[0], v[1], v[2]}; }
+
+}  // namespace
+
+Eigen::Matrix3d rotation_specific_force_map(const Eigen::Vector3d& omega_radps,
+                                            const Eigen::Vector3d& omega_dot_radps2) {
+    const Eigen::Matrix3d W = skew(omega_radps);
+    return skew(omega_dot_radps2) + W * W;
+}
+
+LeverArmFilter::LeverArmFilter(const LeverArmParams& params,
+                               const Eigen::Vector3d& prior_lever_arm_m)
+    : params_(params) {
+    reset(prior_lever_arm_m);
+}
+
+void LeverArmFilter::reset(const Eigen::Vector3d& prior_lever_arm_m) {
+    x_.setZero();
+    x_.head<3>() = prior_lever_arm_m;
+    P_.setZero();
+    const double st = params_.prior_sigma_m, sb = params_.bias_prior_sigma_mps2;
+    P_.diagonal() << st * st, st * st, st * st, sb * sb, sb * sb, sb * sb;
+    last_fused_t_s_ = 0.0;
+    have_time_ = false;
+    held_ = 0;
+    clear_block();
+    last_reject_ = LeverArmReject::kNone;
+    counters_ = LeverArmCounters{};
+}
+
+void LeverArmFilter::clear_block() {
+    blk_A_.setZero();
+    blk_b_.setZero();
+    blk_zz_ = 0.0;
+    blk_n_ = 0;
+    blk_gyro_var_ = 0.0;
+    blk_wdot_sq_ = 0.0;
+    blk_wdot_var_ = 0.0;
+}
+
+LeverArmFilter::Matrix6 LeverArmFilter::corrected_normal_matrix() const {
+    // Errors in variables: ω̇ is a noisy regressor, and E[(M+[δ]×)ᵀ(M+[δ]×)] = MᵀM + 2σ_ω̇²·I,
+    // which would shrink t towards zero wherever the true ω̇ is small (a steady spin's axis
+    // component above all). Subtract the expectation. A block's matrix can then dip below
+    // zero by chance; the fluctuations cancel over blocks, and the prior keeps the sum
+    // positive definite (close_block checks it).
+    Matrix6 A = blk_A_;
+    A.topLeftCorner<3, 3>().diagonal().array() -= blk_wdot_var_;
+    return A;
+}
+
+LeverArmReject LeverArmFilter::judge(const Held& prev, const Held& mid, const Held& next) const {
+    if (prev.sat || mid.sat || next.sat) return LeverArmReject::kSaturated;
+    if (mid.clip) return LeverArmReject::kAccelClipped;
+    const double d0 = std::abs(mid.t_s - prev.t_s), d1 = std::abs(next.t_s - mid.t_s);
+    if (!(d0 > 0.0 && d1 > 0.0 && d0 <= params_.max_gap_s && d1 <= params_.max_gap_s))
+        return LeverArmReject::kTimeGap;
+    if (mid.w.norm() < params_.min_rate_radps) return LeverArmReject::kSlow;
+    return LeverArmReject::kNone;
+}
+
+void LeverArmFilter::add_equation(const Eigen::Matrix3d& M, const Eigen::Vector3d& z, double t_s) {
+    // H = [M I]: HᵀH = [[MᵀM, Mᵀ], [M, I]], Hᵀz = [Mᵀz; z].
+    blk_A_.topLeftCorner<3, 3>() += M.transpose() * M;
+    blk_A_.topRightCorner<3, 3>() += M.transpose();
+    blk_A_.bottomLeftCorner<3, 3>() += M;
+    blk_A_.bottomRightCorner<3, 3>() += Eigen::Matrix3d::Identity();
+    blk_b_.head<3>() += M.transpose() * z;
+    blk_b_.tail<3>() += z;
+    blk_zz_ += z.squaredNorm();
+    ++blk_n_;
+    blk_t_s_ = t_s;
+}
+
+bool LeverArmFilter::push(const LeverArmSample& s) {
+    ++counters_.samples;
+    if (!std::isfinite(s.t_s) || !finite3(s.gyro_radps) || !finite3(s.accel_mps2)) {
+        last_reject_ = LeverArmReject::kNonFinite;
+        ++counters_.rejected[static_cast<std::size_t>(last_reject_)];
+        held_ = 0;  // no central difference across it
+        clear_block();
+        return false;
+    }
+    ring_[0] = ring_[1];
+    ring_[1] = ring_[2];
+    ring_[2] = Held{s.t_s, vec(s.gyro_radps), vec(s.accel_mps2), s.gyro_saturated, s.accel_clipped};
+    held_ = std::min<std::size_t>(held_ + 1, 3);
+    if (held_ < 3) return false;
+
+    const Held &prev = ring_[0], &mid = ring_[1], &next = ring_[2];
+    last_reject_ = judge(prev, mid, next);
+    if (last_reject_ != LeverArmReject::kNone) {
+        ++counters_.rejected[static_cast<std::size_t>(last_reject_)];
+        counters_.samples_in_broken_blocks += blk_n_;
+        clear_block();
+        return false;
+    }
+    // Central difference: O(Δt²) and signed, so a backward pass gives the same ω̇.
+    const double span_s = next.t_s - prev.t_s;
+    const Eigen::Vector3d w_dot = (next.w - prev.w) / span_s;
+    add_equation(rotation_specific_force_map(mid.w, w_dot), mid.a, mid.t_s);
+    const Eigen::Vector3d t = x_.head<3>();
+    const Eigen::Matrix3d L = skew(mid.w.cross(t)) + skew(mid.w) * skew(t);
+    blk_gyro_var_ += L.squaredNorm() * params_.gyro_sigma_radps * params_.gyro_sigma_radps / 3.0;
+    blk_wdot_sq_ += w_dot.squaredNorm();
+    blk_wdot_var_ += 4.0 * params_.gyro_sigma_radps * params_.gyro_sigma_radps / (span_s * span_s);
+    if (blk_n_ < std::max<std::uint32_t>(params_.block_samples, 3)) return false;
+    return close_block();
+}
+
+double LeverArmFilter::white_variance(bool for_fusion) const {
+    // Per equation and axis: accelerometer noise; the gyro noise δ through [ω]×²t, which is
+    // −([ω×t]× + [ω]×[t]×)δ to first order (its Frobenius norm, summed in push()); and the
+    // central difference's noise through [ω̇]×t, (2/3)|t|²σ_ω̇² per axis. The residuals carry
+    // all of it (the gate's variance). In a sum over consecutive samples the difference noise
+    // telescopes ((δω_k+1 − δω_k−1)/2Δt) wherever the true ω̇ dominates the measured one, so
+    // the fusion counts only the share of the block's measured ω̇ that noise explains.
+    const double n = static_cast<double>(blk_n_);
+    const double t2 = x_.head<3>().squaredNorm();
+    const double wdot_var = blk_wdot_var_ / (4.0 * n);  // σ_ω̇² per component, block mean
+    double share = 1.0;
+    if (for_fusion && blk_wdot_sq_ > 0.0) share = std::min(1.0, 3.0 * wdot_var * n / blk_wdot_sq_);
+    return params_.accel_sigma_mps2 * params_.accel_sigma_mps2 + blk_gyro_var_ / n +
+           share * (2.0 / 3.0) * t2 * wdot_var;
+}
+
+bool LeverArmFilter::close_block() {
+    const double n = static_cast<double>(blk_n_);
+    const double su2 = params_.unmodelled_sigma_mps2 * params_.unmodelled_sigma_mps2;
+    const double eq_var = white_variance(false) + su2;
+    const Matrix6 A = corrected_normal_matrix();
+
+    // The block's own fit (no prior from the calibration or from this filter), regularised so
+    // a steady spin still separates what fits from what does not.
+    Matrix6 A_reg = A;
+    const double rt = eq_var / (params_.fit_lever_arm_scale_m * params_.fit_lever_arm_scale_m);
+    const double rb = eq_var / (params_.bias_prior_sigma_mps2 * params_.bias_prior_sigma_mps2);
+    A_reg.diagonal() += (Vector6() << rt, rt, rt, rb, rb, rb).finished();
+    const Eigen::LDLT<Matrix6> fit(A_reg);
+    const Vector6 xb = fit.solve(blk_b_);
+    const double ssr = std::max(0.0, blk_zz_ - 2.0 * xb.dot(blk_b_) + xb.dot(A * xb));
+    const double dof = 3.0 * n - 6.0;
+    const double ratio = ssr / (dof * eq_var);
+    const double t_end = blk_t_s_;
+    if (!(ratio <= params_.max_residual_ratio)) {
+        last_reject_ = LeverArmReject::kResidual;
+        counters_.rejected[static_cast<std::size_t>(LeverArmReject::kResidual)] += blk_n_;
+        clear_block();
+        return false;
+    }
+
+    // Process noise since the last fused block: a random walk on t and on b_a.
+    if (have_time_) {
+        const double dt = std::abs(t_end - last_fused_t_s_);
+        const double qt = params_.lever_arm_walk_m_per_sqrts * params_.lever_arm_walk_m_per_sqrts;
+        const double qb = params_.bias_walk_mps2_per_sqrts * params_.bias_walk_mps2_per_sqrts;
+        P_.diagonal() += (Vector6() << qt, qt, qt, qb, qb, qb).finished() * dt;
+    }
+    // The unmodelled force (drag above all) turns with the body at ω, so it is correlated over
+    // a block of ~1/ω: it counts once per block, not once per sample.
+    const double fuse_var = std::max(white_variance(true) + n * su2, ssr / dof);
+    const Eigen::LLT<Matrix6> prior(P_);
+    const Matrix6 info_prior = prior.solve(Matrix6::Identity());
+    Matrix6 info = info_prior + A / fuse_var;
+    const Vector6 eta = info_prior * x_ + blk_b_ / fuse_var;
+    info = 0.5 * (info + info.transpose());
+    Eigen::LLT<Matrix6> post(info);
+    if (post.info() != Eigen::Success) {
+        // The subtracted expectation outweighed prior and data on some direction: floor it at
+        // the information of a 1 m prior (no knowledge) and carry on.
+        const Eigen::SelfAdjointEigenSolver<Matrix6> eig(info);
+        const Vector6 ev = eig.eigenvalues().cwiseMax(1.0);
+        info = eig.eigenvectors() * ev.asDiagonal() * eig.eigenvectors().transpose();
+        post.compute(info);
+        ++counters_.information_floored;
+    }
+    P_ = post.solve(Matrix6::Identity());
+    P_ = 0.5 * (P_ + P_.transpose());
+    x_ = post.solve(eta);
+
+    last_fused_t_s_ = t_end;
+    have_time_ = true;
+    ++counters_.blocks_fused;
+    counters_.samples_fused += blk_n_;
+    clear_block();
+    return true;
+}
+
+LeverArmState LeverArmFilter::state() const {
+    LeverArmState s;
+    s.lever_arm_m = x_.head<3>();
+    s.lever_arm_cov_m2 = P_.topLeftCorner<3, 3>();
+    s.bias_mps2 = x_.tail<3>();
+    s.bias_cov_m2ps4 = P_.bottomRightCorner<3, 3>();
+    s.t_s = have_time_ ? last_fused_t_s_ : 0.0;
+    return s;
+}
+
+Eigen::Vector3d lever_arm_discrepancy_sigmas(const Eigen::Vector3d& prior_m,
+                                             double prior_sigma_m,
+                                             const LeverArmState& posterior) {
+    Eigen::Vector3d out = Eigen::Vector3d::Zero();
+    const double p2 = prior_sigma_m * prior_sigma_m;
+    for (int i = 0; i < 3; ++i) {
+        // Below 5 % of the prior's variance the data said nothing on this axis.
+        const double v = p2 - posterior.lever_arm_cov_m2(i, i);
+        if (v > 0.05 * p2) out[i] = std::abs(posterior.lever_arm_m[i] - prior_m[i]) / std::sqrt(v);
+    }
+    return out;
+}
+
+}  // namespace tumble::saave
