@@ -43,7 +43,14 @@ Estimator::Estimator(const ImuParams& imu, const EstimatorParams& params)
     : imu_(imu),
       params_(params),
       lever_arm_m_(imu.lever_arm_imu_m[0], imu.lever_arm_imu_m[1], imu.lever_arm_imu_m[2]),
+      lever_arm_cov_m2_(Eigen::Matrix3d::Identity() * imu.lever_arm_sigma_m *
+                        imu.lever_arm_sigma_m),
       flight_(params.flight) {}
+
+void Estimator::set_lever_arm(const Eigen::Vector3d& t_m, const Eigen::Matrix3d& cov_m2) {
+    lever_arm_m_ = t_m;
+    lever_arm_cov_m2_ = cov_m2;
+}
 
 void Estimator::set_axis(const Eigen::Vector3d& axis) {
     const double n = axis.norm();
@@ -57,6 +64,8 @@ void Estimator::reset() {
     axis_ = Eigen::Vector3d(0.0, 0.0, 1.0);
     last_omega_radps_.setZero();
     has_last_omega_ = false;
+    axis_rate_rad_per_sample_ = 0.0;
+    samples_since_axis_ = 0;
     flight_.reset();
 }
 
@@ -79,6 +88,7 @@ RejectReason Estimator::solve(const EstimatorInput& in,
     out.centripetal_mps2 = -a.dot(r_hat);
     out.tangential_mps2 = a.dot(e.cross(r_hat));
     out.omega_sq_rad2ps2 = out.centripetal_mps2 / r_norm;
+    out.axial_mps2 = a.dot(e);
     if (params_.options.tangential_check &&
         std::abs(out.tangential_mps2) >
             params_.max_tangential_ratio * std::max(out.centripetal_mps2, 0.0) +
@@ -103,6 +113,8 @@ RejectReason Estimator::solve(const EstimatorInput& in,
         share = std::sqrt(share_sq);
         if (share < params_.min_axis_share) return RejectReason::kDegenerateAxis;
     }
+    if (params_.options.per_sample_variance)
+        fill_variance(in, e, r, radicand, share, n_saturated, out);
     for (std::size_t i = 0; i < 3; ++i) {
         if (!in.saturated[i]) continue;
         const double part = n_saturated > 1
@@ -113,6 +125,61 @@ RejectReason Estimator::solve(const EstimatorInput& in,
             sign_of(in.gyro_radps[i]) * std::max(part, imu_.gyro_saturation_radps[i]);
     }
     return RejectReason::kNone;
+}
+
+double Estimator::axis_sigma_rad() const {
+    // The axis is the last one formed; it has turned since by about its last rate of turn
+    // times the samples in between (Assumption 3 made a variance).
+    const double drift = axis_rate_rad_per_sample_ *
+                         static_cast<double>(std::max<std::uint32_t>(samples_since_axis_, 1));
+    return std::max(drift, params_.min_axis_sigma_rad);
+}
+
+// First-order variance of Eq. 6 (docs/saave.md "Variance per sample"). With f = −ã·r/|r|²
+// (Eq. 4) and F = f − Σ ω̃_j² over the unsaturated axes, ω_i = √F (times |e_i|/‖e_S‖ under
+// option a), so var ω_i = var F / (4F). var F sums: the accelerometer noise on ã, the
+// specific force along e that Eqs. 4-5 leave unexplained (beyond the noise: contact, drag,
+// an axis that moved) taken as equally likely along r̂, the lever arm's covariance through
+// r = (I − eeᵀ)t, the axis' drift through r, and the gyro noise on the unsaturated axes.
+void Estimator::fill_variance(const EstimatorInput& in,
+                              const Eigen::Vector3d& e,
+                              const Eigen::Vector3d& r,
+                              double radicand,
+                              double share,
+                              std::uint8_t n_saturated,
+                              EstimatorResult& out) const {
+    const Eigen::Vector3d a(in.accel_mps2[0], in.accel_mps2[1], in.accel_mps2[2]);
+    const double rn2 = r.squaredNorm();
+    const double f = out.omega_sq_rad2ps2;
+    const double sa2 = params_.accel_sigma_mps2 * params_.accel_sigma_mps2;
+    double var_f = sa2 / rn2;
+    var_f += std::max(0.0, out.axial_mps2 * out.axial_mps2 - sa2) / rn2;
+    const Eigen::Vector3d df_dr = -a / rn2 - 2.0 * f * r / rn2;
+    const Eigen::Vector3d g = df_dr - df_dr.dot(e) * e;  // through r = (I − eeᵀ)t
+    var_f += g.dot(lever_arm_cov_m2_ * g);
+    // δr = −(t·δe)e − (t·e)δe for δe ⊥ e, each of its two directions with σ of the drift.
+    const Eigen::Vector3d r_hat = r / std::sqrt(rn2), u2 = e.cross(r_hat);
+    const double te = lever_arm_m_.dot(e), sd = axis_sigma_rad();
+    for (const Eigen::Vector3d& u : {r_hat, u2}) {
+        const double c = df_dr.dot(-lever_arm_m_.dot(u) * e - te * u);
+        var_f += sd * sd * c * c;
+    }
+    double var_F = var_f;
+    const double sg2 = params_.gyro_sigma_radps * params_.gyro_sigma_radps;
+    for (std::size_t j = 0; j < 3; ++j)
+        if (!in.saturated[j]) var_F += 4.0 * in.gyro_radps[j] * in.gyro_radps[j] * sg2;
+    // Near F = 0 the linearisation fails; the estimate is clamped to the saturation point
+    // there, so take F no smaller than the clipped axes' square.
+    double F = radicand;
+    for (std::size_t i = 0; i < 3; ++i)
+        if (in.saturated[i])
+            F = std::max(F, imu_.gyro_saturation_radps[i] * imu_.gyro_saturation_radps[i]);
+    for (std::size_t i = 0; i < 3; ++i) {
+        if (!in.saturated[i]) continue;
+        const double part =
+            n_saturated > 1 ? std::abs(e[static_cast<Eigen::Index>(i)]) / share : 1.0;
+        out.var_rad2ps2[i] = part * part * var_F / (4.0 * F);
+    }
 }
 
 void Estimator::update_flight(const EstimatorInput& in,
@@ -171,6 +238,7 @@ EstimatorResult Estimator::estimate(const EstimatorInput& in) {
         }
     }
     out.in_flight = flight_.in_flight();
+    ++samples_since_axis_;
 
     for (std::size_t i = 0; i < 3; ++i) {
         if (!in.saturated[i]) continue;
@@ -186,8 +254,16 @@ EstimatorResult Estimator::estimate(const EstimatorInput& in) {
         last_omega_radps_ = w;
         has_last_omega_ = true;
         if (w.norm() >= params_.min_axis_rate_radps) {
-            axis_ = w.normalized();
+            const Eigen::Vector3d next = w.normalized();
+            if (has_axis_) {
+                const double c = std::clamp(next.dot(axis_), -1.0, 1.0);
+                axis_rate_rad_per_sample_ =
+                    std::acos(c) /
+                    static_cast<double>(std::max<std::uint32_t>(samples_since_axis_, 1));
+            }
+            axis_ = next;
             has_axis_ = true;
+            samples_since_axis_ = 0;
         }
     }
     return out;

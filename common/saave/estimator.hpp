@@ -54,6 +54,11 @@ struct EstimatorResult {
     double tangential_mps2 = 0.0;
     /// Option (b): the classifier's state after this sample.
     bool in_flight = false;
+    /// Variance of each estimated axis [rad²/s²] (docs/saave.md "Variance per sample"); 0 on
+    /// the others.
+    std::array<double, 3> var_rad2ps2{0.0, 0.0, 0.0};
+    /// The specific force along the axis, ã·e [m/s²]: what Eqs. 4-5 leave unexplained.
+    double axial_mps2 = 0.0;
 };
 
 /// Option (b). Hysteresis on the specific force at the centre of mass: flight after
@@ -87,6 +92,10 @@ class Estimator {
     /// Seed or override the previous rotation axis (normalised here; ignored if ~zero).
     void set_axis(const Eigen::Vector3d& axis);
     void clear_axis() { has_axis_ = false; }
+    /// The lever arm t and its covariance for the next samples (the lever-arm filter's).
+    void set_lever_arm(const Eigen::Vector3d& t_m, const Eigen::Matrix3d& cov_m2);
+    const Eigen::Vector3d& lever_arm() const { return lever_arm_m_; }
+    const Eigen::Matrix3d& lever_arm_cov() const { return lever_arm_cov_m2_; }
     bool in_flight() const { return flight_.in_flight(); }
     void reset();
 
@@ -101,8 +110,21 @@ class Estimator {
 
     ImuParams imu_;
     EstimatorParams params_;
+    void fill_variance(const EstimatorInput& in,
+                       const Eigen::Vector3d& e,
+                       const Eigen::Vector3d& r,
+                       double radicand,
+                       double share,
+                       std::uint8_t n_saturated,
+                       EstimatorResult& out) const;
+    double axis_sigma_rad() const;
+
     Eigen::Vector3d lever_arm_m_;
+    Eigen::Matrix3d lever_arm_cov_m2_;
     Eigen::Vector3d axis_{0.0, 0.0, 1.0};
+    // The axis' drift: its last change per sample, and samples since it was last updated.
+    double axis_rate_rad_per_sample_ = 0.0;
+    std::uint32_t samples_since_axis_ = 0;
     Eigen::Vector3d last_omega_radps_{0.0, 0.0, 0.0};
     bool has_axis_ = false;
     bool has_last_omega_ = false;

@@ -6,6 +6,7 @@
 #include <cstdint>
 
 #include "saave/correction.hpp"
+#include "saave/lever_arm.hpp"
 
 namespace tumble::saave {
 
@@ -34,6 +35,10 @@ struct ImuParams {
     /// Zero by default: until it is configured every estimate is rejected with
     /// kDegenerateLeverArm. The prototype's rig used (−0.022, −0.085, 0.055).
     std::array<double, 3> lever_arm_imu_m{0.0, 0.0, 0.0};
+    /// Its 1σ per axis [m]: the calibration's COM σ (hand balancing: about 3 mm; a user's COM
+    /// is known to a centimetre at best). The prior of the lever-arm filter, and the lever
+    /// arm's share of each estimate's variance when it is fixed.
+    double lever_arm_sigma_m = 0.01;
     /// Scale factor and misalignment (saave/correction.hpp), applied after detection.
     Correction gyro_correction = kIdentityCorrection;
     Correction accel_correction = kIdentityCorrection;
@@ -73,6 +78,11 @@ struct EstimatorOptions {
     /// With no previous axis, take the current (clipped) reading's direction instead of
     /// rejecting with kNoAxis.
     bool axis_from_reading_when_none = false;
+    /// Each estimate carries its own variance, propagated from the accelerometer and gyro
+    /// noise, the lever arm's covariance, the axis' drift and the specific force the model
+    /// leaves unexplained (docs/saave.md "Variance per sample"). Off: the smoother gets
+    /// SmootherParams.estimate_var_rad2ps2 for every estimate (paper Table 3).
+    bool per_sample_variance = true;
 };
 
 struct EstimatorParams {
@@ -86,9 +96,23 @@ struct EstimatorParams {
     /// (c) Reject when |ã·(e×r̂)| > ratio·(ã·−r̂) + slack.
     double max_tangential_ratio = 0.5;
     double tangential_slack_mps2 = 0.5;
+    /// Accelerometer and gyro white noise per sample, for the per-sample variance (MTi-30 at
+    /// 100 Hz: 60 µg/√Hz and 0.03 °/s/√Hz; discrete_variance_from_density).
+    double accel_sigma_mps2 = 5.9e-3;
+    double gyro_sigma_radps = 5.2e-3;
+    /// The axis of the previous sample is off by at least this [rad] (the gyro noise on a
+    /// 10 rad/s reading: 5e-4).
+    double min_axis_sigma_rad = 5e-4;
     FlightClassifierParams flight;
     EstimatorOptions options;
 };
+
+/// Where the estimator's lever arm comes from (docs/saave.md "Lever arm from the data").
+enum class LeverArmMode : std::uint8_t {
+    kFixed = 0,  // the calibration's (or the config's) t, with σ ImuParams.lever_arm_sigma_m
+    kAuto = 1,   // the lever-arm filter's estimate, the calibration's t its prior
+};
+const char* lever_arm_mode_name(LeverArmMode m);
 
 /// The prototype's estimate variance (information 3.648, docs/method.md), a documented alternative
 /// to the paper's Table 3 value 3.65 rad²/s².
@@ -117,6 +141,9 @@ struct PipelineParams {
     /// (d) A rejected saturated axis becomes the one-sided constraint sign(ω̃)·ω ≥ saturation
     /// point (truncated-Gaussian moment match) instead of no measurement.
     bool lower_bound_when_rejected = false;
+    LeverArmMode lever_arm_mode = LeverArmMode::kAuto;
+    /// The filter's own parameters; prior_sigma_m is set from ImuParams.lever_arm_sigma_m.
+    LeverArmParams lever_arm;
 };
 
 }  // namespace tumble::saave

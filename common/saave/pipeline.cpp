@@ -21,7 +21,9 @@ SampleMeasurement make_measurement(double t_s,
             case AxisSource::kEstimate:
                 a = {MeasurementKind::kValue,
                      result.omega_radps[i],
-                     params.smoother.estimate_var_rad2ps2};
+                     params.estimator.options.per_sample_variance
+                         ? result.var_rad2ps2[i]
+                         : params.smoother.estimate_var_rad2ps2};
                 break;
             case AxisSource::kRejected:
                 if (params.lower_bound_when_rejected) {
@@ -36,15 +38,36 @@ SampleMeasurement make_measurement(double t_s,
     return m;
 }
 
+const char* lever_arm_mode_name(LeverArmMode m) {
+    switch (m) {
+        case LeverArmMode::kFixed: return "fixed";
+        case LeverArmMode::kAuto: return "auto";
+    }
+    return "unknown";
+}
+
+LeverArmParams lever_arm_filter_params(const PipelineParams& p) {
+    LeverArmParams lp = p.lever_arm;
+    lp.prior_sigma_m = p.imu.lever_arm_sigma_m;
+    return lp;
+}
+
 Pipeline::Pipeline(const PipelineParams& params)
     : params_(params),
       detector_(params.imu, params.detector),
       estimator_(params.imu, params.estimator),
-      filter_(params.smoother) {}
+      filter_(params.smoother),
+      lever_arm_(lever_arm_filter_params(params), prior_lever_arm_m()) {}
+
+Eigen::Vector3d Pipeline::prior_lever_arm_m() const {
+    const auto& t = params_.imu.lever_arm_imu_m;
+    return {t[0], t[1], t[2]};
+}
 
 void Pipeline::reset() {
     estimator_.reset();
     filter_.reset();
+    lever_arm_.reset(prior_lever_arm_m());
     episodes_ = EpisodeTracker{};
     counters_ = PipelineCounters{};
 }
@@ -78,6 +101,16 @@ PipelineStatus Pipeline::step(const PipelineInput& in, PipelineOutput& out) {
     ein.accel_mps2 = corrected(params_.imu.accel_correction, in.accel_mps2);
     ein.saturated = det.gyro_saturated;
     ein.accel_clipped = det.accel_clipped;
+    out.lever_arm_updated = false;
+    if (params_.lever_arm_mode == LeverArmMode::kAuto) {
+        const LeverArmSample ls{
+            in.t_s, ein.gyro_radps, ein.accel_mps2, det.saturated_count > 0, det.accel_clipped};
+        if (lever_arm_.push(ls)) {
+            const LeverArmState st = lever_arm_.state();
+            estimator_.set_lever_arm(st.lever_arm_m, st.lever_arm_cov_m2);
+            out.lever_arm_updated = true;
+        }
+    }
     const EstimatorResult res = estimator_.estimate(ein);
 
     filter_.step(make_measurement(in.t_s, res, ein.gyro_radps, params_));
@@ -99,6 +132,7 @@ PipelineStatus Pipeline::step(const PipelineInput& in, PipelineOutput& out) {
     out.saturated = res.saturated;
     out.source = res.source;
     out.reason = res.reason;
+    out.estimate_var_rad2ps2 = res.var_rad2ps2;
     return PipelineStatus::kOk;
 }
 

@@ -7,6 +7,7 @@
 
 #include "saave/detector.hpp"
 #include "saave/estimator.hpp"
+#include "saave/lever_arm.hpp"
 #include "saave/params.hpp"
 #include "saave/smoother.hpp"
 
@@ -35,6 +36,11 @@ struct PipelineOutput {
     std::array<bool, 3> saturated{false, false, false};
     std::array<AxisSource, 3> source{AxisSource::kGyro, AxisSource::kGyro, AxisSource::kGyro};
     RejectReason reason = RejectReason::kNone;
+    /// The variance the estimator gave each estimated axis (0 elsewhere) [rad²/s²].
+    std::array<double, 3> estimate_var_rad2ps2{0.0, 0.0, 0.0};
+    /// The lever-arm filter fused a block with this sample (LeverArmMode::kAuto): its state
+    /// is new (lever_arm_filter().state()).
+    bool lever_arm_updated = false;
 };
 
 struct PipelineCounters {
@@ -54,6 +60,9 @@ SampleMeasurement make_measurement(double t_s,
                                    const std::array<double, 3>& gyro_radps,
                                    const PipelineParams& params);
 
+/// The lever-arm filter's parameters of a set-up (its prior σ is the IMU's lever_arm_sigma_m).
+LeverArmParams lever_arm_filter_params(const PipelineParams& p);
+
 class Pipeline {
   public:
     explicit Pipeline(const PipelineParams& params);
@@ -68,12 +77,16 @@ class Pipeline {
     Estimator& estimator() { return estimator_; }
     const CausalFilter& filter() const { return filter_; }
     const PipelineParams& params() const { return params_; }
+    const LeverArmFilter& lever_arm_filter() const { return lever_arm_; }
+    /// The calibration's lever arm: the filter's prior, and the estimator's t when fixed.
+    Eigen::Vector3d prior_lever_arm_m() const;
 
   private:
     PipelineParams params_;
     Detector detector_;
     Estimator estimator_;
     CausalFilter filter_;
+    LeverArmFilter lever_arm_;
     EpisodeTracker episodes_;
     PipelineCounters counters_;
 };

@@ -398,5 +398,64 @@ TEST(RejectReason, NamesAreDistinct) {
     }
 }
 
+// The per-sample variance against Monte Carlo on the centripetal model: the lever arm drawn
+// from its stated covariance (2 mm per axis), accelerometer and gyro noise per sample; the
+// spread of Eq. 6's output matches the variance the estimator gives (first order), and 3σ
+// covers nearly every draw.
+TEST(SaaveEstimator, PerSampleVarianceMatchesMonteCarlo) {
+    const Eigen::Vector3d w(14.0, 3.0, -2.0);  // x clipped at 10.5
+    const Eigen::Matrix3d cov_t = Eigen::Matrix3d::Identity() * 4e-6;
+    std::mt19937 rng(17);
+    std::normal_distribution<double> unit(0.0, 1.0);
+    EstimatorParams p;
+    p.accel_sigma_mps2 = kSigmaAccel_mps2;
+    p.gyro_sigma_radps = kSigmaGyro_radps;
+    double sum = 0.0, sum2 = 0.0, var_pred = 0.0;
+    int covered = 0;
+    const int n = 4000;
+    for (int k = 0; k < n; ++k) {
+        Estimator est(rig_imu(), p);
+        est.set_axis(w);
+        const Eigen::Vector3d t_used =
+            kLeverArm_m + 2e-3 * Eigen::Vector3d(unit(rng), unit(rng), unit(rng));
+        est.set_lever_arm(t_used, cov_t);
+        const Eigen::Vector3d noise_a =
+            kSigmaAccel_mps2 * Eigen::Vector3d(unit(rng), unit(rng), unit(rng));
+        EstimatorInput in = clipped_input(w, centripetal(w) + noise_a);
+        in.gyro_radps[1] += kSigmaGyro_radps * unit(rng);
+        in.gyro_radps[2] += kSigmaGyro_radps * unit(rng);
+        const EstimatorResult r = est.estimate(in);
+        ASSERT_EQ(r.reason, RejectReason::kNone);
+        const double err = r.omega_radps[0] - w.x();
+        sum += err;
+        sum2 += err * err;
+        var_pred += r.var_rad2ps2[0];
+        if (std::abs(err) <= 3.0 * std::sqrt(r.var_rad2ps2[0])) ++covered;
+    }
+    const double mean = sum / n, var_mc = sum2 / n - mean * mean;
+    var_pred /= n;
+    EXPECT_GT(var_mc / var_pred, 0.85);
+    EXPECT_LT(var_mc / var_pred, 1.2);
+    EXPECT_GT(static_cast<double>(covered) / n, 0.99);
+    EXPECT_LT(std::abs(mean), 0.1 * std::sqrt(var_pred));  // first order: no bias to speak of
+}
+
+// A specific force along the axis (what a contact or a turned axis adds) raises the variance:
+// the estimate says it is less sure where the model does not hold.
+TEST(SaaveEstimator, UnexplainedAxialForceRaisesTheVariance) {
+    const Eigen::Vector3d w(14.0, 3.0, -2.0);
+    EstimatorParams p;
+    Estimator clean(rig_imu(), p), pushed(rig_imu(), p);
+    clean.set_axis(w);
+    pushed.set_axis(w);
+    const EstimatorResult a = clean.estimate(clipped_input(w, centripetal(w)));
+    const EstimatorResult b =
+        pushed.estimate(clipped_input(w, centripetal(w) + 5.0 * w.normalized()));
+    ASSERT_EQ(a.reason, RejectReason::kNone);
+    ASSERT_EQ(b.reason, RejectReason::kNone);
+    EXPECT_NEAR(b.axial_mps2, 5.0, 1e-9);
+    EXPECT_GT(b.var_rad2ps2[0], 3.0 * a.var_rad2ps2[0]);  // 1 cm lever-arm σ: 0.8 rad/s before
+}
+
 }  // namespace
 }  // namespace tumble::saave

@@ -134,7 +134,8 @@ TEST(SaavePipeline, CountsEveryFailureClass) {
 
 TEST(SaavePipeline, OptionDKeepsRejectedAxesAboveTheSaturationPoint) {
     const Truth tr = tumble(3);
-    PipelineParams p;  // lever arm not configured: every estimate is rejected
+    PipelineParams p;  // lever arm not configured and fixed: every estimate is rejected
+    p.lever_arm_mode = LeverArmMode::kFixed;
     Pipeline without(p);
     p.lower_bound_when_rejected = true;
     Pipeline with(p);
@@ -164,10 +165,13 @@ TEST(SaavePipeline, MeasurementMapping) {
     EstimatorResult r;
     r.omega_radps = {12.0, 3.0, -10.5};
     r.source = {AxisSource::kEstimate, AxisSource::kGyro, AxisSource::kRejected};
+    r.var_rad2ps2 = {0.04, 0.0, 0.0};
     const SampleMeasurement m = make_measurement(2.0, r, {10.5, 3.0, -10.5}, p);
     EXPECT_EQ(m.t_s, 2.0);
     EXPECT_EQ(m.axis[0].kind, MeasurementKind::kValue);
-    EXPECT_EQ(m.axis[0].var_rad2ps2, 3.65);
+    EXPECT_EQ(m.axis[0].var_rad2ps2, 0.04);  // the estimate's own variance
+    p.estimator.options.per_sample_variance = false;
+    EXPECT_EQ(make_measurement(2.0, r, {10.5, 3.0, -10.5}, p).axis[0].var_rad2ps2, 3.65);
     EXPECT_EQ(m.axis[1].var_rad2ps2, 2.74e-5);
     EXPECT_EQ(m.axis[2].kind, MeasurementKind::kNone);
     p.lower_bound_when_rejected = true;
