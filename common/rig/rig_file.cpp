@@ -194,6 +194,9 @@ saave::PipelineParams saave_params_from_rig(const Rig& rig, saave::PipelineParam
             saave::discrete_variance_from_density(imu->gyro_noise_density, imu->rate_hz);
     }
     if (auto t = rig.lever_arm_imu_m("mti30")) p.imu.lever_arm_imu_m = {t->x(), t->y(), t->z()};
+    // The lever arm is as uncertain as the COM (the IMU's position is known far better): the
+    // largest per-axis σ the rig states, else the default.
+    if (rig.com_sigma_m.maxCoeff() > 0.0) p.imu.lever_arm_sigma_m = rig.com_sigma_m.maxCoeff();
     if (const ImuCalib* imu = rig.imu("mti30")) {
         for (int i = 0; i < 9; ++i) {
             p.imu.gyro_correction[static_cast<std::size_t>(i)] = imu->gyro_correction(i / 3, i % 3);
@@ -220,6 +223,14 @@ void read_saave(Reader& r, saave::PipelineParams& p, bool* lever_arm_from_config
     r.get("saave.tangential_check", p.estimator.options.tangential_check);
     r.get("saave.axis_from_reading_when_none", p.estimator.options.axis_from_reading_when_none);
     r.get("saave.lower_bound_when_rejected", p.lower_bound_when_rejected);
+    r.get("saave.per_sample_variance", p.estimator.options.per_sample_variance);
+    std::string mode;
+    if (r.get_one_of("saave.lever_arm", mode, {"auto", "fixed"}))
+        p.lever_arm_mode =
+            mode == "auto" ? saave::LeverArmMode::kAuto : saave::LeverArmMode::kFixed;
+    r.get("saave.lever_arm_sigma_m", p.imu.lever_arm_sigma_m, 1e-5, 1.0);
+    r.get("saave.lever_arm_walk_m_per_sqrts", p.lever_arm.lever_arm_walk_m_per_sqrts, 0.0, 1.0);
+    r.get("saave.lever_arm_unmodelled_sigma_mps2", p.lever_arm.unmodelled_sigma_mps2, 0.0, 100.0);
     double t[3] = {0.0, 0.0, 0.0};
     if (r.get_vec("saave.lever_arm_imu_m", t, 3)) {
         p.imu.lever_arm_imu_m = {t[0], t[1], t[2]};

@@ -153,7 +153,13 @@ void Estimator::fill_variance(const EstimatorInput& in,
     const double f = out.omega_sq_rad2ps2;
     const double sa2 = params_.accel_sigma_mps2 * params_.accel_sigma_mps2;
     double var_f = sa2 / rn2;
-    var_f += std::max(0.0, out.axial_mps2 * out.axial_mps2 - sa2) / rn2;
+    // In free flight ω̇ is gyroscopic, |ω̇| ≤ κ|ω|² (Euler's equations, κ from the inertia), so
+    // a tangential part beyond κ·a_c is a contact force too (it adds along r̂ as much).
+    const double t_excess =
+        std::max(0.0,
+                 std::abs(out.tangential_mps2) -
+                     params_.flight_tangential_ratio * std::max(out.centripetal_mps2, 0.0));
+    var_f += (std::max(0.0, out.axial_mps2 * out.axial_mps2 - sa2) + t_excess * t_excess) / rn2;
     const Eigen::Vector3d df_dr = -a / rn2 - 2.0 * f * r / rn2;
     const Eigen::Vector3d g = df_dr - df_dr.dot(e) * e;  // through r = (I − eeᵀ)t
     var_f += g.dot(lever_arm_cov_m2_ * g);

@@ -103,6 +103,11 @@ struct EstimatorParams {
     /// The axis of the previous sample is off by at least this [rad] (the gyro noise on a
     /// 10 rad/s reading: 5e-4).
     double min_axis_sigma_rad = 5e-4;
+    /// Free flight's bound on the tangential part of ã against the centripetal: |ω̇| ≤ κ|ω|²
+    /// by Euler's equations with κ = max|I_i − I_j| / min I_k (the TIGS-like cage of
+    /// docs/rigsim.md, inertia 0.38-0.45 kg m²: 0.18). Beyond it the specific force is taken
+    /// as unexplained (a contact) in the estimate's variance.
+    double flight_tangential_ratio = 0.2;
     FlightClassifierParams flight;
     EstimatorOptions options;
 };

@@ -140,6 +140,10 @@ std::vector<Variant> option_variants() {
         const bool paper_var = var == 3.65;
         for (const auto& [name, keys] : options) {
             config::Writer w;
+            // The paper's set-up: the calibration's lever arm and one variance for every
+            // estimate (the tool's defaults estimate both: docs/saave.md).
+            w.set("saave.lever_arm", std::string("fixed"));
+            w.set("saave.per_sample_variance", false);
             w.set("saave.estimate_var_rad2ps2", var);
             for (const char* k : keys) w.set(std::string("saave.") + k, true);
             v.push_back({name + (paper_var ? "" : "_var0.274"), w.str()});
@@ -160,6 +164,8 @@ std::string com_config(const Eigen::Vector3d& com_rig_m, const ComShift& s) {
     c[s.axis] += s.shift_m;
     config::Writer w;
     w.set("rig.com_rig_m", c.data(), 3);
+    w.set("saave.lever_arm", std::string("fixed"));  // the paper's set-up, as the table's rows
+    w.set("saave.per_sample_variance", false);
     return w.str();
 }
 

@@ -15,6 +15,7 @@
 
 #include "cli.hpp"
 #include "saave_eval.hpp"
+#include "saave_lever_study.hpp"
 #include "util/json.hpp"
 
 namespace {
@@ -36,7 +37,7 @@ constexpr const char* kProg = "rigeval_saave";
 
 struct Args {
     std::vector<std::string> runs;
-    bool json = false, quick = false;
+    bool json = false, quick = false, lever_arm_study = false;
     std::string dump, plot_run;
 };
 
@@ -51,6 +52,11 @@ void add_options(CLI::App& app, Args& a) {
                    "DIR/variants.csv, DIR/com.csv and DIR/summary.json for the plots "
                    "(tools/rigeval/saave.py --figures)")
         ->type_name("DIR");
+    app.add_flag("--lever-arm-study",
+                 a.lever_arm_study,
+                 "SAAVE with the lever arm fixed and estimated, the COM as logged, +-1.5 cm on "
+                 "each axis and drawn with sigma 1 and 2 cm: rate error, 3-sigma coverage, NEES, "
+                 "the lever arm against run.yaml's truth (docs/saave-evaluation.md)");
     app.add_option("--plot-run",
                    a.plot_run,
                    "the run of series.csv (default: the one with most saturated samples)")
@@ -412,7 +418,18 @@ void print_com_table(const Evaluation& ev) {
     }
 }
 
+int study(const Args& a) {
+    std::vector<EvalRun> runs;
+    try {
+        for (const std::string& d : find_runs(a.runs)) runs.push_back(load_run(d));
+        return lever_arm_study(runs, a.json);
+    } catch (const std::exception& e) {
+        return cli::fail(kProg, kUsage, e.what());
+    }
+}
+
 int run(const Args& a) {
+    if (a.lever_arm_study) return study(a);
     Evaluation ev;
     try {
         ev = plan_evaluation(a);

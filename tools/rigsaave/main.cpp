@@ -12,6 +12,7 @@
 #include <iterator>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "cli.hpp"
 #include "lcm/channels.hpp"
@@ -28,6 +29,8 @@ constexpr const char* kAbout =
     "                 frame), cov_xx..cov_zz (rad^2/s^2, row-major), sat_x,sat_y,sat_z\n"
     "  DIR/saave.lcm  every event of LOG, plus one rig.saave_state_t on SAAVE_MTI30_SMOOTHED\n"
     "                 after each MTi-30 sample\n"
+    "  DIR/lever_arm.json  the lever arm used: the calibration's prior, the data's estimate\n"
+    "                 and covariance (--lever-arm auto), the accelerometer bias, blocks used\n"
     "Times are the log's system clock (CLOCK_MONOTONIC ns). The rig (lever arm, saturation\n"
     "point, noise) comes from the log's RIG_CALIBRATION message. FILE (TOML) overrides it with\n"
     "the rig file's tables ([rig], [rig.mti30]: docs/rig.md \"The rig file\") and SAAVE's\n"
@@ -37,7 +40,8 @@ constexpr const char* kAbout =
 constexpr const char* kProg = "rigsaave";
 
 struct Args {
-    std::string log, out, config;
+    std::string log, out, config, lever_arm;
+    std::vector<double> com;
 };
 
 void add_options(CLI::App& app, Args& a) {
@@ -45,6 +49,18 @@ void add_options(CLI::App& app, Args& a) {
     app.add_option("--out", a.out, "output folder (created)")->type_name("DIR")->required();
     app.add_option("--config", a.config, "TOML overrides of the rig and of SAAVE")
         ->type_name("FILE");
+    app.add_option("--com",
+                   a.com,
+                   "centre of mass in the rig frame [m], over the log's and FILE's [rig] "
+                   "com_rig_m: the prior of --lever-arm auto, the value of fixed")
+        ->type_name("X,Y,Z")
+        ->delimiter(',')
+        ->expected(3);
+    app.add_option("--lever-arm",
+                   a.lever_arm,
+                   "auto: estimate the lever arm from the free-flight data (default); fixed: "
+                   "take the calibration's (over FILE's [saave] lever_arm)")
+        ->check(CLI::IsMember({"auto", "fixed"}));
     app.footer(
         "A truncated log is used as far as it goes, with a warning. A LOG that cannot be read\n"
         "or has no MTi-30 samples, or a bad FILE, exits 2; an output not writable, 1.");
@@ -93,9 +109,15 @@ int run(const Args& a) {
 
     rigsaave::Setup setup;
     try {
+        rigsaave::Overrides ov;
+        if (a.com.size() == 3) ov.com_rig_m = Eigen::Vector3d(a.com[0], a.com[1], a.com[2]);
+        if (!a.lever_arm.empty())
+            ov.lever_arm_mode =
+                a.lever_arm == "auto" ? saave::LeverArmMode::kAuto : saave::LeverArmMode::kFixed;
         setup = rigsaave::make_setup(log.calibration ? &*log.calibration : nullptr,
                                      config_text,
-                                     a.config.empty() ? "(no config)" : a.config);
+                                     a.config.empty() ? "(no config)" : a.config,
+                                     ov);
     } catch (const rigsaave::ConfigError& e) {
         for (const std::string& line : e.lines)
             std::fprintf(stderr, "rigsaave: %s\n", line.c_str());
@@ -139,11 +161,31 @@ int run(const Args& a) {
                      "rigsaave: warning: %zu old %s events replaced\n",
                      w.replaced,
                      channels::kSaaveSmoothed);
-    const auto& t = setup.params.imu.lever_arm_imu_m;
+    const std::string json_path = a.out + "/lever_arm.json";
+    {
+        std::ofstream f(json_path, std::ios::binary | std::ios::trunc);
+        f << rigsaave::lever_arm_json(res.lever_arm);
+        if (!f) return cli::fail(kProg, kFailure, json_path + ": write error");
+    }
+    const rigsaave::LeverArmSummary& la = res.lever_arm;
+    const Eigen::Vector3d& t = la.prior_m;
+    const Eigen::Vector3d& te = la.estimate.lever_arm_m;
+    const Eigen::Vector3d sd = la.estimate.lever_arm_cov_m2.diagonal().cwiseSqrt();
+    for (int i = 0; i < 3; ++i)
+        if (la.discrepancy_sigmas[i] > 3.0)
+            std::fprintf(stderr,
+                         "rigsaave: warning: the data put the lever arm's %c at %.4f m, %.1f "
+                         "sigma from the calibration's %.4f m (COM sigma %.4f m): check the "
+                         "rig's COM ([rig] com_rig_m, --com)\n",
+                         "xyz"[i],
+                         te[i],
+                         la.discrepancy_sigmas[i],
+                         t[i],
+                         la.prior_sigma_m);
     std::fprintf(stderr,
                  "rigsaave: %zu MTi-30 samples, %zu saturated, %zu estimated; lever arm "
-                 "[%.4f, %.4f, %.4f] m from %s; wrote %s (%zu rows) and %s (%zu events + %zu "
-                 "smoothed)\n",
+                 "[%.4f, %.4f, %.4f] m from %s, %s: [%.4f, %.4f, %.4f] +- [%.4f, %.4f, %.4f] m "
+                 "(%llu blocks); wrote %s (%zu rows), %s (%zu events + %zu smoothed) and %s\n",
                  n.samples,
                  n.saturated,
                  n.estimated,
@@ -151,11 +193,20 @@ int run(const Args& a) {
                  t[1],
                  t[2],
                  rigsaave::lever_arm_source_name(setup.lever_arm_source),
+                 saave::lever_arm_mode_name(la.mode),
+                 te[0],
+                 te[1],
+                 te[2],
+                 sd[0],
+                 sd[1],
+                 sd[2],
+                 static_cast<unsigned long long>(la.counters.blocks_fused),
                  csv_path.c_str(),
                  res.samples.size(),
                  lcm_path.c_str(),
                  w.copied,
-                 w.smoothed);
+                 w.smoothed,
+                 json_path.c_str());
     return 0;
 }
 

@@ -4,6 +4,7 @@
 // same code, so the evaluation measures exactly what the tool writes.
 #pragma once
 
+#include <Eigen/Core>
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -15,6 +16,7 @@
 #include "rig/imu_sample_t.hpp"
 #include "rig/rig.hpp"
 #include "saave/estimator.hpp"
+#include "saave/lever_arm.hpp"
 #include "saave/params.hpp"
 
 namespace tumble::rigsaave {
@@ -55,20 +57,29 @@ struct Setup {
 struct ConfigError {
     std::vector<std::string> lines;
 };
+/// The command line's word, over the config's: --com (rig frame, m; the same as [rig]
+/// com_rig_m: the lever arm is re-derived from it unless [saave] lever_arm_imu_m is given) and
+/// --lever-arm (the same as [saave] lever_arm).
+struct Overrides {
+    std::optional<Eigen::Vector3d> com_rig_m;
+    std::optional<saave::LeverArmMode> lever_arm_mode;
+};
 Setup make_setup(const rig::calibration_t* calibration,
                  const std::string& config_text,
-                 const std::string& file);
+                 const std::string& file,
+                 const Overrides& overrides = {});
 
 /// One smoothed MTi-30 sample (the content of one CSV row and one saave_state_t).
 struct SmoothedSample {
     std::int64_t t_ns = 0;  // measurement instant on the log's clock
     std::int64_t recv_ns = 0;
     std::int32_t packet_counter = -1;
-    std::size_t input_index = 0;          // index into LogData::mti30
-    std::array<double, 3> omega_radps{};  // RTS smoothed, IMU frame
-    std::array<double, 9> cov_rad2ps2{};  // row-major, diagonal
-    std::array<double, 3> raw_radps{};    // gyro reading, or the estimate (Eq. 6)
-    std::array<double, 3> gyro_radps{};   // the reading as logged (clipped)
+    std::size_t input_index = 0;                   // index into LogData::mti30
+    std::array<double, 3> omega_radps{};           // RTS smoothed, IMU frame
+    std::array<double, 9> cov_rad2ps2{};           // row-major, diagonal
+    std::array<double, 3> raw_radps{};             // gyro reading, or the estimate (Eq. 6)
+    std::array<double, 3> estimate_var_rad2ps2{};  // the estimate's own variance (0: none)
+    std::array<double, 3> gyro_radps{};            // the reading as logged (clipped)
     std::array<bool, 3> saturated{false, false, false};
     std::array<saave::AxisSource, 3> source{
         saave::AxisSource::kGyro, saave::AxisSource::kGyro, saave::AxisSource::kGyro};
@@ -85,10 +96,37 @@ struct SmoothCounters {
     std::array<std::size_t, saave::kRejectReasonCount> rejected{};
 };
 
+/// The lever arm SAAVE used (docs/saave.md "Lever arm from the data").
+struct LeverArmSummary {
+    saave::LeverArmMode mode = saave::LeverArmMode::kFixed;
+    Eigen::Vector3d prior_m = Eigen::Vector3d::Zero();  // the calibration's (or config's) t
+    double prior_sigma_m = 0.0;
+    /// The whole log's estimate (the forward filter at the end: every block) and its
+    /// covariance; the prior when fixed.
+    saave::LeverArmState estimate;
+    Eigen::Vector3d discrepancy_sigmas = Eigen::Vector3d::Zero();
+    saave::LeverArmCounters counters;
+};
+
 struct SmoothResult {
     std::vector<SmoothedSample> samples;
     SmoothCounters counters;
+    LeverArmSummary lever_arm;
 };
+
+/// The lever arm at each of `samples` (in time order) from a forward and a backward pass of
+/// the lever-arm filter, combined (a two-filter smoother; the backward pass starts from a 1 m
+/// prior, whose information is taken out again). `forward_final` gets the forward filter.
+struct LeverArmTrack {
+    std::vector<Eigen::Vector3d> t_m;
+    std::vector<Eigen::Matrix3d> cov_m2;
+};
+LeverArmTrack smooth_lever_arm(const std::vector<saave::LeverArmSample>& samples,
+                               const saave::PipelineParams& params,
+                               saave::LeverArmFilter* forward_final);
+
+/// lever_arm.json: the summary as one JSON object.
+std::string lever_arm_json(const LeverArmSummary& s);
 
 /// Detector → estimator → RTS smoother over the whole stream (docs/design.md "SAAVE": the host runs
 /// the full smoother). The instant is t_ns (recv_ns when t_ns is 0); samples out of time order

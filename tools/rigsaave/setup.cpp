@@ -40,7 +40,8 @@ config::Document parse_or_throw(const std::string& text, const std::string& file
 
 Setup make_setup(const rig::calibration_t* calibration,
                  const std::string& config_text,
-                 const std::string& file) {
+                 const std::string& file,
+                 const Overrides& overrides) {
     Setup s;
     // The log's rig, or an empty one that only the config's tables fill.
     rigspec::Rig rig;
@@ -51,14 +52,17 @@ Setup make_setup(const rig::calibration_t* calibration,
     const config::Document doc = parse_or_throw(config_text, file);
     config::Reader r(doc, file);
     rigspec::read_rig(r, rig);
+    if (overrides.com_rig_m) rig.com_rig_m = *overrides.com_rig_m;
     s.params = rigspec::saave_params_from_rig(rig);
     bool lever_from_config = false;
     rigspec::read_saave(r, s.params, &lever_from_config);
+    if (overrides.lever_arm_mode) s.params.lever_arm_mode = *overrides.lever_arm_mode;
     r.check_unknown();
     if (!r.errors().empty()) throw ConfigError{r.errors()};
     if (lever_from_config)
         s.lever_arm_source = LeverArmSource::kConfigLeverArm;
-    else if (sets_any(doc, {"rig.com_rig_m", "rig.mti30.p_rig_m", "rig.mti30.q_rig_wxyz"}))
+    else if (overrides.com_rig_m ||
+             sets_any(doc, {"rig.com_rig_m", "rig.mti30.p_rig_m", "rig.mti30.q_rig_wxyz"}))
         s.lever_arm_source = LeverArmSource::kConfigCom;
     if (!lever_from_config && !rig.lever_arm_imu_m("mti30")) {
         if (calibration == nullptr)

@@ -1,10 +1,13 @@
 // SAAVE over a whole MTi-30 stream: detector → estimator (paper §3.1) → RTS smoother
 // (docs/design.md "SAAVE": the host runs the full smoother), and the CSV rows of the result.
+#include <Eigen/LU>
 #include <cinttypes>
 #include <cmath>
 #include <cstdio>
+#include <nlohmann/json.hpp>
 
 #include "rigsaave.hpp"
+#include "saave/correction.hpp"
 #include "saave/detector.hpp"
 #include "saave/pipeline.hpp"
 #include "saave/smoother.hpp"
@@ -24,6 +27,46 @@ std::array<bool, 3> flags3(const std::int8_t (&v)[3]) { return {v[0] != 0, v[1] 
 
 }  // namespace
 
+LeverArmTrack smooth_lever_arm(const std::vector<saave::LeverArmSample>& samples,
+                               const saave::PipelineParams& params,
+                               saave::LeverArmFilter* forward_final) {
+    const std::size_t n = samples.size();
+    const auto& t0 = params.imu.lever_arm_imu_m;
+    const Eigen::Vector3d prior(t0[0], t0[1], t0[2]);
+    saave::LeverArmFilter fwd(saave::lever_arm_filter_params(params), prior);
+    std::vector<Eigen::Vector3d> ft(n);
+    std::vector<Eigen::Matrix3d> fP(n);
+    for (std::size_t k = 0; k < n; ++k) {
+        fwd.push(samples[k]);
+        const saave::LeverArmState s = fwd.state();
+        ft[k] = s.lever_arm_m;
+        fP[k] = s.lever_arm_cov_m2;
+    }
+    // The backward pass from a prior of 1 m (no knowledge): its information, 1 m⁻², is taken
+    // out of the combination so the calibration's prior is counted once (in the forward pass).
+    constexpr double kBroad_m = 1.0;
+    saave::LeverArmParams bp = saave::lever_arm_filter_params(params);
+    bp.prior_sigma_m = kBroad_m;
+    saave::LeverArmFilter bwd(bp, prior);
+    LeverArmTrack out;
+    out.t_m.resize(n);
+    out.cov_m2.resize(n);
+    const Eigen::Matrix3d broad_info = Eigen::Matrix3d::Identity() / (kBroad_m * kBroad_m);
+    for (std::size_t i = n; i-- > 0;) {
+        // The backward state before sample i is pushed: data strictly after it, so no block
+        // is counted in both passes except the one each is in the middle of.
+        const saave::LeverArmState b = bwd.state();
+        const Eigen::Matrix3d If = fP[i].inverse(), Ib = b.lever_arm_cov_m2.inverse();
+        const Eigen::Matrix3d I = If + Ib - broad_info;
+        const Eigen::Matrix3d P = I.inverse();
+        out.t_m[i] = P * (If * ft[i] + Ib * b.lever_arm_m - broad_info * prior);
+        out.cov_m2[i] = 0.5 * (P + P.transpose());
+        bwd.push(samples[i]);
+    }
+    if (forward_final != nullptr) *forward_final = fwd;
+    return out;
+}
+
 SmoothResult smooth_stream(const std::vector<rig::imu_sample_t>& mti30,
                            const saave::PipelineParams& params) {
     SmoothResult r;
@@ -33,6 +76,17 @@ SmoothResult smooth_stream(const std::vector<rig::imu_sample_t>& mti30,
     saave::RtsSmoother rts(params.smoother);
     rts.reserve(mti30.size());
     r.samples.reserve(mti30.size());
+
+    // The samples SAAVE takes (finite, strictly increasing instants), detected and corrected.
+    struct Taken {
+        std::size_t k;
+        std::int64_t t_ns;
+        std::array<double, 3> gyro, accel;  // as logged
+        saave::Detection det;
+        saave::LeverArmSample ls;  // corrected (saave/correction.hpp), as rigd's pipeline
+    };
+    std::vector<Taken> taken;
+    taken.reserve(mti30.size());
     bool have_prev = false;
     std::int64_t prev_ns = 0;
     for (std::size_t k = 0; k < mti30.size(); ++k) {
@@ -54,33 +108,64 @@ SmoothResult smooth_stream(const std::vector<rig::imu_sample_t>& mti30,
         }
         have_prev = true;
         prev_ns = t_ns;
-
-        const std::array<double, 3> gyro = arr3(m.gyro_radps), accel = arr3(m.accel_mps2);
-        const saave::Detection det =
-            detector.detect(gyro, flags3(m.gyro_clip), accel, flags3(m.accel_clip));
-        saave::EstimatorInput in;
-        in.gyro_radps = gyro;
-        in.accel_mps2 = accel;
-        in.saturated = det.gyro_saturated;
-        in.accel_clipped = det.accel_clipped;
-        const saave::EstimatorResult res = estimator.estimate(in);
+        Taken t{k, t_ns, arr3(m.gyro_radps), arr3(m.accel_mps2), {}, {}};
+        t.det = detector.detect(t.gyro, flags3(m.gyro_clip), t.accel, flags3(m.accel_clip));
         // t in seconds on the log's clock; double keeps 0.2 ns at 1e6 s (docs/saave.md).
-        const double t_s = static_cast<double>(t_ns) * 1e-9;
-        rts.add(saave::make_measurement(t_s, res, gyro, params));
+        t.ls = {static_cast<double>(t_ns) * 1e-9,
+                saave::corrected(params.imu.gyro_correction, t.gyro),
+                saave::corrected(params.imu.accel_correction, t.accel),
+                t.det.saturated_count > 0,
+                t.det.accel_clipped};
+        taken.push_back(t);
+    }
+
+    LeverArmSummary& la = r.lever_arm;
+    la.mode = params.lever_arm_mode;
+    const auto& t0 = params.imu.lever_arm_imu_m;
+    la.prior_m = Eigen::Vector3d(t0[0], t0[1], t0[2]);
+    la.prior_sigma_m = params.imu.lever_arm_sigma_m;
+    la.estimate.lever_arm_m = la.prior_m;
+    la.estimate.lever_arm_cov_m2 =
+        Eigen::Matrix3d::Identity() * la.prior_sigma_m * la.prior_sigma_m;
+    la.estimate.bias_cov_m2ps4 = Eigen::Matrix3d::Zero();
+    LeverArmTrack track;
+    if (params.lever_arm_mode == saave::LeverArmMode::kAuto) {
+        std::vector<saave::LeverArmSample> ls;
+        ls.reserve(taken.size());
+        for (const Taken& t : taken) ls.push_back(t.ls);
+        saave::LeverArmFilter fwd(saave::lever_arm_filter_params(params), la.prior_m);
+        track = smooth_lever_arm(ls, params, &fwd);
+        la.estimate = fwd.state();
+        la.counters = fwd.counters();
+        la.discrepancy_sigmas =
+            saave::lever_arm_discrepancy_sigmas(la.prior_m, la.prior_sigma_m, la.estimate);
+    }
+
+    for (std::size_t i = 0; i < taken.size(); ++i) {
+        const Taken& t = taken[i];
+        if (!track.t_m.empty()) estimator.set_lever_arm(track.t_m[i], track.cov_m2[i]);
+        saave::EstimatorInput in;
+        in.gyro_radps = t.ls.gyro_radps;
+        in.accel_mps2 = t.ls.accel_mps2;
+        in.saturated = t.det.gyro_saturated;
+        in.accel_clipped = t.det.accel_clipped;
+        const saave::EstimatorResult res = estimator.estimate(in);
+        rts.add(saave::make_measurement(t.ls.t_s, res, in.gyro_radps, params));
 
         SmoothedSample s;
-        s.t_ns = t_ns;
-        s.recv_ns = m.recv_ns;
-        s.packet_counter = m.packet_counter;
-        s.input_index = k;
+        s.t_ns = t.t_ns;
+        s.recv_ns = mti30[t.k].recv_ns;
+        s.packet_counter = mti30[t.k].packet_counter;
+        s.input_index = t.k;
         s.raw_radps = res.omega_radps;
-        s.gyro_radps = gyro;
-        s.saturated = det.gyro_saturated;
+        s.estimate_var_rad2ps2 = res.var_rad2ps2;
+        s.gyro_radps = t.gyro;
+        s.saturated = t.det.gyro_saturated;
         s.source = res.source;
         s.reason = res.reason;
         r.samples.push_back(s);
         ++n.samples;
-        if (det.saturated_count > 0) {
+        if (t.det.saturated_count > 0) {
             ++n.saturated;
             if (res.reason == saave::RejectReason::kNone) ++n.estimated;
         }
@@ -94,6 +179,33 @@ SmoothResult smooth_stream(const std::vector<rig::imu_sample_t>& mti30,
         r.samples[k].cov_rad2ps2 = e.cov_rad2ps2;
     }
     return r;
+}
+
+std::string lever_arm_json(const LeverArmSummary& s) {
+    auto v3 = [](const Eigen::Vector3d& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); };
+    auto m3 = [](const Eigen::Matrix3d& m) {
+        nlohmann::json a = nlohmann::json::array();
+        for (int i = 0; i < 9; ++i) a.push_back(m(i / 3, i % 3));
+        return a;
+    };
+    nlohmann::json j;
+    j["mode"] = saave::lever_arm_mode_name(s.mode);
+    j["prior_lever_arm_m"] = v3(s.prior_m);
+    j["prior_sigma_m"] = s.prior_sigma_m;
+    j["lever_arm_m"] = v3(s.estimate.lever_arm_m);
+    j["lever_arm_cov_m2"] = m3(s.estimate.lever_arm_cov_m2);
+    j["lever_arm_sigma_m"] = v3(s.estimate.lever_arm_cov_m2.diagonal().cwiseSqrt());
+    j["accel_bias_mps2"] = v3(s.estimate.bias_mps2);
+    j["accel_bias_sigma_mps2"] = v3(s.estimate.bias_cov_m2ps4.diagonal().cwiseSqrt());
+    j["discrepancy_sigmas"] = v3(s.discrepancy_sigmas);
+    j["blocks_fused"] = s.counters.blocks_fused;
+    j["samples_fused"] = s.counters.samples_fused;
+    nlohmann::json rej = nlohmann::json::object();
+    for (std::size_t i = 1; i < saave::kLeverArmRejectCount; ++i)
+        rej[saave::lever_arm_reject_name(static_cast<saave::LeverArmReject>(i))] =
+            s.counters.rejected[i];
+    j["rejected_samples"] = rej;
+    return j.dump(2) + "\n";
 }
 
 std::string csv_header() {
