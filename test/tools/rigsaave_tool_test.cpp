@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <lcm/lcm-cpp.hpp>
 #include <random>
 #include <sstream>
@@ -340,9 +341,10 @@ TEST_F(RigsaaveTool, ConfigOverridesTheLeverArm) {
     const std::string cfg = dir_ + "/double.toml";
     std::ofstream(cfg) << "# a wrong lever arm\n[saave]\nlever_arm_imu_m = [" << 2 * t.x() << ", "
                        << 2 * t.y() << ", " << 2 * t.z() << "]\n";
-    const ToolRun r = run(log_ + " --out " + dir_ + "/wrong --config " + cfg, dir_);
+    const ToolRun r =
+        run(log_ + " --out " + dir_ + "/wrong --lever-arm fixed --config " + cfg, dir_);
     ASSERT_EQ(r.rc, 0) << r.err;
-    EXPECT_NE(r.err.find("from config lever_arm_imu_m"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("from config lever_arm_imu_m, fixed"), std::string::npos) << r.err;
     ASSERT_EQ(run(log_ + " --out " + dir_ + "/right", dir_).rc, 0);
     const SatErrors wrong = saturated_errors(read_csv(dir_ + "/wrong/saave.csv"));
     const SatErrors right = saturated_errors(read_csv(dir_ + "/right/saave.csv"));
@@ -350,6 +352,17 @@ TEST_F(RigsaaveTool, ConfigOverridesTheLeverArm) {
     // error is then ~ the clipped gyro's, far above the correct run's 0.05 (previous test).
     EXPECT_GT(wrong.max_saave, 2.0);
     EXPECT_LT(right.max_saave, 0.05);
+    // With the lever arm estimated (the default) the same wrong prior is found out: the tool
+    // warns that the data disagree with it by more than 3σ, and the error is far below the
+    // fixed run's.
+    const ToolRun a = run(log_ + " --out " + dir_ + "/auto --config " + cfg, dir_);
+    ASSERT_EQ(a.rc, 0) << a.err;
+    EXPECT_NE(a.err.find("sigma from the calibration"), std::string::npos) << a.err;
+    const SatErrors found = saturated_errors(read_csv(dir_ + "/auto/saave.csv"));
+    EXPECT_LT(found.max_saave, 0.25 * wrong.max_saave);
+    std::ifstream js(dir_ + "/auto/lever_arm.json");
+    const std::string json((std::istreambuf_iterator<char>(js)), std::istreambuf_iterator<char>());
+    EXPECT_NE(json.find("\"mode\": \"auto\""), std::string::npos) << json;
 
     // The centre of mass moved by +1 cm on x moves t by -1 cm on x (IMU axes = rig axes).
     const std::string com = dir_ + "/com.toml";
@@ -366,6 +379,14 @@ TEST_F(RigsaaveTool, ConfigOverridesTheLeverArm) {
                   t.y(),
                   t.z());
     EXPECT_NE(rc.err.find(want), std::string::npos) << rc.err << " wanted " << want;
+    // --com says the same as [rig] com_rig_m, over the config's.
+    char arg[96];
+    std::snprintf(arg, sizeof arg, " --com %.6f,%.6f,%.6f", c.x(), c.y(), c.z());
+    const ToolRun cl = run(log_ + " --out " + dir_ + "/comcli" + arg, dir_);
+    ASSERT_EQ(cl.rc, 0) << cl.err;
+    EXPECT_NE(cl.err.find(want), std::string::npos) << cl.err << " wanted " << want;
+    EXPECT_EQ(run(log_ + " --out " + dir_ + "/bad --com 1,2", dir_).rc, 2);
+    EXPECT_EQ(run(log_ + " --out " + dir_ + "/bad --lever-arm maybe", dir_).rc, 2);
 }
 
 TEST_F(RigsaaveTool, WithoutCalibrationTheConfigGivesTheRig) {
