@@ -17,6 +17,7 @@ const char* lever_arm_reject_name(LeverArmReject r) {
         case LeverArmReject::kTimeGap: return "time_gap";
         case LeverArmReject::kResidual: return "residual";
         case LeverArmReject::kNonFinite: return "non_finite";
+        case LeverArmReject::kNearContact: return "near_contact";
     }
     return "unknown";
 }
@@ -59,6 +60,8 @@ void LeverArmFilter::reset(const Eigen::Vector3d& prior_lever_arm_m) {
     have_time_ = false;
     held_ = 0;
     clear_block();
+    has_pending_ = false;
+    after_misfit_ = false;
     last_reject_ = LeverArmReject::kNone;
     counters_ = LeverArmCounters{};
 }
@@ -103,6 +106,9 @@ void LeverArmFilter::add_equation(const Eigen::Matrix3d& M, const Eigen::Vector3
     blk_b_.head<3>() += M.transpose() * z;
     blk_b_.tail<3>() += z;
     blk_zz_ += z.squaredNorm();
+    if (blk_n_ == 0) blk_t0_s_ = t_s;
+    blk_M_[blk_n_] = M;
+    blk_z_[blk_n_] = z;
     ++blk_n_;
     blk_t_s_ = t_s;
 }
@@ -128,6 +134,11 @@ bool LeverArmFilter::push(const LeverArmSample& s) {
         ++counters_.rejected[static_cast<std::size_t>(last_reject_)];
         counters_.samples_in_broken_blocks += blk_n_;
         clear_block();
+        // A clipped accelerometer is an impact: its neighbours go as a misfit's do.
+        if (last_reject_ == LeverArmReject::kAccelClipped) {
+            drop_pending();
+            after_misfit_ = true;
+        }
         return false;
     }
     // Central difference: O(Δt²) and signed, so a backward pass gives the same ω̇.
@@ -139,7 +150,8 @@ bool LeverArmFilter::push(const LeverArmSample& s) {
     blk_gyro_var_ += L.squaredNorm() * params_.gyro_sigma_radps * params_.gyro_sigma_radps / 3.0;
     blk_wdot_sq_ += w_dot.squaredNorm();
     blk_wdot_var_ += 4.0 * params_.gyro_sigma_radps * params_.gyro_sigma_radps / (span_s * span_s);
-    if (blk_n_ < std::max<std::uint32_t>(params_.block_samples, 3)) return false;
+    if (blk_n_ < std::clamp<std::uint32_t>(params_.block_samples, 3, kMaxBlockSamples))
+        return false;
     return close_block();
 }
 
@@ -152,19 +164,14 @@ double LeverArmFilter::white_variance(bool for_fusion) const {
     // the fusion counts only the share of the block's measured ω̇ that noise explains.
     const double n = static_cast<double>(blk_n_);
     const double t2 = x_.head<3>().squaredNorm();
-    const double wdot_var = blk_wdot_var_ / (4.0 * n);  // σ_ω̇² per component, block mean
+    const double wdot_var = blk_wdot_var_ / (2.0 * n);  // σ_ω̇² per component, block mean
     double share = 1.0;
     if (for_fusion && blk_wdot_sq_ > 0.0) share = std::min(1.0, 3.0 * wdot_var * n / blk_wdot_sq_);
     return params_.accel_sigma_mps2 * params_.accel_sigma_mps2 + blk_gyro_var_ / n +
            share * (2.0 / 3.0) * t2 * wdot_var;
 }
 
-bool LeverArmFilter::close_block() {
-    const double n = static_cast<double>(blk_n_);
-    const double su2 = params_.unmodelled_sigma_mps2 * params_.unmodelled_sigma_mps2;
-    const double eq_var = white_variance(false) + su2;
-    const Matrix6 A = corrected_normal_matrix();
-
+bool LeverArmFilter::fits(const Matrix6& A, double eq_var, double* ssr) const {
     // The block's own fit (no prior from the calibration or from this filter), regularised so
     // a steady spin still separates what fits from what does not.
     Matrix6 A_reg = A;
@@ -173,31 +180,82 @@ bool LeverArmFilter::close_block() {
     A_reg.diagonal() += (Vector6() << rt, rt, rt, rb, rb, rb).finished();
     const Eigen::LDLT<Matrix6> fit(A_reg);
     const Vector6 xb = fit.solve(blk_b_);
-    const double ssr = std::max(0.0, blk_zz_ - 2.0 * xb.dot(blk_b_) + xb.dot(A * xb));
-    const double dof = 3.0 * n - 6.0;
-    const double ratio = ssr / (dof * eq_var);
-    const double t_end = blk_t_s_;
-    if (!(ratio <= params_.max_residual_ratio)) {
+    *ssr = std::max(0.0, blk_zz_ - 2.0 * xb.dot(blk_b_) + xb.dot(A * xb));
+    const double dof = 3.0 * static_cast<double>(blk_n_) - 6.0;
+    if (!(*ssr / (dof * eq_var) <= params_.max_residual_ratio)) return false;
+    const Eigen::Vector3d t = xb.head<3>(), b = xb.tail<3>();
+    for (std::uint32_t k = 0; k < blk_n_; ++k) {
+        const double r2 = (blk_z_[k] - blk_M_[k] * t - b).squaredNorm();
+        if (!(r2 <= 3.0 * eq_var * params_.max_sample_residual_ratio)) return false;
+    }
+    return true;
+}
+
+void LeverArmFilter::drop_pending() {
+    if (!has_pending_) return;
+    counters_.rejected[static_cast<std::size_t>(LeverArmReject::kNearContact)] += pending_.n;
+    has_pending_ = false;
+}
+
+bool LeverArmFilter::flush() {
+    if (!has_pending_) return false;
+    fuse(pending_);
+    has_pending_ = false;
+    return true;
+}
+
+bool LeverArmFilter::close_block() {
+    const double n = static_cast<double>(blk_n_);
+    const double su2 = params_.unmodelled_sigma_mps2 * params_.unmodelled_sigma_mps2;
+    const double eq_var = white_variance(false) + su2;
+    Block blk;
+    blk.A = corrected_normal_matrix();
+    double ssr = 0.0;
+    if (!fits(blk.A, eq_var, &ssr)) {
         last_reject_ = LeverArmReject::kResidual;
         counters_.rejected[static_cast<std::size_t>(LeverArmReject::kResidual)] += blk_n_;
+        drop_pending();  // it ends where the misfit begins
+        after_misfit_ = true;
         clear_block();
         return false;
     }
+    blk.b = blk_b_;
+    // The unmodelled force (drag above all) turns with the body at ω, so it is correlated over
+    // a block of ~1/ω: it counts once per block, not once per sample.
+    blk.fuse_var = std::max(white_variance(true) + n * su2, ssr / (3.0 * n - 6.0));
+    blk.t_first_s = blk_t0_s_;
+    blk.t_last_s = blk_t_s_;
+    blk.n = blk_n_;
+    clear_block();
+    if (after_misfit_) {
+        // It begins where a misfit ends.
+        after_misfit_ = false;
+        last_reject_ = LeverArmReject::kNearContact;
+        counters_.rejected[static_cast<std::size_t>(LeverArmReject::kNearContact)] += blk.n;
+        return false;
+    }
+    bool fused = false;
+    if (has_pending_) {
+        fuse(pending_);
+        fused = true;
+    }
+    pending_ = blk;
+    has_pending_ = true;
+    return fused;
+}
 
+void LeverArmFilter::fuse(const Block& blk) {
     // Process noise since the last fused block: a random walk on t and on b_a.
     if (have_time_) {
-        const double dt = std::abs(t_end - last_fused_t_s_);
+        const double dt = std::abs(blk.t_last_s - last_fused_t_s_);
         const double qt = params_.lever_arm_walk_m_per_sqrts * params_.lever_arm_walk_m_per_sqrts;
         const double qb = params_.bias_walk_mps2_per_sqrts * params_.bias_walk_mps2_per_sqrts;
         P_.diagonal() += (Vector6() << qt, qt, qt, qb, qb, qb).finished() * dt;
     }
-    // The unmodelled force (drag above all) turns with the body at ω, so it is correlated over
-    // a block of ~1/ω: it counts once per block, not once per sample.
-    const double fuse_var = std::max(white_variance(true) + n * su2, ssr / dof);
     const Eigen::LLT<Matrix6> prior(P_);
     const Matrix6 info_prior = prior.solve(Matrix6::Identity());
-    Matrix6 info = info_prior + A / fuse_var;
-    const Vector6 eta = info_prior * x_ + blk_b_ / fuse_var;
+    Matrix6 info = info_prior + blk.A / blk.fuse_var;
+    const Vector6 eta = info_prior * x_ + blk.b / blk.fuse_var;
     info = 0.5 * (info + info.transpose());
     Eigen::LLT<Matrix6> post(info);
     if (post.info() != Eigen::Success) {
@@ -212,13 +270,10 @@ bool LeverArmFilter::close_block() {
     P_ = post.solve(Matrix6::Identity());
     P_ = 0.5 * (P_ + P_.transpose());
     x_ = post.solve(eta);
-
-    last_fused_t_s_ = t_end;
+    last_fused_t_s_ = blk.t_last_s;
     have_time_ = true;
     ++counters_.blocks_fused;
-    counters_.samples_fused += blk_n_;
-    clear_block();
-    return true;
+    counters_.samples_fused += blk.n;
 }
 
 LeverArmState LeverArmFilter::state() const {

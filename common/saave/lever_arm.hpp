@@ -25,8 +25,9 @@ enum class LeverArmReject : std::uint8_t {
     kTimeGap = 4,       // neighbours too far apart for a central difference
     kResidual = 5,      // the block does not fit M·t + b: contact, impact or a model error
     kNonFinite = 6,
+    kNearContact = 7,  // a block that fits, next to one that does not (a contact's edges)
 };
-inline constexpr std::size_t kLeverArmRejectCount = 7;
+inline constexpr std::size_t kLeverArmRejectCount = 8;
 const char* lever_arm_reject_name(LeverArmReject r);
 
 struct LeverArmParams {
@@ -49,7 +50,9 @@ struct LeverArmParams {
     /// cage, 0.22 m/s² at 5 m/s (docs/rigsim.md "Air drag"), the MTi-30 g-sensitivity and the
     /// central difference's truncation. It sets the residual gate and the noise floor.
     double unmodelled_sigma_mps2 = 0.25;
-    /// Samples per block: the unit the residual gate judges (0.1 s at 100 Hz).
+    /// Samples per block: the unit the residual gate judges (0.1 s at 100 Hz); at most
+    /// kMaxBlockSamples. A block that fits is fused only when the next one fits too (or is
+    /// not adjacent): the edges of a contact, a take-off or a landing, are dropped with it.
     std::uint32_t block_samples = 10;
     /// A sample slower than this carries less than the noise: |ω|²·|t| < 0.1 m/s² at 1 rad/s.
     double min_rate_radps = 2.0;
@@ -57,6 +60,10 @@ struct LeverArmParams {
     /// many times the expected one (white noise + unmodelled_sigma²): noise and drag give
     /// about 1, a contact force of about g turning with the body hundreds.
     double max_residual_ratio = 4.0;
+    /// And no single sample's residual beyond this many times its expected variance (χ² with 3
+    /// degrees of freedom exceeds 21 with probability 1e-4: 21/3 = 7). A contact that starts
+    /// inside a block is one or two samples the block's fit can partly absorb.
+    double max_sample_residual_ratio = 7.0;
     /// Neighbours of a central difference at most this far apart [s].
     double max_gap_s = 0.05;
     /// The block's own fit is regularised by |t| ≲ this [m] and |b| ≲ bias_prior_sigma so a
@@ -94,6 +101,7 @@ class LeverArmFilter {
   public:
     using Vector6 = Eigen::Matrix<double, 6, 1>;
     using Matrix6 = Eigen::Matrix<double, 6, 6>;
+    static constexpr std::uint32_t kMaxBlockSamples = 64;
 
     LeverArmFilter(const LeverArmParams& params, const Eigen::Vector3d& prior_lever_arm_m);
 
@@ -108,6 +116,9 @@ class LeverArmFilter {
     const LeverArmParams& params() const { return params_; }
     /// Why the last sample did not go into a block (kNone when it did).
     LeverArmReject last_reject() const { return last_reject_; }
+    /// Fuses the block held back for its neighbour's verdict (at the end of a log). Returns
+    /// true when there was one.
+    bool flush();
     void reset(const Eigen::Vector3d& prior_lever_arm_m);
 
   private:
@@ -118,8 +129,18 @@ class LeverArmFilter {
     };
     LeverArmReject judge(const Held& prev, const Held& mid, const Held& next) const;
     void add_equation(const Eigen::Matrix3d& M, const Eigen::Vector3d& z, double t_s);
+    struct Block {
+        Matrix6 A = Matrix6::Zero();  // corrected normal matrix
+        Vector6 b = Vector6::Zero();
+        double fuse_var = 0.0;
+        double t_first_s = 0.0, t_last_s = 0.0;
+        std::uint32_t n = 0;
+    };
     void clear_block();
     bool close_block();
+    bool fits(const Matrix6& A, double eq_var, double* ssr) const;
+    void fuse(const Block& blk);
+    void drop_pending();
     double white_variance(bool for_fusion) const;
     Matrix6 corrected_normal_matrix() const;
 
@@ -137,6 +158,12 @@ class LeverArmFilter {
     double blk_zz_ = 0.0;
     std::uint32_t blk_n_ = 0;
     double blk_t_s_ = 0.0;
+    double blk_t0_s_ = 0.0;
+    std::array<Eigen::Matrix3d, kMaxBlockSamples> blk_M_{};
+    std::array<Eigen::Vector3d, kMaxBlockSamples> blk_z_{};
+    Block pending_;
+    bool has_pending_ = false;
+    bool after_misfit_ = false;  // the next block that fits is a contact's edge
     double blk_gyro_var_ = 0.0;  // Σ per-axis variance of the gyro noise through [ω]×²t
     double blk_wdot_sq_ = 0.0;   // Σ|ω̇|² as measured
     double blk_wdot_var_ = 0.0;  // Σ 2σ_ω̇² (errors-in-variables correction of Σ MᵀM)

@@ -151,8 +151,9 @@ TEST(SaaveLeverArm, SteadySpinLeavesTheAxisComponentAtThePrior) {
 
 // Ground contact: the rig rolls on the ground for 0.6 s (a normal force of ≈ g fixed in the
 // world, so turning in the IMU frame) and takes two impacts of 40 g for 20 ms. Every block
-// touching them fails its own fit; the estimate stays within 3σ of the truth. With the gate
-// off the same data pull t away by many σ: the gate is what keeps it.
+// touching them fails its own fit (its residual variance, or one sample's residual), and the
+// blocks on either side are dropped with it; the estimate stays within 3σ of the truth. With the
+// gate off the same data pull t away by many σ: the gate is what keeps it.
 TEST(SaaveLeverArm, ContactForcesAreRejectedByTheBlockFit) {
     const auto truth = tumble({6.0, 3.0, 8.0}, 3.0);
     // The world-fixed direction "up" seen from the body: integrate R with ω (first order).
@@ -183,6 +184,8 @@ TEST(SaaveLeverArm, ContactForcesAreRejectedByTheBlockFit) {
     const LeverArmState s = gated.state();
     // 0.6 s of rolling and 2×20 ms of impact: at least 60 + 2 samples fail (whole blocks).
     EXPECT_GE(gated.counters().rejected[static_cast<std::size_t>(LeverArmReject::kResidual)], 62u);
+    EXPECT_GT(gated.counters().rejected[static_cast<std::size_t>(LeverArmReject::kNearContact)],
+              0u);
     for (int i = 0; i < 3; ++i) {
         EXPECT_LT(std::abs(s.lever_arm_m[i] - kTrueLeverArm_m[i]),
                   3.0 * std::sqrt(s.lever_arm_cov_m2(i, i)))
@@ -192,6 +195,7 @@ TEST(SaaveLeverArm, ContactForcesAreRejectedByTheBlockFit) {
 
     LeverArmParams open = p;
     open.max_residual_ratio = 1e12;
+    open.max_sample_residual_ratio = 1e12;
     const LeverArmState bad = run(samples, open, prior).state();
     const Eigen::Vector3d e = bad.lever_arm_m - kTrueLeverArm_m;
     // Even ungated, a block that fits badly is weighted by its own residual; what gets through

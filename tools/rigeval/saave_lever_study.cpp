@@ -16,6 +16,8 @@
 #include <stdexcept>
 
 #include "config/writer.hpp"
+#include "saave/correction.hpp"
+#include "saave/detector.hpp"
 #include "saave/pipeline.hpp"
 
 namespace tumble::rigeval {
@@ -47,24 +49,26 @@ Eigen::Vector3d dominant_axis(const Series& truth) {
 
 struct Config {
     std::string name;
-    std::string mode;  // "paper", "fixed", "auto"
+    std::string mode;  // "paper", "fixed", "auto", "pooled"
     int shift_axis = -1;
     double shift_m = 0.0;
     double draw_sigma_m = 0.0;  // > 0: the COM drawn off with this σ per axis
 };
 
+constexpr std::initializer_list<const char*> kModes = {"paper", "fixed", "auto", "pooled"};
+
 std::vector<Config> configs() {
     std::vector<Config> c;
-    for (const char* m : {"paper", "fixed", "auto"}) c.push_back({std::string(m), m});
+    for (const char* m : kModes) c.push_back({std::string(m), m});
     for (int axis = 0; axis < 3; ++axis)
         for (const double d : {-0.015, 0.015})
-            for (const char* m : {"paper", "fixed", "auto"}) {
+            for (const char* m : kModes) {
                 char b[64];
                 std::snprintf(b, sizeof b, "%s COM %c%+.1f cm", m, "xyz"[axis], 100.0 * d);
                 c.push_back({b, m, axis, d});
             }
     for (const double s : {0.01, 0.02})
-        for (const char* m : {"paper", "fixed", "auto"}) {
+        for (const char* m : kModes) {
             char b[64];
             std::snprintf(b, sizeof b, "%s COM drawn sigma %.0f cm", m, 100.0 * s);
             c.push_back({b, m, -1, 0.0, s});
@@ -72,19 +76,53 @@ std::vector<Config> configs() {
     return c;
 }
 
-std::string config_text(const Config& c, const Eigen::Vector3d& com) {
+// `pooled`: the lever arm and its σ that the other runs' data gave (a rig's earlier logs).
+struct PooledPrior {
+    Eigen::Vector3d t_m;
+    double sigma_m;
+};
+
+std::string config_text(const Config& c, const Eigen::Vector3d& com, const PooledPrior* pooled) {
     config::Writer w;
     if (c.shift_axis >= 0 || c.draw_sigma_m > 0.0) w.set("rig.com_rig_m", com.data(), 3);
     if (c.mode == "paper") {
         w.set("saave.lever_arm", std::string("fixed"));
         w.set("saave.per_sample_variance", false);
     } else {
-        w.set("saave.lever_arm", c.mode == "auto" ? std::string("auto") : std::string("fixed"));
+        w.set("saave.lever_arm", c.mode == "fixed" ? std::string("fixed") : std::string("auto"));
     }
     // The COM is stated off: say so, as a user who knows the COM to σ would.
     if (c.draw_sigma_m > 0.0) w.set("saave.lever_arm_sigma_m", c.draw_sigma_m);
     if (c.shift_axis >= 0) w.set("saave.lever_arm_sigma_m", std::abs(c.shift_m));
+    if (pooled != nullptr) {
+        w.set("saave.lever_arm_imu_m", pooled->t_m.data(), 3);
+        w.set("saave.lever_arm_sigma_m", pooled->sigma_m);
+    }
     return w.str();
+}
+
+// The lever-arm filter's samples of a run, as rigsaave makes them (detector, correction).
+std::vector<saave::LeverArmSample> filter_samples(const EvalRun& run,
+                                                  const saave::PipelineParams& p) {
+    const saave::Detector det(p.imu, p.detector);
+    std::vector<saave::LeverArmSample> out;
+    std::int64_t prev = 0;
+    for (const rig::imu_sample_t& m : run.log.mti30) {
+        if (!out.empty() && m.t_ns <= prev) continue;
+        prev = m.t_ns;
+        const std::array<double, 3> g{m.gyro_radps[0], m.gyro_radps[1], m.gyro_radps[2]};
+        const std::array<double, 3> a{m.accel_mps2[0], m.accel_mps2[1], m.accel_mps2[2]};
+        const std::array<bool, 3> gc{m.gyro_clip[0] != 0, m.gyro_clip[1] != 0, m.gyro_clip[2] != 0};
+        const std::array<bool, 3> ac{
+            m.accel_clip[0] != 0, m.accel_clip[1] != 0, m.accel_clip[2] != 0};
+        const saave::Detection d = det.detect(g, gc, a, ac);
+        out.push_back({static_cast<double>(m.t_ns) * 1e-9,
+                       saave::corrected(p.imu.gyro_correction, g),
+                       saave::corrected(p.imu.accel_correction, a),
+                       d.saturated_count > 0,
+                       d.accel_clipped});
+    }
+    return out;
 }
 
 struct Pool {
@@ -102,6 +140,12 @@ struct Pool {
 int lever_arm_study(const std::vector<EvalRun>& runs, bool json) {
     const std::vector<Config> cs = configs();
     std::vector<Pool> pools(cs.size());
+    std::vector<std::vector<saave::LeverArmSample>> samples;
+    for (const EvalRun& run : runs) {
+        const rigsaave::Setup s0 = rigsaave::make_setup(
+            run.log.calibration ? &*run.log.calibration : nullptr, "", "(study)");
+        samples.push_back(filter_samples(run, s0.params));
+    }
     for (std::size_t ri = 0; ri < runs.size(); ++ri) {
         const EvalRun& run = runs[ri];
         if (run.truth.size() == 0) throw std::runtime_error(run.name + ": no truth_omega.csv");
@@ -116,10 +160,25 @@ int lever_arm_study(const std::vector<EvalRun>& runs, bool json) {
             Eigen::Vector3d com = run.com_rig_m;
             if (c.shift_axis >= 0) com[c.shift_axis] += c.shift_m;
             if (c.draw_sigma_m > 0.0) com += c.draw_sigma_m * draw;
-            const rigsaave::Setup setup =
-                rigsaave::make_setup(run.log.calibration ? &*run.log.calibration : nullptr,
-                                     config_text(c, com),
-                                     "(study)");
+            const rig::calibration_t* cal = run.log.calibration ? &*run.log.calibration : nullptr;
+            rigsaave::Setup setup =
+                rigsaave::make_setup(cal, config_text(c, com, nullptr), "(study)");
+            if (c.mode == "pooled") {
+                // One filter through every other run's log, from this run's prior: what the
+                // rig's earlier logs say of its lever arm.
+                const auto& t0 = setup.params.imu.lever_arm_imu_m;
+                saave::LeverArmFilter f(saave::lever_arm_filter_params(setup.params),
+                                        Eigen::Vector3d(t0[0], t0[1], t0[2]));
+                for (std::size_t rj = 0; rj < runs.size(); ++rj) {
+                    if (rj == ri) continue;
+                    for (const saave::LeverArmSample& ls : samples[rj]) f.push(ls);
+                    f.flush();
+                }
+                const saave::LeverArmState st = f.state();
+                const PooledPrior pp{st.lever_arm_m,
+                                     std::sqrt(st.lever_arm_cov_m2.diagonal().maxCoeff())};
+                setup = rigsaave::make_setup(cal, config_text(c, com, &pp), "(study)");
+            }
             const rigsaave::SmoothResult sm = rigsaave::smooth_stream(run.log.mti30, setup.params);
             Pool& p = pools[ci];
             for (const rigsaave::SmoothedSample& s : sm.samples) {
@@ -140,7 +199,8 @@ int lever_arm_study(const std::vector<EvalRun>& runs, bool json) {
                     p.sigma.push_back(std::sqrt(var));
                 }
             }
-            if (c.mode == "auto" && sm.lever_arm.counters.blocks_fused > 0) {
+            if (c.mode == "pooled" ||
+                (c.mode == "auto" && sm.lever_arm.counters.blocks_fused > 0)) {
                 const Eigen::Vector3d d = sm.lever_arm.estimate.lever_arm_m - t_true;
                 p.perp_err_mm.push_back(1e3 * (d - d.dot(e_dom) * e_dom).norm());
                 for (int i = 0; i < 3; ++i) {

@@ -63,7 +63,10 @@ LeverArmTrack smooth_lever_arm(const std::vector<saave::LeverArmSample>& samples
         out.cov_m2[i] = 0.5 * (P + P.transpose());
         bwd.push(samples[i]);
     }
-    if (forward_final != nullptr) *forward_final = fwd;
+    if (forward_final != nullptr) {
+        fwd.flush();  // the last block waited for a neighbour that never came
+        *forward_final = fwd;
+    }
     return out;
 }
 
