@@ -40,7 +40,7 @@ constexpr const char* kAbout =
 constexpr const char* kProg = "rigsaave";
 
 struct Args {
-    std::string log, out, config, lever_arm;
+    std::string log, out, config, lever_arm, lever_arm_prior;
     std::vector<double> com;
 };
 
@@ -61,6 +61,11 @@ void add_options(CLI::App& app, Args& a) {
                    "auto: estimate the lever arm from the free-flight data (default); fixed: "
                    "take the calibration's (over FILE's [saave] lever_arm)")
         ->check(CLI::IsMember({"auto", "fixed"}));
+    app.add_option("--lever-arm-prior",
+                   a.lever_arm_prior,
+                   "the lever arm and its sigma from an earlier run's lever_arm.json (the rig's "
+                   "own data), over the calibration's and FILE's")
+        ->type_name("JSON");
     app.footer(
         "A truncated log is used as far as it goes, with a warning. A LOG that cannot be read\n"
         "or has no MTi-30 samples, or a bad FILE, exits 2; an output not writable, 1.");
@@ -111,6 +116,13 @@ int run(const Args& a) {
     try {
         rigsaave::Overrides ov;
         if (a.com.size() == 3) ov.com_rig_m = Eigen::Vector3d(a.com[0], a.com[1], a.com[2]);
+        if (!a.lever_arm_prior.empty()) {
+            try {
+                rigsaave::read_lever_arm_prior(a.lever_arm_prior, ov);
+            } catch (const std::exception& e) {
+                return cli::fail(kProg, kUsage, e.what());
+            }
+        }
         if (!a.lever_arm.empty())
             ov.lever_arm_mode =
                 a.lever_arm == "auto" ? saave::LeverArmMode::kAuto : saave::LeverArmMode::kFixed;

@@ -39,7 +39,7 @@ struct LogData {
 LogData read_log(const std::string& path);
 
 /// Where the lever arm came from (for the summary line and the tests).
-enum class LeverArmSource { kCalibration, kConfigCom, kConfigLeverArm };
+enum class LeverArmSource { kCalibration, kConfigCom, kConfigLeverArm, kPriorFile };
 const char* lever_arm_source_name(LeverArmSource s);
 
 /// The SAAVE set-up of one run: parameters and the rig they came from.
@@ -63,7 +63,15 @@ struct ConfigError {
 struct Overrides {
     std::optional<Eigen::Vector3d> com_rig_m;
     std::optional<saave::LeverArmMode> lever_arm_mode;
+    /// --lever-arm-prior: a lever arm (IMU frame, m) and its σ from an earlier run's
+    /// lever_arm.json, over everything above.
+    std::optional<Eigen::Vector3d> lever_arm_imu_m;
+    std::optional<double> lever_arm_sigma_m;
 };
+
+/// Reads lever_arm.json (lever_arm_m, lever_arm_sigma_m: the largest σ is taken) into the
+/// overrides. Throws std::runtime_error naming the file and the key.
+void read_lever_arm_prior(const std::string& path, Overrides& ov);
 Setup make_setup(const rig::calibration_t* calibration,
                  const std::string& config_text,
                  const std::string& file,

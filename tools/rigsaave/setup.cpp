@@ -2,6 +2,9 @@
 // tables and [saave] of the config (docs/rig.md "The rig file"). Works on text; rigsaave's main
 // reads the file.
 #include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
 
 #include "config/reader.hpp"
 #include "lcm/channels.hpp"
@@ -16,6 +19,7 @@ const char* lever_arm_source_name(LeverArmSource s) {
         case LeverArmSource::kCalibration: return "calibration";
         case LeverArmSource::kConfigCom: return "config com_rig_m";
         case LeverArmSource::kConfigLeverArm: return "config lever_arm_imu_m";
+        case LeverArmSource::kPriorFile: return "--lever-arm-prior";
     }
     return "?";
 }
@@ -38,6 +42,35 @@ config::Document parse_or_throw(const std::string& text, const std::string& file
 
 }  // namespace
 
+void read_lever_arm_prior(const std::string& path, Overrides& ov) {
+    std::ifstream f(path);
+    if (!f) throw std::runtime_error(path + ": cannot read");
+    nlohmann::json j;
+    try {
+        j = nlohmann::json::parse(f);
+    } catch (const std::exception& e) {
+        throw std::runtime_error(path + ": not JSON: " + e.what());
+    }
+    auto vec3 = [&](const char* key) {
+        const auto it = j.find(key);
+        if (it == j.end() || !it->is_array() || it->size() != 3)
+            throw std::runtime_error(path + ": '" + key + "' is not an array of 3 numbers");
+        Eigen::Vector3d v;
+        for (int i = 0; i < 3; ++i) {
+            const auto& x = (*it)[static_cast<std::size_t>(i)];
+            if (!x.is_number())
+                throw std::runtime_error(path + ": '" + key + "' is not an array of 3 numbers");
+            v[i] = x.get<double>();
+        }
+        return v;
+    };
+    ov.lever_arm_imu_m = vec3("lever_arm_m");
+    const Eigen::Vector3d sd = vec3("lever_arm_sigma_m");
+    if (!(sd.minCoeff() > 0.0) || !(sd.maxCoeff() < 1.0))
+        throw std::runtime_error(path + ": 'lever_arm_sigma_m' must be in (0, 1) m");
+    ov.lever_arm_sigma_m = sd.maxCoeff();
+}
+
 Setup make_setup(const rig::calibration_t* calibration,
                  const std::string& config_text,
                  const std::string& file,
@@ -57,6 +90,12 @@ Setup make_setup(const rig::calibration_t* calibration,
     bool lever_from_config = false;
     rigspec::read_saave(r, s.params, &lever_from_config);
     if (overrides.lever_arm_mode) s.params.lever_arm_mode = *overrides.lever_arm_mode;
+    if (overrides.lever_arm_imu_m) {
+        const Eigen::Vector3d& t = *overrides.lever_arm_imu_m;
+        s.params.imu.lever_arm_imu_m = {t.x(), t.y(), t.z()};
+        lever_from_config = true;
+    }
+    if (overrides.lever_arm_sigma_m) s.params.imu.lever_arm_sigma_m = *overrides.lever_arm_sigma_m;
     r.check_unknown();
     if (!r.errors().empty()) throw ConfigError{r.errors()};
     if (lever_from_config)
@@ -64,6 +103,7 @@ Setup make_setup(const rig::calibration_t* calibration,
     else if (overrides.com_rig_m ||
              sets_any(doc, {"rig.com_rig_m", "rig.mti30.p_rig_m", "rig.mti30.q_rig_wxyz"}))
         s.lever_arm_source = LeverArmSource::kConfigCom;
+    if (overrides.lever_arm_imu_m) s.lever_arm_source = LeverArmSource::kPriorFile;
     if (!lever_from_config && !rig.lever_arm_imu_m("mti30")) {
         if (calibration == nullptr)
             throw ConfigError{{"no calibration message (" + std::string(channels::kCalibration) +
