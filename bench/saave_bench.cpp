@@ -1,16 +1,22 @@
 // SAAVE throughput on one core: the causal pipeline (detector + estimator + filter, what rigd
-// runs per IMU sample), the fixed-lag smoother and the full RTS smoother (rigmap). Counters
+// runs per IMU sample), the same on a 400 Hz free-flight tumble with the lever-arm filter on
+// (auto) and off (fixed), the fixed-lag smoother and the full RTS smoother (rigmap). Counters
 // x_rt_100Hz / x_rt_400Hz are multiples of real time for an IMU at that rate; allocs_per_sample
-// counts calls of the (replaced) global operator new inside the timed loop.
+// counts calls of the (replaced) global operator new inside the timed loop. After the table:
+// the lever-arm filter's cost, auto against fixed per sample, of this run.
 #include <benchmark/benchmark.h>
+#include <unistd.h>
 
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
+#include <map>
 #include <new>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "../test/support/alloc_counter.hpp"
@@ -87,6 +93,87 @@ void BM_CausalPipeline(benchmark::State& state) {
 }
 BENCHMARK(BM_CausalPipeline)->Arg(0)->Arg(1)->ArgName("all_options");
 
+constexpr double kTumbleRate_hz = 400.0;
+
+// 30 s at 400 Hz of a torque-free asymmetric rigid body (inertia diag(0.05, 0.07, 0.09) kg m²,
+// ω0 = (7, 3.5, 10.5) rad/s; Euler's equations I ω̇ = −ω × Iω, RK4 at 4 kHz): it turns about its
+// major axis with ω wobbling on all three, |ω| 11-13 rad/s, so about a quarter of the samples
+// clip z at 10.5 rad/s (the estimator's path) and the rest go into the lever-arm filter's
+// blocks. ã = ω̇×t + ω×(ω×t) with MTi-30 noise at 400 Hz: free flight.
+std::vector<PipelineInput> free_tumble_inputs_400hz() {
+    const Eigen::Vector3d inertia(0.05, 0.07, 0.09);
+    const auto deriv = [&](const Eigen::Vector3d& w) -> Eigen::Vector3d {
+        return (-w.cross(inertia.cwiseProduct(w))).cwiseQuotient(inertia);
+    };
+    constexpr int kSteps = 10;  // RK4 steps per sample
+    const double h = 1.0 / (kTumbleRate_hz * kSteps);
+    const double sa =
+        std::sqrt(discrete_variance_from_density(kMti30AccelDensity_mps2_sqrthz, kTumbleRate_hz));
+    const double sg =
+        std::sqrt(discrete_variance_from_density(kMti30GyroDensity_radps_sqrthz, kTumbleRate_hz));
+    std::mt19937_64 rng(7);
+    std::normal_distribution<double> n01(0.0, 1.0);
+    Eigen::Vector3d w(7.0, 3.5, 10.5);
+    std::vector<PipelineInput> v;
+    for (int k = 0; k < static_cast<int>(30 * kTumbleRate_hz); ++k) {
+        const Eigen::Vector3d a = deriv(w).cross(kLeverArm_m) + w.cross(w.cross(kLeverArm_m));
+        PipelineInput in;
+        in.t_s = static_cast<double>(k) / kTumbleRate_hz;
+        for (std::size_t i = 0; i < 3; ++i) {
+            const auto ii = static_cast<Eigen::Index>(i);
+            const double g = w[ii] + sg * n01(rng);
+            in.gyro_radps[i] = std::clamp(g, -10.5, 10.5);
+            in.gyro_clip[i] = std::abs(g) >= 10.5;
+            in.accel_mps2[i] = a[ii] + sa * n01(rng);
+        }
+        v.push_back(in);
+        for (int s = 0; s < kSteps; ++s) {
+            const Eigen::Vector3d k1 = deriv(w);
+            const Eigen::Vector3d k2 = deriv(w + 0.5 * h * k1);
+            const Eigen::Vector3d k3 = deriv(w + 0.5 * h * k2);
+            const Eigen::Vector3d k4 = deriv(w + h * k3);
+            w += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+        }
+    }
+    return v;
+}
+
+// rigd's pipeline on the 400 Hz tumble, its noise parameters at 400 Hz; lever_arm 1: the
+// filter on (LeverArmMode::kAuto, the default), 0: off (kFixed).
+void BM_Tumble400Hz(benchmark::State& state) {
+    const std::vector<PipelineInput> inputs = free_tumble_inputs_400hz();
+    PipelineParams p = rig_params();
+    p.lever_arm_mode = state.range(0) != 0 ? LeverArmMode::kAuto : LeverArmMode::kFixed;
+    const double sa =
+        std::sqrt(discrete_variance_from_density(kMti30AccelDensity_mps2_sqrthz, kTumbleRate_hz));
+    const double sg =
+        std::sqrt(discrete_variance_from_density(kMti30GyroDensity_radps_sqrthz, kTumbleRate_hz));
+    p.smoother.gyro_var_rad2ps2 = sg * sg;
+    p.estimator.accel_sigma_mps2 = p.lever_arm.accel_sigma_mps2 = sa;
+    p.estimator.gyro_sigma_radps = p.lever_arm.gyro_sigma_radps = sg;
+    Pipeline pipe(p);
+    PipelineOutput out;
+    std::size_t k = 0;
+    double t_s = 0.0;
+    const std::uint64_t before = tumble::test::allocations();
+    for (auto _ : state) {
+        PipelineInput in = inputs[k];
+        in.t_s = t_s;
+        pipe.step(in, out);
+        benchmark::DoNotOptimize(out.omega_radps);
+        k = (k + 1) % inputs.size();
+        t_s += 1.0 / kTumbleRate_hz;
+    }
+    const std::uint64_t allocs = tumble::test::allocations() - before;
+    const auto n = static_cast<double>(state.iterations());
+    set_rate_counters(state, n, allocs);
+    state.counters["estimated_frac"] = static_cast<double>(pipe.counters().estimates) / n;
+    // Samples in the blocks the lever-arm filter fused, per sample stepped.
+    state.counters["lever_arm_fused_frac"] =
+        static_cast<double>(pipe.lever_arm_filter().counters().samples_fused) / n;
+}
+BENCHMARK(BM_Tumble400Hz)->Arg(0)->Arg(1)->ArgName("lever_arm");
+
 // Smoother inputs as rigmap builds them: detector + estimator results mapped to measurements.
 std::vector<SampleMeasurement> measurements(std::size_t n) {
     const std::vector<PipelineInput> inputs = tumble_inputs();
@@ -140,6 +227,60 @@ void BM_FullRts(benchmark::State& state) {
 }
 BENCHMARK(BM_FullRts)->Unit(benchmark::kMillisecond);
 
+// The console table, then the lever-arm filter's cost from this same run: CPU time per sample
+// of BM_Tumble400Hz with the filter on over off (summed over repetitions, when there are
+// several: --benchmark_repetitions with --benchmark_enable_random_interleaving interleaves the
+// two on a loaded machine).
+class LeverArmCostReporter : public benchmark::ConsoleReporter {
+  public:
+    // A display reporter of one's own does not get --benchmark_color: colour on a terminal only.
+    LeverArmCostReporter()
+        : ConsoleReporter(::isatty(STDOUT_FILENO) != 0 ? OO_ColorTabular : OO_Tabular) {}
+    void ReportRuns(const std::vector<Run>& runs) override {
+        ConsoleReporter::ReportRuns(runs);
+        for (const Run& r : runs) {
+            if (r.run_type != Run::RT_Iteration || r.error_occurred) continue;
+            Sum& s = sums_[r.benchmark_name()];
+            s.cpu_s += r.cpu_accumulated_time;
+            s.iterations += static_cast<double>(r.iterations);
+        }
+    }
+    void Finalize() override {
+        ConsoleReporter::Finalize();
+        const auto on = sums_.find("BM_Tumble400Hz/lever_arm:1");
+        const auto off = sums_.find("BM_Tumble400Hz/lever_arm:0");
+        if (on == sums_.end() || off == sums_.end()) return;
+        const double ns_on = on->second.ns_per_sample(), ns_off = off->second.ns_per_sample();
+        const auto line = [](const char* what, double ns) {
+            std::printf("  %s: %.0f ns/sample, %.2f M samples/s, %.0fx real time at %.0f Hz\n",
+                        what,
+                        ns,
+                        1e3 / ns,
+                        1e9 / ns / kTumbleRate_hz,
+                        kTumbleRate_hz);
+        };
+        std::printf("\nlever-arm filter on a %.0f Hz tumble (same run, CPU time):\n",
+                    kTumbleRate_hz);
+        line("auto (filter on) ", ns_on);
+        line("fixed (filter off)", ns_off);
+        std::printf("  ratio auto/fixed: %.2f\n", ns_on / ns_off);
+    }
+
+  private:
+    struct Sum {
+        double cpu_s = 0.0, iterations = 0.0;
+        double ns_per_sample() const { return iterations > 0.0 ? 1e9 * cpu_s / iterations : 0.0; }
+    };
+    std::map<std::string, Sum> sums_;
+};
+
 }  // namespace
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+    benchmark::Initialize(&argc, argv);
+    if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+    LeverArmCostReporter reporter;
+    benchmark::RunSpecifiedBenchmarks(&reporter);
+    benchmark::Shutdown();
+    return 0;
+}

@@ -9,6 +9,7 @@ inline constexpr const char* kImuMti30 = "IMU_MTI30";      // rig.imu_sample_t
 inline constexpr const char* kImuVn100 = "IMU_VN100";      // rig.imu_sample_t
 inline constexpr const char* kSaaveMti30 = "SAAVE_MTI30";  // rig.saave_state_t (rigd, causal)
 inline constexpr const char* kSaaveSmoothed = "SAAVE_MTI30_SMOOTHED";  // rigsaave (RTS)
+inline constexpr const char* kSaaveLeverArm = "SAAVE_LEVER_ARM";       // rig.lever_arm_t (rigd)
 inline constexpr const char* kHealth = "RIG_HEALTH";                   // rig.health_t, 1 Hz
 inline constexpr const char* kClock = "RIG_CLOCK";                     // rig.clock_map_t, 1 Hz
 inline constexpr const char* kCalibration = "RIG_CALIBRATION";         // rig.calibration_t, 1 Hz

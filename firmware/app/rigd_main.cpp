@@ -75,6 +75,7 @@ void write_stats(const std::string& path, const tumble::rigd::RunStats& s) {
     j["mti30_frames"] = s.mti_frames;
     j["vn100_frames"] = s.vn_frames;
     j["saave"] = s.saave;
+    j["saave_lever_arm"] = s.saave_lever_arm;
     j["can_frames"] = s.can_frames;
     j["published"] = s.published;
     j["lcm_errors"] = s.lcm_errors;
@@ -112,17 +113,20 @@ int replay_main(const Args& a) {
         return tumble::kFailure;
     }
     for (const auto& w : r.warnings) std::fprintf(stderr, "rigd: warning: %s\n", w.c_str());
-    std::fprintf(stderr,
-                 "rigd: replayed %llu events (%llu MSOP, %llu DIFOP, %llu MTi-30, %llu VN-100 "
-                 "frames, %llu SAAVE states; %llu other datagrams left out) into %s\n",
-                 static_cast<unsigned long long>(r.stats.events),
-                 static_cast<unsigned long long>(r.stats.msop),
-                 static_cast<unsigned long long>(r.stats.difop),
-                 static_cast<unsigned long long>(r.stats.mti_frames),
-                 static_cast<unsigned long long>(r.stats.vn_frames),
-                 static_cast<unsigned long long>(r.stats.saave),
-                 static_cast<unsigned long long>(r.other_datagrams),
-                 out.c_str());
+    std::fprintf(
+        stderr,
+        "rigd: replayed %llu events (%llu MSOP, %llu DIFOP, %llu MTi-30, %llu VN-100 "
+        "frames, %llu SAAVE states, %llu lever-arm updates; %llu other datagrams left out) "
+        "into %s\n",
+        static_cast<unsigned long long>(r.stats.events),
+        static_cast<unsigned long long>(r.stats.msop),
+        static_cast<unsigned long long>(r.stats.difop),
+        static_cast<unsigned long long>(r.stats.mti_frames),
+        static_cast<unsigned long long>(r.stats.vn_frames),
+        static_cast<unsigned long long>(r.stats.saave),
+        static_cast<unsigned long long>(r.stats.saave_lever_arm),
+        static_cast<unsigned long long>(r.other_datagrams),
+        out.c_str());
     return tumble::kOk;
 }
 

@@ -190,7 +190,10 @@ void Daemon::collect_replay_stats(ReplayStats& s) const {
     }
     if (mti30_) s.mti_frames = mti30_->frames();
     if (vn100_) s.vn_frames = vn100_->frames();
-    if (saave_) s.saave = saave_->published();
+    if (saave_) {
+        s.saave = saave_->published();
+        s.saave_lever_arm = saave_->lever_arm_published();
+    }
     s.published = pub_->counters().messages;
     s.log_dropped = pub_->counters().log_dropped;
 }
@@ -389,6 +392,7 @@ void Daemon::collect_sensor_stats(RunStats& s) const {
     }
     if (saave_) {
         s.saave = saave_->published();
+        s.saave_lever_arm = saave_->lever_arm_published();
         s.can_frames = saave_->can_frames();
         s.saave_latency = saave_->latency();
         s.can_latency = saave_->can_latency();

@@ -27,6 +27,7 @@ struct RunOptions {
 
 struct RunStats {
     uint64_t msop = 0, difop = 0, mti_frames = 0, vn_frames = 0, saave = 0, can_frames = 0;
+    uint64_t saave_lever_arm = 0;  // SAAVE_LEVER_ARM messages (lever-arm blocks fused)
     uint64_t published = 0, lcm_errors = 0, log_events = 0, log_dropped = 0;
     std::string log_state;
     std::string log_file;
@@ -59,6 +60,7 @@ struct ReplayEvent {
 
 struct ReplayStats {
     uint64_t events = 0, msop = 0, difop = 0, mti_frames = 0, vn_frames = 0, saave = 0;
+    uint64_t saave_lever_arm = 0;
     uint64_t published = 0, log_dropped = 0;
 };
 

@@ -25,6 +25,48 @@ void SaaveStage::after_publish(int64_t recv_ns) {
     pub_.publish(channels::kSaaveMti30, msg_, recv_ns);
     ++published_;
     latency_.add(drivers::mono_now_ns() - recv_ns);
+    // After the rate: the lever arm is for the people and programs that check the
+    // calibration, the rate for the controller (CAN and SAAVE_MTI30 go first).
+    if (lever_arm_pending_) {
+        lever_arm_pending_ = false;
+        fill_lever_arm();
+        pub_.publish(channels::kSaaveLeverArm, lever_arm_msg_, recv_ns);
+        ++lever_arm_published_;
+    }
+}
+
+void SaaveStage::fill_lever_arm() {
+    const saave::LeverArmFilter& f = pipeline_.lever_arm_filter();
+    const saave::LeverArmState st = f.state();
+    const saave::LeverArmCounters& c = f.counters();
+    const Eigen::Vector3d prior = pipeline_.prior_lever_arm_m();
+    const double prior_sigma = pipeline_.params().imu.lever_arm_sigma_m;
+    const Eigen::Vector3d disc = saave::lever_arm_discrepancy_sigmas(prior, prior_sigma, st);
+    rig::lever_arm_t& m = lever_arm_msg_;
+    // The filter's time is the block's last sample's t_s = t_ns × 1e-9 (saave/pipeline.hpp):
+    // rounding gives that t_ns back exactly below 2^22 s (48 days) of uptime, within a few ns
+    // beyond.
+    m.t_ns = std::llround(st.t_s * 1e9);
+    m.source = rig::lever_arm_t::SOURCE_CAUSAL;
+    for (int i = 0; i < 3; ++i) {
+        m.lever_arm_m[i] = st.lever_arm_m[i];
+        m.bias_mps2[i] = st.bias_mps2[i];
+        m.prior_lever_arm_m[i] = prior[i];
+        m.discrepancy_sigmas[i] = disc[i];
+        for (int j = 0; j < 3; ++j) {
+            m.lever_arm_cov_m2[3 * i + j] = st.lever_arm_cov_m2(i, j);
+            m.bias_cov_m2ps4[3 * i + j] = st.bias_cov_m2ps4(i, j);
+        }
+    }
+    m.prior_sigma_m = prior_sigma;
+    m.blocks_fused = static_cast<int64_t>(c.blocks_fused);
+    m.samples_fused = static_cast<int64_t>(c.samples_fused);
+    // Indexed by saave::LeverArmReject; an index the filter does not have stays 0.
+    constexpr size_t kSlots = sizeof(m.rejected) / sizeof(m.rejected[0]);
+    static_assert(saave::kLeverArmRejectCount <= kSlots,
+                  "lever_arm_t.rejected needs a slot per saave::LeverArmReject");
+    for (size_t i = 0; i < kSlots; ++i)
+        m.rejected[i] = i < c.rejected.size() ? static_cast<int64_t>(c.rejected[i]) : 0;
 }
 
 bool SaaveStage::run(const devices::Mti30Sample& s, int64_t t_ns) {
@@ -46,6 +88,7 @@ bool SaaveStage::run(const devices::Mti30Sample& s, int64_t t_ns) {
     copy_axes(m.saturated, out.saturated);
     copy_axes(m.source, out.source);
     m.reject_reason = static_cast<int8_t>(out.reason);
+    lever_arm_pending_ = out.lever_arm_updated;
     send_can(out, s.sample.packet_counter, t_ns);
     if (can_) can_latency_.add(drivers::mono_now_ns() - s.recv_ns);
     return true;
