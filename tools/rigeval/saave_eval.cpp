@@ -145,7 +145,16 @@ std::vector<Variant> option_variants() {
             w.set("saave.lever_arm", std::string("fixed"));
             w.set("saave.per_sample_variance", false);
             w.set("saave.estimate_var_rad2ps2", var);
-            for (const char* k : keys) w.set(std::string("saave.") + k, true);
+            // Every option written, on or off: the tool's defaults are not the paper's.
+            for (const char* k : {"multi_axis_from_prior",
+                                  "flight_gate",
+                                  "tangential_check",
+                                  "lower_bound_when_rejected"}) {
+                const bool on = std::find_if(keys.begin(), keys.end(), [&](const char* x) {
+                                    return std::string(x) == k;
+                                }) != keys.end();
+                w.set(std::string("saave.") + k, on);
+            }
             v.push_back({name + (paper_var ? "" : "_var0.274"), w.str()});
         }
     }
@@ -166,6 +175,7 @@ std::string com_config(const Eigen::Vector3d& com_rig_m, const ComShift& s) {
     w.set("rig.com_rig_m", c.data(), 3);
     w.set("saave.lever_arm", std::string("fixed"));  // the paper's set-up, as the table's rows
     w.set("saave.per_sample_variance", false);
+    w.set("saave.flight_gate", false);
     return w.str();
 }
 

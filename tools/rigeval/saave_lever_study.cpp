@@ -55,7 +55,8 @@ struct Config {
     double draw_sigma_m = 0.0;  // > 0: the COM drawn off with this σ per axis
 };
 
-constexpr std::initializer_list<const char*> kModes = {"paper", "fixed", "auto", "pooled"};
+constexpr std::initializer_list<const char*> kModes = {
+    "paper", "fixed", "auto", "auto+b", "pooled", "pooled+b"};
 
 std::vector<Config> configs() {
     std::vector<Config> c;
@@ -94,6 +95,9 @@ std::string config_text(const Config& c, const Eigen::Vector3d& com, const Poole
     // The COM is stated off: say so, as a user who knows the COM to σ would.
     if (c.draw_sigma_m > 0.0) w.set("saave.lever_arm_sigma_m", c.draw_sigma_m);
     if (c.shift_axis >= 0) w.set("saave.lever_arm_sigma_m", std::abs(c.shift_m));
+    // Option (b) only where the set-up's name says so (the tool's default has it on).
+    w.set("saave.flight_gate",
+          c.mode.size() > 2 && c.mode.compare(c.mode.size() - 2, 2, "+b") == 0);
     if (pooled != nullptr) {
         w.set("saave.lever_arm_imu_m", pooled->t_m.data(), 3);
         w.set("saave.lever_arm_sigma_m", pooled->sigma_m);
@@ -129,6 +133,8 @@ struct Pool {
     std::vector<double> without, with;
     std::size_t axes = 0, covered = 0;
     double nees_sum = 0.0;
+    std::size_t axes_clear = 0, covered_clear = 0;  // away from impacts (diagnostic)
+    double nees_clear_sum = 0.0;
     std::vector<double> sigma;
     // Lever arm (auto only): per run.
     std::vector<double> perp_err_mm;
@@ -163,7 +169,7 @@ int lever_arm_study(const std::vector<EvalRun>& runs, bool json) {
             const rig::calibration_t* cal = run.log.calibration ? &*run.log.calibration : nullptr;
             rigsaave::Setup setup =
                 rigsaave::make_setup(cal, config_text(c, com, nullptr), "(study)");
-            if (c.mode == "pooled") {
+            if (c.mode.rfind("pooled", 0) == 0) {
                 // One filter through every other run's log, from this run's prior: what the
                 // rig's earlier logs say of its lever arm.
                 const auto& t0 = setup.params.imu.lever_arm_imu_m;
@@ -196,6 +202,11 @@ int lever_arm_study(const std::vector<EvalRun>& runs, bool json) {
                     ++p.axes;
                     if (std::abs(err) <= 3.0 * std::sqrt(var)) ++p.covered;
                     p.nees_sum += err * err / var;
+                    if (!near_any(run.impact_t_ns, s.t_ns, kImpactWindow_ns)) {
+                        ++p.axes_clear;
+                        if (std::abs(err) <= 3.0 * std::sqrt(var)) ++p.covered_clear;
+                        p.nees_clear_sum += err * err / var;
+                    }
                     p.sigma.push_back(std::sqrt(var));
                 }
             }
@@ -255,6 +266,13 @@ int lever_arm_study(const std::vector<EvalRun>& runs, bool json) {
             j["reduction_pct"] = red;
             j["coverage_3sigma"] = cover;
             j["nees"] = nees;
+            j["coverage_3sigma_away_from_impacts"] =
+                p.axes_clear
+                    ? static_cast<double>(p.covered_clear) / static_cast<double>(p.axes_clear)
+                    : std::nan("");
+            j["nees_away_from_impacts"] =
+                p.axes_clear ? p.nees_clear_sum / static_cast<double>(p.axes_clear) : std::nan("");
+            j["saturated_axes_away_from_impacts"] = static_cast<std::uint64_t>(p.axes_clear);
             j["median_sigma_radps"] = msig;
             j["lever_arm_perp_error_median_mm"] = perp;
             j["lever_arm_perp_error_max_mm"] = perp_max;
