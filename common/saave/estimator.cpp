@@ -262,9 +262,10 @@ EstimatorResult Estimator::estimate(const EstimatorInput& in) {
         if (w.norm() >= params_.min_axis_rate_radps) {
             const Eigen::Vector3d next = w.normalized();
             if (has_axis_) {
-                const double c = std::clamp(next.dot(axis_), -1.0, 1.0);
+                // The chord |e₁ − e₂| = 2 sin(θ/2) for the angle (no acos per sample): θ to
+                // θ²/24 relative, 4e-5 at a step's usual 0.03 rad.
                 axis_rate_rad_per_sample_ =
-                    std::acos(c) /
+                    (next - axis_).norm() /
                     static_cast<double>(std::max<std::uint32_t>(samples_since_axis_, 1));
             }
             axis_ = next;

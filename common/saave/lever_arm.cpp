@@ -40,8 +40,10 @@ Eigen::Vector3d vec(const std::array<double, 3>& v) { return {v[0], v[1], v[2]};
 
 Eigen::Matrix3d rotation_specific_force_map(const Eigen::Vector3d& omega_radps,
                                             const Eigen::Vector3d& omega_dot_radps2) {
-    const Eigen::Matrix3d W = skew(omega_radps);
-    return skew(omega_dot_radps2) + W * W;
+    // [ω]×² = ωωᵀ − |ω|²I, without the product.
+    Eigen::Matrix3d M = omega_radps * omega_radps.transpose();
+    M.diagonal().array() -= omega_radps.squaredNorm();
+    return M + skew(omega_dot_radps2);
 }
 
 LeverArmFilter::LeverArmFilter(const LeverArmParams& params,
@@ -145,13 +147,18 @@ bool LeverArmFilter::push(const LeverArmSample& s) {
     const double span_s = next.t_s - prev.t_s;
     const Eigen::Vector3d w_dot = (next.w - prev.w) / span_s;
     add_equation(rotation_specific_force_map(mid.w, w_dot), mid.a, mid.t_s);
+    // ‖L‖²_F of L = [ω×t]× + [ω]×[t]× in closed form: 5|ω|²|t|² − 3(ω·t)².
     const Eigen::Vector3d t = x_.head<3>();
-    const Eigen::Matrix3d L = skew(mid.w.cross(t)) + skew(mid.w) * skew(t);
-    blk_gyro_var_ += L.squaredNorm() * params_.gyro_sigma_radps * params_.gyro_sigma_radps / 3.0;
+    const double wt = mid.w.dot(t);
+    const double L2 = 5.0 * mid.w.squaredNorm() * t.squaredNorm() - 3.0 * wt * wt;
+    blk_gyro_var_ += L2 * params_.gyro_sigma_radps * params_.gyro_sigma_radps / 3.0;
     blk_wdot_sq_ += w_dot.squaredNorm();
     blk_wdot_var_ += 4.0 * params_.gyro_sigma_radps * params_.gyro_sigma_radps / (span_s * span_s);
-    if (blk_n_ < std::clamp<std::uint32_t>(params_.block_samples, 3, kMaxBlockSamples))
-        return false;
+    // 1 µs of slack: a span of nine 10 ms periods is 0.09 s to rounding.
+    const bool full =
+        blk_n_ >= kMaxBlockSamples ||
+        (blk_n_ >= 7 && std::abs(blk_t_s_ - blk_t0_s_) >= params_.block_span_s - 1e-6);
+    if (!full) return false;
     return close_block();
 }
 
@@ -256,7 +263,7 @@ void LeverArmFilter::fuse(const Block& blk) {
     const Matrix6 info_prior = prior.solve(Matrix6::Identity());
     Matrix6 info = info_prior + blk.A / blk.fuse_var;
     const Vector6 eta = info_prior * x_ + blk.b / blk.fuse_var;
-    info = 0.5 * (info + info.transpose());
+    info = (0.5 * (info + info.transpose())).eval();
     Eigen::LLT<Matrix6> post(info);
     if (post.info() != Eigen::Success) {
         // The subtracted expectation outweighed prior and data on some direction: floor it at
@@ -268,7 +275,7 @@ void LeverArmFilter::fuse(const Block& blk) {
         ++counters_.information_floored;
     }
     P_ = post.solve(Matrix6::Identity());
-    P_ = 0.5 * (P_ + P_.transpose());
+    P_ = (0.5 * (P_ + P_.transpose())).eval();
     x_ = post.solve(eta);
     last_fused_t_s_ = blk.t_last_s;
     have_time_ = true;

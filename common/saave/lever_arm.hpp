@@ -50,10 +50,13 @@ struct LeverArmParams {
     /// cage, 0.22 m/s² at 5 m/s (docs/rigsim.md "Air drag"), the MTi-30 g-sensitivity and the
     /// central difference's truncation. It sets the residual gate and the noise floor.
     double unmodelled_sigma_mps2 = 0.25;
-    /// Samples per block: the unit the residual gate judges (0.1 s at 100 Hz); at most
-    /// kMaxBlockSamples. A block that fits is fused only when the next one fits too (or is
-    /// not adjacent): the edges of a contact, a take-off or a landing, are dropped with it.
-    std::uint32_t block_samples = 10;
+    /// A block spans this long from its first sample to its last [s]: the unit the residual
+    /// gate judges (10 samples at 100 Hz, 37 at 400 Hz; at most kMaxBlockSamples). Time, not
+    /// a count, so a faster IMU gives the gate the same 0.1 s of motion to judge and spends
+    /// its per-block work over more samples. A block that fits is fused only when the next
+    /// one fits too (or is not adjacent): the edges of a contact, a take-off or a landing, are
+    /// dropped with it.
+    double block_span_s = 0.09;
     /// A sample slower than this carries less than the noise: |ω|²·|t| < 0.1 m/s² at 1 rad/s.
     double min_rate_radps = 2.0;
     /// A block is accepted when its own fit's residual variance per equation is at most this
