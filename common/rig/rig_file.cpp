@@ -192,6 +192,12 @@ saave::PipelineParams saave_params_from_rig(const Rig& rig, saave::PipelineParam
         p.imu.accel_range_mps2 = imu->accel_saturation_mps2;
         p.smoother.gyro_var_rad2ps2 =
             saave::discrete_variance_from_density(imu->gyro_noise_density, imu->rate_hz);
+        // The estimator's and the lever-arm filter's per-sample noise at the IMU's own rate.
+        const double sg = std::sqrt(p.smoother.gyro_var_rad2ps2);
+        const double sa = std::sqrt(
+            saave::discrete_variance_from_density(imu->accel_noise_density, imu->rate_hz));
+        p.estimator.gyro_sigma_radps = p.lever_arm.gyro_sigma_radps = sg;
+        p.estimator.accel_sigma_mps2 = p.lever_arm.accel_sigma_mps2 = sa;
     }
     if (auto t = rig.lever_arm_imu_m("mti30")) p.imu.lever_arm_imu_m = {t->x(), t->y(), t->z()};
     // The lever arm is as uncertain as the COM (the IMU's position is known far better): the
