@@ -24,6 +24,8 @@ const char* lever_arm_reject_name(LeverArmReject r) {
 
 namespace {
 
+constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
+
 Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
     Eigen::Matrix3d S;
     S << 0.0, -v.z(), v.y(), v.z(), 0.0, -v.x(), -v.y(), v.x(), 0.0;
@@ -76,17 +78,61 @@ void LeverArmFilter::clear_block() {
     blk_gyro_var_ = 0.0;
     blk_wdot_sq_ = 0.0;
     blk_wdot_var_ = 0.0;
+    blk_ww_.setZero();
+    blk_wsum_.setZero();
 }
 
-LeverArmFilter::Matrix6 LeverArmFilter::corrected_normal_matrix() const {
+void LeverArmFilter::corrected_normal_equations(Matrix6& A, Vector6& b) const {
     // Errors in variables: ω̇ is a noisy regressor, and E[(M+[δ]×)ᵀ(M+[δ]×)] = MᵀM + 2σ_ω̇²·I,
     // which would shrink t towards zero wherever the true ω̇ is small (a steady spin's axis
-    // component above all). Subtract the expectation. A block's matrix can then dip below
-    // zero by chance; the fluctuations cancel over blocks, and the prior keeps the sum
-    // positive definite (close_block checks it).
-    Matrix6 A = blk_A_;
+    // component above all). Subtract the expectation.
+    A = blk_A_;
+    b = blk_b_;
     A.topLeftCorner<3, 3>().diagonal().array() -= blk_wdot_var_;
-    return A;
+    // The gyro noise δ in [ω]×² is a noisy regressor too: summed over the basis,
+    // E[δMᵀδM] = σ_g²(5|ω|²I − 3ωωᵀ) (the same form as the gyro term of white_variance).
+    const double sg2 = params_.gyro_sigma_radps * params_.gyro_sigma_radps;
+    A.topLeftCorner<3, 3>() -=
+        sg2 * (5.0 * blk_ww_.trace() * Eigen::Matrix3d::Identity() - 3.0 * blk_ww_);
+    // What is left in a direction u of t where the regressor is mostly noise is chance, and
+    // taken as information (A/σ²) it would claim to know t·u from noise: the estimate there
+    // has the regressor's noise in its variance, which A/σ² does not count. A direction is
+    // kept only where the corrected information is at least 3× the noise's Gram (the signal
+    // dominates the noise); a real tumble's ω̇ is 10⁴× its noise. The others are projected
+    // out of the block (its t rows and columns and right-hand side), which keeps what it says
+    // of b.
+    const double n = static_cast<double>(blk_n_);
+    const double wdot_var = blk_wdot_var_ / (2.0 * n);
+    const double floor = 3.0 * n * (2.0 * wdot_var + 5.0 * sg2 * blk_ww_.trace() / n);
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
+    eig.computeDirect(A.topLeftCorner<3, 3>());
+    Eigen::Matrix3d keep = Eigen::Matrix3d::Identity();
+    int dropped = 0;
+    for (int k = 0; k < 3; ++k) {
+        if (eig.eigenvalues()[k] > floor) continue;
+        Eigen::Vector3d u = eig.eigenvectors().col(k);
+        // One such direction is a steady spin's axis. The noisy eigenvector leans on the two
+        // strong directions by the noise's cross terms, and that lean would carry their
+        // information onto it block after block; the block's mean rotation axis leans 100×
+        // less (σ_g/|ω|/√n), so it is taken instead when the two agree to 10°.
+        const double wn = blk_wsum_.norm();
+        if (wn > 0.0 && std::abs(u.dot(blk_wsum_ / wn)) > std::cos(10.0 * kDegToRad))
+            u = blk_wsum_ / wn;
+        keep -= u * u.transpose();
+        ++dropped;
+    }
+    if (dropped == 0) return;
+    if (dropped > 1) {
+        // Two or three weak directions: keep only the strong eigenvectors.
+        keep.setZero();
+        for (int k = 0; k < 3; ++k)
+            if (eig.eigenvalues()[k] > floor)
+                keep += eig.eigenvectors().col(k) * eig.eigenvectors().col(k).transpose();
+    }
+    A.topLeftCorner<3, 3>() = (keep * A.topLeftCorner<3, 3>() * keep).eval();
+    A.topRightCorner<3, 3>() = (keep * A.topRightCorner<3, 3>()).eval();
+    A.bottomLeftCorner<3, 3>() = A.topRightCorner<3, 3>().transpose();
+    b.head<3>() = (keep * b.head<3>()).eval();
 }
 
 LeverArmReject LeverArmFilter::judge(const Held& prev, const Held& mid, const Held& next) const {
@@ -153,6 +199,8 @@ bool LeverArmFilter::push(const LeverArmSample& s) {
     const double L2 = 5.0 * mid.w.squaredNorm() * t.squaredNorm() - 3.0 * wt * wt;
     blk_gyro_var_ += L2 * params_.gyro_sigma_radps * params_.gyro_sigma_radps / 3.0;
     blk_wdot_sq_ += w_dot.squaredNorm();
+    blk_ww_ += mid.w * mid.w.transpose();
+    blk_wsum_ += mid.w;
     blk_wdot_var_ += 4.0 * params_.gyro_sigma_radps * params_.gyro_sigma_radps / (span_s * span_s);
     // 1 µs of slack: a span of nine 10 ms periods is 0.09 s to rounding.
     const bool full =
@@ -178,7 +226,7 @@ double LeverArmFilter::white_variance(bool for_fusion) const {
            share * (2.0 / 3.0) * t2 * wdot_var;
 }
 
-bool LeverArmFilter::fits(const Matrix6& A, double eq_var, double* ssr) const {
+bool LeverArmFilter::fits(const Matrix6& A, const Vector6& b_eq, double eq_var, double* ssr) const {
     // The block's own fit (no prior from the calibration or from this filter), regularised so
     // a steady spin still separates what fits from what does not.
     Matrix6 A_reg = A;
@@ -186,8 +234,8 @@ bool LeverArmFilter::fits(const Matrix6& A, double eq_var, double* ssr) const {
     const double rb = eq_var / (params_.bias_prior_sigma_mps2 * params_.bias_prior_sigma_mps2);
     A_reg.diagonal() += (Vector6() << rt, rt, rt, rb, rb, rb).finished();
     const Eigen::LDLT<Matrix6> fit(A_reg);
-    const Vector6 xb = fit.solve(blk_b_);
-    *ssr = std::max(0.0, blk_zz_ - 2.0 * xb.dot(blk_b_) + xb.dot(A * xb));
+    const Vector6 xb = fit.solve(b_eq);
+    *ssr = std::max(0.0, blk_zz_ - 2.0 * xb.dot(b_eq) + xb.dot(A * xb));
     const double dof = 3.0 * static_cast<double>(blk_n_) - 6.0;
     if (!(*ssr / (dof * eq_var) <= params_.max_residual_ratio)) return false;
     const Eigen::Vector3d t = xb.head<3>(), b = xb.tail<3>();
@@ -216,9 +264,9 @@ bool LeverArmFilter::close_block() {
     const double su2 = params_.unmodelled_sigma_mps2 * params_.unmodelled_sigma_mps2;
     const double eq_var = white_variance(false) + su2;
     Block blk;
-    blk.A = corrected_normal_matrix();
+    corrected_normal_equations(blk.A, blk.b);
     double ssr = 0.0;
-    if (!fits(blk.A, eq_var, &ssr)) {
+    if (!fits(blk.A, blk.b, eq_var, &ssr)) {
         last_reject_ = LeverArmReject::kResidual;
         counters_.rejected[static_cast<std::size_t>(LeverArmReject::kResidual)] += blk_n_;
         drop_pending();  // it ends where the misfit begins
@@ -226,7 +274,6 @@ bool LeverArmFilter::close_block() {
         clear_block();
         return false;
     }
-    blk.b = blk_b_;
     // The unmodelled force (drag above all) turns with the body at ω, so it is correlated over
     // a block of ~1/ω: it counts once per block, not once per sample.
     blk.fuse_var = std::max(white_variance(true) + n * su2, ssr / (3.0 * n - 6.0));

@@ -141,11 +141,11 @@ class LeverArmFilter {
     };
     void clear_block();
     bool close_block();
-    bool fits(const Matrix6& A, double eq_var, double* ssr) const;
+    bool fits(const Matrix6& A, const Vector6& b_eq, double eq_var, double* ssr) const;
     void fuse(const Block& blk);
     void drop_pending();
     double white_variance(bool for_fusion) const;
-    Matrix6 corrected_normal_matrix() const;
+    void corrected_normal_equations(Matrix6& A, Vector6& b) const;
 
     LeverArmParams params_;
     Vector6 x_ = Vector6::Zero();
@@ -169,6 +169,8 @@ class LeverArmFilter {
     bool after_misfit_ = false;  // the next block that fits is a contact's edge
     double blk_gyro_var_ = 0.0;  // Σ per-axis variance of the gyro noise through [ω]×²t
     double blk_wdot_sq_ = 0.0;   // Σ|ω̇|² as measured
+    Eigen::Matrix3d blk_ww_ = Eigen::Matrix3d::Zero();    // Σ ωωᵀ (the gyro noise's Gram)
+    Eigen::Vector3d blk_wsum_ = Eigen::Vector3d::Zero();  // Σ ω (the block's mean axis)
     double blk_wdot_var_ = 0.0;  // Σ 2σ_ω̇² (errors-in-variables correction of Σ MᵀM)
     LeverArmReject last_reject_ = LeverArmReject::kNone;
     LeverArmCounters counters_;

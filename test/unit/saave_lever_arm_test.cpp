@@ -134,12 +134,13 @@ TEST(SaaveLeverArm, SteadySpinLeavesTheAxisComponentAtThePrior) {
     LeverArmParams p = noise_only();
     const Eigen::Vector3d prior = kTrueLeverArm_m + Eigen::Vector3d(0.0, 0.0, 0.01);
     const LeverArmState s = run(read(truth, rng), p, prior).state();
-    // Only the noise of the measured ω̇ speaks of t_z (errors in variables, corrected for in
-    // expectation): what it leaves is chance, and the filter's σ stays of the prior's order and
-    // covers its error.
-    EXPECT_GT(std::sqrt(s.lever_arm_cov_m2(2, 2)), 0.4 * p.prior_sigma_m);
-    EXPECT_LT(std::abs(s.lever_arm_m.z() - kTrueLeverArm_m.z()),
-              3.0 * std::sqrt(s.lever_arm_cov_m2(2, 2)));
+    // Only the gyro's noise speaks of t_z. The filter corrects the noisy regressors' Gram in
+    // expectation and projects out of each block the directions where the signal does not
+    // dominate that noise (here the block's mean axis), so t_z and its σ stay the prior's.
+    // Taking the chance excess as information had put t_z 3.7 cm off with σ 6.7 mm under the
+    // sanitizers' build; over 41 seeds t_z now stays within 1.5 mm of the prior.
+    EXPECT_GT(std::sqrt(s.lever_arm_cov_m2(2, 2)), 0.95 * p.prior_sigma_m);
+    EXPECT_LT(std::abs(s.lever_arm_m.z() - prior.z()), 3e-3);
     // M constant: t_x, t_y and the bias are told apart only by the bias prior (0.1 m/s² over
     // ω² = 81 is 1.2 mm); the error stays within the filter's 3σ.
     for (int i = 0; i < 2; ++i) {
