@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "../test/support/alloc_counter.hpp"
+#include "../test/support/torque_free.hpp"
 #include "saave/pipeline.hpp"
 
 namespace {
@@ -66,14 +67,12 @@ void set_rate_counters(benchmark::State& state, double samples, std::uint64_t al
     state.counters["allocs_per_sample"] = static_cast<double>(allocs) / samples;
 }
 
-void BM_CausalPipeline(benchmark::State& state) {
-    const std::vector<PipelineInput> inputs = tumble_inputs();
-    PipelineParams p = rig_params();
-    if (state.range(0) != 0) {
-        p.estimator.options = {true, true, true, true};
-        p.lower_bound_when_rejected = true;
-    }
-    Pipeline pipe(p);
+// Steps `pipe` over `inputs` (cycled, with the time running on at dt_s) for the benchmark's
+// iterations; returns the heap allocations made meanwhile.
+std::uint64_t step_through(benchmark::State& state,
+                           Pipeline& pipe,
+                           const std::vector<PipelineInput>& inputs,
+                           double dt_s) {
     PipelineOutput out;
     std::size_t k = 0;
     double t_s = 0.0;
@@ -84,9 +83,20 @@ void BM_CausalPipeline(benchmark::State& state) {
         pipe.step(in, out);
         benchmark::DoNotOptimize(out.omega_radps);
         k = (k + 1) % inputs.size();
-        t_s += 0.01;
+        t_s += dt_s;
     }
-    const std::uint64_t allocs = tumble::test::allocations() - before;
+    return tumble::test::allocations() - before;
+}
+
+void BM_CausalPipeline(benchmark::State& state) {
+    const std::vector<PipelineInput> inputs = tumble_inputs();
+    PipelineParams p = rig_params();
+    if (state.range(0) != 0) {
+        p.estimator.options = {true, true, true, true};
+        p.lower_bound_when_rejected = true;
+    }
+    Pipeline pipe(p);
+    const std::uint64_t allocs = step_through(state, pipe, inputs, 0.01);
     set_rate_counters(state, static_cast<double>(state.iterations()), allocs);
     state.counters["estimated_frac"] = static_cast<double>(pipe.counters().estimates) /
                                        static_cast<double>(pipe.counters().samples);
@@ -96,29 +106,26 @@ BENCHMARK(BM_CausalPipeline)->Arg(0)->Arg(1)->ArgName("all_options");
 constexpr double kTumbleRate_hz = 400.0;
 
 // 30 s at 400 Hz of a torque-free asymmetric rigid body (inertia diag(0.05, 0.07, 0.09) kg m²,
-// ω0 = (7, 3.5, 10.5) rad/s; Euler's equations I ω̇ = −ω × Iω, RK4 at 4 kHz): it turns about its
+// ω0 = (7, 3.5, 10.5) rad/s; test/support/torque_free.hpp, RK4 at 4 kHz): it turns about its
 // major axis with ω wobbling on all three, |ω| 11-13 rad/s, so about a quarter of the samples
 // clip z at 10.5 rad/s (the estimator's path) and the rest go into the lever-arm filter's
 // blocks. ã = ω̇×t + ω×(ω×t) with MTi-30 noise at 400 Hz: free flight.
 std::vector<PipelineInput> free_tumble_inputs_400hz() {
-    const Eigen::Vector3d inertia(0.05, 0.07, 0.09);
-    const auto deriv = [&](const Eigen::Vector3d& w) -> Eigen::Vector3d {
-        return (-w.cross(inertia.cwiseProduct(w))).cwiseQuotient(inertia);
-    };
-    constexpr int kSteps = 10;  // RK4 steps per sample
-    const double h = 1.0 / (kTumbleRate_hz * kSteps);
     const double sa =
         std::sqrt(discrete_variance_from_density(kMti30AccelDensity_mps2_sqrthz, kTumbleRate_hz));
     const double sg =
         std::sqrt(discrete_variance_from_density(kMti30GyroDensity_radps_sqrthz, kTumbleRate_hz));
     std::mt19937_64 rng(7);
     std::normal_distribution<double> n01(0.0, 1.0);
-    Eigen::Vector3d w(7.0, 3.5, 10.5);
     std::vector<PipelineInput> v;
-    for (int k = 0; k < static_cast<int>(30 * kTumbleRate_hz); ++k) {
-        const Eigen::Vector3d a = deriv(w).cross(kLeverArm_m) + w.cross(w.cross(kLeverArm_m));
+    const auto n = static_cast<std::size_t>(30 * kTumbleRate_hz);
+    for (const tumble::test::RigidBodyRate& r : tumble::test::torque_free_rates(
+             {7.0, 3.5, 10.5}, {0.05, 0.07, 0.09}, n, kTumbleRate_hz, 10)) {
+        const Eigen::Vector3d& w = r.omega_radps;
+        const Eigen::Vector3d a =
+            r.omega_dot_radps2.cross(kLeverArm_m) + w.cross(w.cross(kLeverArm_m));
         PipelineInput in;
-        in.t_s = static_cast<double>(k) / kTumbleRate_hz;
+        in.t_s = r.t_s;
         for (std::size_t i = 0; i < 3; ++i) {
             const auto ii = static_cast<Eigen::Index>(i);
             const double g = w[ii] + sg * n01(rng);
@@ -127,13 +134,6 @@ std::vector<PipelineInput> free_tumble_inputs_400hz() {
             in.accel_mps2[i] = a[ii] + sa * n01(rng);
         }
         v.push_back(in);
-        for (int s = 0; s < kSteps; ++s) {
-            const Eigen::Vector3d k1 = deriv(w);
-            const Eigen::Vector3d k2 = deriv(w + 0.5 * h * k1);
-            const Eigen::Vector3d k3 = deriv(w + 0.5 * h * k2);
-            const Eigen::Vector3d k4 = deriv(w + h * k3);
-            w += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
-        }
     }
     return v;
 }
@@ -152,19 +152,7 @@ void BM_Tumble400Hz(benchmark::State& state) {
     p.estimator.accel_sigma_mps2 = p.lever_arm.accel_sigma_mps2 = sa;
     p.estimator.gyro_sigma_radps = p.lever_arm.gyro_sigma_radps = sg;
     Pipeline pipe(p);
-    PipelineOutput out;
-    std::size_t k = 0;
-    double t_s = 0.0;
-    const std::uint64_t before = tumble::test::allocations();
-    for (auto _ : state) {
-        PipelineInput in = inputs[k];
-        in.t_s = t_s;
-        pipe.step(in, out);
-        benchmark::DoNotOptimize(out.omega_radps);
-        k = (k + 1) % inputs.size();
-        t_s += 1.0 / kTumbleRate_hz;
-    }
-    const std::uint64_t allocs = tumble::test::allocations() - before;
+    const std::uint64_t allocs = step_through(state, pipe, inputs, 1.0 / kTumbleRate_hz);
     const auto n = static_cast<double>(state.iterations());
     set_rate_counters(state, n, allocs);
     state.counters["estimated_frac"] = static_cast<double>(pipe.counters().estimates) / n;

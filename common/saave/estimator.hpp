@@ -94,8 +94,6 @@ class Estimator {
     void clear_axis() { has_axis_ = false; }
     /// The lever arm t and its covariance for the next samples (the lever-arm filter's).
     void set_lever_arm(const Eigen::Vector3d& t_m, const Eigen::Matrix3d& cov_m2);
-    const Eigen::Vector3d& lever_arm() const { return lever_arm_m_; }
-    const Eigen::Matrix3d& lever_arm_cov() const { return lever_arm_cov_m2_; }
     bool in_flight() const { return flight_.in_flight(); }
     void reset();
 

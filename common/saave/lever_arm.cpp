@@ -66,7 +66,6 @@ void LeverArmFilter::reset(const Eigen::Vector3d& prior_lever_arm_m) {
     clear_block();
     has_pending_ = false;
     after_misfit_ = false;
-    last_reject_ = LeverArmReject::kNone;
     counters_ = LeverArmCounters{};
 }
 
@@ -164,8 +163,7 @@ void LeverArmFilter::add_equation(const Eigen::Matrix3d& M, const Eigen::Vector3
 bool LeverArmFilter::push(const LeverArmSample& s) {
     ++counters_.samples;
     if (!std::isfinite(s.t_s) || !finite3(s.gyro_radps) || !finite3(s.accel_mps2)) {
-        last_reject_ = LeverArmReject::kNonFinite;
-        ++counters_.rejected[static_cast<std::size_t>(last_reject_)];
+        ++counters_.rejected[static_cast<std::size_t>(LeverArmReject::kNonFinite)];
         held_ = 0;  // no central difference across it
         clear_block();
         return false;
@@ -177,13 +175,13 @@ bool LeverArmFilter::push(const LeverArmSample& s) {
     if (held_ < 3) return false;
 
     const Held &prev = ring_[0], &mid = ring_[1], &next = ring_[2];
-    last_reject_ = judge(prev, mid, next);
-    if (last_reject_ != LeverArmReject::kNone) {
-        ++counters_.rejected[static_cast<std::size_t>(last_reject_)];
+    const LeverArmReject why = judge(prev, mid, next);
+    if (why != LeverArmReject::kNone) {
+        ++counters_.rejected[static_cast<std::size_t>(why)];
         counters_.samples_in_broken_blocks += blk_n_;
         clear_block();
         // A clipped accelerometer is an impact: its neighbours go as a misfit's do.
-        if (last_reject_ == LeverArmReject::kAccelClipped) {
+        if (why == LeverArmReject::kAccelClipped) {
             drop_pending();
             after_misfit_ = true;
         }
@@ -267,7 +265,6 @@ bool LeverArmFilter::close_block() {
     corrected_normal_equations(blk.A, blk.b);
     double ssr = 0.0;
     if (!fits(blk.A, blk.b, eq_var, &ssr)) {
-        last_reject_ = LeverArmReject::kResidual;
         counters_.rejected[static_cast<std::size_t>(LeverArmReject::kResidual)] += blk_n_;
         drop_pending();  // it ends where the misfit begins
         after_misfit_ = true;
@@ -284,7 +281,6 @@ bool LeverArmFilter::close_block() {
     if (after_misfit_) {
         // It begins where a misfit ends.
         after_misfit_ = false;
-        last_reject_ = LeverArmReject::kNearContact;
         counters_.rejected[static_cast<std::size_t>(LeverArmReject::kNearContact)] += blk.n;
         return false;
     }

@@ -117,8 +117,6 @@ class LeverArmFilter {
     const Matrix6& cov() const { return P_; }
     const LeverArmCounters& counters() const { return counters_; }
     const LeverArmParams& params() const { return params_; }
-    /// Why the last sample did not go into a block (kNone when it did).
-    LeverArmReject last_reject() const { return last_reject_; }
     /// Fuses the block held back for its neighbour's verdict (at the end of a log). Returns
     /// true when there was one.
     bool flush();
@@ -172,7 +170,6 @@ class LeverArmFilter {
     Eigen::Matrix3d blk_ww_ = Eigen::Matrix3d::Zero();    // Σ ωωᵀ (the gyro noise's Gram)
     Eigen::Vector3d blk_wsum_ = Eigen::Vector3d::Zero();  // Σ ω (the block's mean axis)
     double blk_wdot_var_ = 0.0;  // Σ 2σ_ω̇² (errors-in-variables correction of Σ MᵀM)
-    LeverArmReject last_reject_ = LeverArmReject::kNone;
     LeverArmCounters counters_;
 };
 

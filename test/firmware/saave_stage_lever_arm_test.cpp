@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "../support/alloc_counter.hpp"
+#include "../support/torque_free.hpp"
 #include "daemon/log_writer.hpp"
 #include "daemon/publisher.hpp"
 #include "daemon/saave_stage.hpp"
@@ -50,27 +51,15 @@ struct Motion {
     Eigen::Vector3d omega, omega_dot;
 };
 
-// Torque-free rigid body, inertia diag(0.05, 0.07, 0.09) kg m², ω0 = (6, 3, 8) rad/s: Euler's
-// equations I ω̇ = −ω × Iω, RK4 at 1 kHz, every 10th state kept (100 Hz). With 2E·I3 > |L|² >
-// 2E·I2 the body turns about its major (z) axis and ω wobbles on all three axes, so every
-// component of t is in M = [ω̇]× + [ω]×².
+// Torque-free rigid body (test/support/torque_free.hpp), inertia diag(0.05, 0.07, 0.09) kg m²,
+// ω0 = (6, 3, 8) rad/s, RK4 at 1 kHz, 100 Hz kept. With 2E·I3 > |L|² > 2E·I2 the body turns
+// about its major (z) axis and ω wobbles on all three axes, so every component of t is in
+// M = [ω̇]× + [ω]×².
 std::vector<Motion> free_tumble() {
-    const Eigen::Vector3d inertia(0.05, 0.07, 0.09);
-    const auto deriv = [&](const Eigen::Vector3d& w) -> Eigen::Vector3d {
-        return (-w.cross(inertia.cwiseProduct(w))).cwiseQuotient(inertia);
-    };
-    const double h = 1e-3;
-    Eigen::Vector3d w(6.0, 3.0, 8.0);
     std::vector<Motion> out;
-    out.reserve(kSamples);
-    for (int k = 0; k < kSamples * 10; ++k) {
-        if (k % 10 == 0) out.push_back({w, deriv(w)});
-        const Eigen::Vector3d k1 = deriv(w);
-        const Eigen::Vector3d k2 = deriv(w + 0.5 * h * k1);
-        const Eigen::Vector3d k3 = deriv(w + 0.5 * h * k2);
-        const Eigen::Vector3d k4 = deriv(w + h * k3);
-        w += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
-    }
+    for (const test::RigidBodyRate& r : test::torque_free_rates(
+             {6.0, 3.0, 8.0}, {0.05, 0.07, 0.09}, static_cast<std::size_t>(kSamples), 100.0, 10))
+        out.push_back({r.omega_radps, r.omega_dot_radps2});
     return out;
 }
 

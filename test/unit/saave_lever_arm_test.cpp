@@ -12,6 +12,7 @@
 #include <random>
 #include <vector>
 
+#include "../support/torque_free.hpp"
 #include "saave/lever_arm.hpp"
 
 namespace tumble::saave {
@@ -29,26 +30,16 @@ struct TrueSample {
     Eigen::Vector3d w, w_dot;
 };
 
-// Torque-free rigid body (Euler's equations I ω̇ = −ω × Iω, RK4 at 1 kHz), principal axes
-// = IMU axes. Inertia of an unbalanced cage: ω wanders, so M = [ω̇]× + [ω]×² varies and every
+// Torque-free rigid body (test/support/torque_free.hpp, RK4 at 1 kHz), principal axes = IMU
+// axes. Inertia of an unbalanced cage: ω wanders, so M = [ω̇]× + [ω]×² varies and every
 // component of t is observable.
 std::vector<TrueSample> tumble(const Eigen::Vector3d& w0,
                                double duration_s,
                                const Eigen::Vector3d& inertia = {0.05, 0.07, 0.09}) {
-    auto f = [&](const Eigen::Vector3d& w) -> Eigen::Vector3d {
-        return -(w.cross(inertia.cwiseProduct(w))).cwiseQuotient(inertia);
-    };
+    const auto n = static_cast<std::size_t>(std::lround(duration_s * kRate_hz)) + 1;
     std::vector<TrueSample> out;
-    Eigen::Vector3d w = w0;
-    const double h = 1e-3;
-    const int per_sample = static_cast<int>(std::lround(1.0 / (kRate_hz * h)));
-    const int steps = static_cast<int>(std::lround(duration_s / h));
-    for (int k = 0; k <= steps; ++k) {
-        if (k % per_sample == 0) out.push_back({k * h, w, f(w)});
-        const Eigen::Vector3d k1 = f(w), k2 = f(w + 0.5 * h * k1), k3 = f(w + 0.5 * h * k2),
-                              k4 = f(w + h * k3);
-        w += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
-    }
+    for (const test::RigidBodyRate& r : test::torque_free_rates(w0, inertia, n, kRate_hz, 10))
+        out.push_back({r.t_s, r.omega_radps, r.omega_dot_radps2});
     return out;
 }
 

@@ -16,8 +16,6 @@
 #include <stdexcept>
 
 #include "config/writer.hpp"
-#include "saave/correction.hpp"
-#include "saave/detector.hpp"
 #include "saave/pipeline.hpp"
 
 namespace tumble::rigeval {
@@ -105,30 +103,6 @@ std::string config_text(const Config& c, const Eigen::Vector3d& com, const Poole
     return w.str();
 }
 
-// The lever-arm filter's samples of a run, as rigsaave makes them (detector, correction).
-std::vector<saave::LeverArmSample> filter_samples(const EvalRun& run,
-                                                  const saave::PipelineParams& p) {
-    const saave::Detector det(p.imu, p.detector);
-    std::vector<saave::LeverArmSample> out;
-    std::int64_t prev = 0;
-    for (const rig::imu_sample_t& m : run.log.mti30) {
-        if (!out.empty() && m.t_ns <= prev) continue;
-        prev = m.t_ns;
-        const std::array<double, 3> g{m.gyro_radps[0], m.gyro_radps[1], m.gyro_radps[2]};
-        const std::array<double, 3> a{m.accel_mps2[0], m.accel_mps2[1], m.accel_mps2[2]};
-        const std::array<bool, 3> gc{m.gyro_clip[0] != 0, m.gyro_clip[1] != 0, m.gyro_clip[2] != 0};
-        const std::array<bool, 3> ac{
-            m.accel_clip[0] != 0, m.accel_clip[1] != 0, m.accel_clip[2] != 0};
-        const saave::Detection d = det.detect(g, gc, a, ac);
-        out.push_back({static_cast<double>(m.t_ns) * 1e-9,
-                       saave::corrected(p.imu.gyro_correction, g),
-                       saave::corrected(p.imu.accel_correction, a),
-                       d.saturated_count > 0,
-                       d.accel_clipped});
-    }
-    return out;
-}
-
 struct Pool {
     std::vector<double> without, with;
     std::size_t axes = 0, covered = 0;
@@ -150,7 +124,7 @@ int lever_arm_study(const std::vector<EvalRun>& runs, bool json) {
     for (const EvalRun& run : runs) {
         const rigsaave::Setup s0 = rigsaave::make_setup(
             run.log.calibration ? &*run.log.calibration : nullptr, "", "(study)");
-        samples.push_back(filter_samples(run, s0.params));
+        samples.push_back(rigsaave::lever_arm_samples(run.log.mti30, s0.params));
     }
     for (std::size_t ri = 0; ri < runs.size(); ++ri) {
         const EvalRun& run = runs[ri];
@@ -210,8 +184,8 @@ int lever_arm_study(const std::vector<EvalRun>& runs, bool json) {
                     p.sigma.push_back(std::sqrt(var));
                 }
             }
-            if (c.mode == "pooled" ||
-                (c.mode == "auto" && sm.lever_arm.counters.blocks_fused > 0)) {
+            if (c.mode.rfind("pooled", 0) == 0 ||
+                (c.mode.rfind("auto", 0) == 0 && sm.lever_arm.counters.blocks_fused > 0)) {
                 const Eigen::Vector3d d = sm.lever_arm.estimate.lever_arm_m - t_true;
                 p.perp_err_mm.push_back(1e3 * (d - d.dot(e_dom) * e_dom).norm());
                 for (int i = 0; i < 3; ++i) {

@@ -124,14 +124,21 @@ struct SmoothResult {
 
 /// The lever arm at each of `samples` (in time order) from a forward and a backward pass of
 /// the lever-arm filter, combined (a two-filter smoother; the backward pass starts from a 1 m
-/// prior, whose information is taken out again). `forward_final` gets the forward filter.
+/// prior, whose information is taken out again), and the forward filter at the end: the whole
+/// log's estimate.
 struct LeverArmTrack {
     std::vector<Eigen::Vector3d> t_m;
     std::vector<Eigen::Matrix3d> cov_m2;
+    saave::LeverArmState final_state;
+    saave::LeverArmCounters counters;
 };
 LeverArmTrack smooth_lever_arm(const std::vector<saave::LeverArmSample>& samples,
-                               const saave::PipelineParams& params,
-                               saave::LeverArmFilter* forward_final);
+                               const saave::PipelineParams& params);
+
+/// The lever-arm filter's input from an MTi-30 stream, exactly as smooth_stream takes it
+/// (finite samples with strictly increasing instants, detected, corrected).
+std::vector<saave::LeverArmSample> lever_arm_samples(const std::vector<rig::imu_sample_t>& mti30,
+                                                     const saave::PipelineParams& params);
 
 /// lever_arm.json: the summary as one JSON object.
 std::string lever_arm_json(const LeverArmSummary& s);

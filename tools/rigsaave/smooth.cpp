@@ -28,8 +28,7 @@ std::array<bool, 3> flags3(const std::int8_t (&v)[3]) { return {v[0] != 0, v[1] 
 }  // namespace
 
 LeverArmTrack smooth_lever_arm(const std::vector<saave::LeverArmSample>& samples,
-                               const saave::PipelineParams& params,
-                               saave::LeverArmFilter* forward_final) {
+                               const saave::PipelineParams& params) {
     const std::size_t n = samples.size();
     const auto& t0 = params.imu.lever_arm_imu_m;
     const Eigen::Vector3d prior(t0[0], t0[1], t0[2]);
@@ -63,31 +62,27 @@ LeverArmTrack smooth_lever_arm(const std::vector<saave::LeverArmSample>& samples
         out.cov_m2[i] = 0.5 * (P + P.transpose());
         bwd.push(samples[i]);
     }
-    if (forward_final != nullptr) {
-        fwd.flush();  // the last block waited for a neighbour that never came
-        *forward_final = fwd;
-    }
+    fwd.flush();  // the last block waited for a neighbour that never came
+    out.final_state = fwd.state();
+    out.counters = fwd.counters();
     return out;
 }
 
-SmoothResult smooth_stream(const std::vector<rig::imu_sample_t>& mti30,
-                           const saave::PipelineParams& params) {
-    SmoothResult r;
-    SmoothCounters& n = r.counters;
-    const saave::Detector detector(params.imu, params.detector);
-    saave::Estimator estimator(params.imu, params.estimator);
-    saave::RtsSmoother rts(params.smoother);
-    rts.reserve(mti30.size());
-    r.samples.reserve(mti30.size());
+namespace {
 
-    // The samples SAAVE takes (finite, strictly increasing instants), detected and corrected.
-    struct Taken {
-        std::size_t k;
-        std::int64_t t_ns;
-        std::array<double, 3> gyro, accel;  // as logged
-        saave::Detection det;
-        saave::LeverArmSample ls;  // corrected (saave/correction.hpp), as rigd's pipeline
-    };
+// The samples SAAVE takes (finite, strictly increasing instants), detected and corrected.
+struct Taken {
+    std::size_t k;
+    std::int64_t t_ns;
+    std::array<double, 3> gyro, accel;  // as logged
+    saave::Detection det;
+    saave::LeverArmSample ls;  // corrected (saave/correction.hpp), as rigd's pipeline
+};
+
+std::vector<Taken> take(const std::vector<rig::imu_sample_t>& mti30,
+                        const saave::PipelineParams& params,
+                        SmoothCounters& n) {
+    const saave::Detector detector(params.imu, params.detector);
     std::vector<Taken> taken;
     taken.reserve(mti30.size());
     bool have_prev = false;
@@ -121,6 +116,33 @@ SmoothResult smooth_stream(const std::vector<rig::imu_sample_t>& mti30,
                 t.det.accel_clipped};
         taken.push_back(t);
     }
+    return taken;
+}
+
+std::vector<saave::LeverArmSample> filter_input(const std::vector<Taken>& taken) {
+    std::vector<saave::LeverArmSample> ls;
+    ls.reserve(taken.size());
+    for (const Taken& t : taken) ls.push_back(t.ls);
+    return ls;
+}
+
+}  // namespace
+
+std::vector<saave::LeverArmSample> lever_arm_samples(const std::vector<rig::imu_sample_t>& mti30,
+                                                     const saave::PipelineParams& params) {
+    SmoothCounters ignored;
+    return filter_input(take(mti30, params, ignored));
+}
+
+SmoothResult smooth_stream(const std::vector<rig::imu_sample_t>& mti30,
+                           const saave::PipelineParams& params) {
+    SmoothResult r;
+    SmoothCounters& n = r.counters;
+    saave::Estimator estimator(params.imu, params.estimator);
+    saave::RtsSmoother rts(params.smoother);
+    rts.reserve(mti30.size());
+    r.samples.reserve(mti30.size());
+    const std::vector<Taken> taken = take(mti30, params, n);
 
     LeverArmSummary& la = r.lever_arm;
     la.mode = params.lever_arm_mode;
@@ -133,13 +155,9 @@ SmoothResult smooth_stream(const std::vector<rig::imu_sample_t>& mti30,
     la.estimate.bias_cov_m2ps4 = Eigen::Matrix3d::Zero();
     LeverArmTrack track;
     if (params.lever_arm_mode == saave::LeverArmMode::kAuto) {
-        std::vector<saave::LeverArmSample> ls;
-        ls.reserve(taken.size());
-        for (const Taken& t : taken) ls.push_back(t.ls);
-        saave::LeverArmFilter fwd(saave::lever_arm_filter_params(params), la.prior_m);
-        track = smooth_lever_arm(ls, params, &fwd);
-        la.estimate = fwd.state();
-        la.counters = fwd.counters();
+        track = smooth_lever_arm(filter_input(taken), params);
+        la.estimate = track.final_state;
+        la.counters = track.counters;
         la.discrepancy_sigmas =
             saave::lever_arm_discrepancy_sigmas(la.prior_m, la.prior_sigma_m, la.estimate);
     }
@@ -203,6 +221,8 @@ std::string lever_arm_json(const LeverArmSummary& s) {
     j["discrepancy_sigmas"] = v3(s.discrepancy_sigmas);
     j["blocks_fused"] = s.counters.blocks_fused;
     j["samples_fused"] = s.counters.samples_fused;
+    j["samples_in_broken_blocks"] = s.counters.samples_in_broken_blocks;
+    j["information_floored"] = s.counters.information_floored;
     nlohmann::json rej = nlohmann::json::object();
     for (std::size_t i = 1; i < saave::kLeverArmRejectCount; ++i)
         rej[saave::lever_arm_reject_name(static_cast<saave::LeverArmReject>(i))] =
