@@ -103,4 +103,26 @@ Rig default_rig() {
     return r;
 }
 
+RigIdentity RigIdentity::of(const Rig& rig) {
+    RigIdentity id;
+    id.name = rig.name;
+    for (const SensorPose& s : rig.sensors)
+        if (!s.serial.empty()) id.serials.emplace_back(s.name, s.serial);
+    return id;
+}
+
+bool RigIdentity::admits(const RigIdentity& other) const {
+    if (!name.empty() && name != other.name) return false;
+    for (const auto& [sensor, serial] : serials)
+        for (const auto& [o_sensor, o_serial] : other.serials)
+            if (sensor == o_sensor && serial != o_serial) return false;
+    return true;
+}
+
+std::string RigIdentity::describe() const {
+    std::string s = "name '" + name + "'";
+    for (const auto& [sensor, serial] : serials) s += ", " + sensor + " " + serial;
+    return s;
+}
+
 }  // namespace tumble::rigspec

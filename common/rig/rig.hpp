@@ -10,6 +10,7 @@
 #include <limits>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace tumble::rigspec {
@@ -79,6 +80,21 @@ struct Rig {
     // Empty when consistent; otherwise one line per problem (missing sensor pose for an IMU,
     // non-unit quaternion, inverted cage box, ...).
     std::vector<std::string> validate() const;
+};
+
+// Who a rig is (docs/host.md "Messages that are not the rig's"): its name and the serial
+// numbers of its sensors. LCM has no sender address, so a mapper binds to the rig by what its
+// calibration says.
+struct RigIdentity {
+    std::string name;                                          // "" = any name
+    std::vector<std::pair<std::string, std::string>> serials;  // (sensor, serial), stated only
+
+    static RigIdentity of(const Rig& rig);
+    // Whether `other` can be this rig: the same name (when this one states one) and no sensor
+    // whose serial both state and they differ.
+    bool admits(const RigIdentity& other) const;
+    // "name 'x', rs16 1234, mti30 03680042".
+    std::string describe() const;
 };
 
 // The default rig, after the paper's (§5, Fig. 7): an RS-16 at the rig origin inside a cage

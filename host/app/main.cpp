@@ -36,7 +36,7 @@ constexpr const char* kAbout =
     "after --idle-exit S seconds without input.";
 
 struct Args {
-    std::string log, out, config, lcm_url, prefix;
+    std::string log, out, config, lcm_url, prefix, rig;
     std::string registration, saave;
     bool live = false, quiet = false;
     double idle_exit_s = 0.0;
@@ -56,6 +56,10 @@ void add_options(CLI::App& app, Args& a) {
     app.add_option("--idle-exit", a.idle_exit_s, "live: end after S seconds without input")
         ->type_name("S")
         ->check(tumble::cli::positive());
+    app.add_option("--rig",
+                   a.rig,
+                   "take calibrations of this rig only (its name; default: the first one's)")
+        ->type_name("NAME");
     app.add_option("--channel-prefix", a.prefix, "prefix of every channel read and written")
         ->type_name("P");
     app.add_flag("--quiet", a.quiet, "no progress lines");
@@ -114,6 +118,7 @@ int load_config(const Args& a, pipeline::MapperConfig& cfg, pipeline::RigOverrid
         cfg.method = a.registration == "icp" ? pipeline::Method::kIcp : pipeline::Method::kStretch;
     if (!a.saave.empty()) cfg.saave = a.saave == "on";
     cfg.channel_prefix = a.prefix;
+    if (!a.rig.empty()) cfg.bind_rig = a.rig;
     return kOk;
 }
 
@@ -264,6 +269,8 @@ int run(const Args& a) {
     info.cpu_s = cpu_seconds();
     info.peak_rss_kb = peak_rss_kb();
     print_totals(mapper, diag, info);
+    for (const std::string& r : mapper.degraded_reasons())
+        std::fprintf(stderr, "rigmap: degraded: %s\n", r.c_str());
     if (write && !out.finish(mapper, diag, info)) {
         std::fprintf(stderr, "rigmap: %s\n", out.error().c_str());
         return kFailure;

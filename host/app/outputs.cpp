@@ -129,6 +129,7 @@ struct TotalsSource {
     const RunInfo& info;
     uint64_t map_points;
     double data_s;
+    std::vector<std::string> degraded;
 };
 using Src = const TotalsSource&;
 
@@ -142,6 +143,8 @@ constexpr std::pair<const char*, Json (*)(Src)> kTotals[] = {
     {"registration", [](Src s) -> Json { return s.info.registration; }},
     {"saave", [](Src s) -> Json { return s.info.saave; }},
     {"ok", [](Src s) -> Json { return s.info.ok; }},
+    {"degraded", [](Src s) -> Json { return !s.degraded.empty(); }},
+    {"degraded_reasons", [](Src s) -> Json { return s.degraded; }},
     {"rig", [](Src s) -> Json { return s.t.rig_source; }},
     {"calibration_schema", [](Src s) -> Json { return s.t.calibration_schema; }},
     {"events", [](Src s) -> Json { return s.t.events; }},
@@ -151,6 +154,10 @@ constexpr std::pair<const char*, Json (*)(Src)> kTotals[] = {
     {"imu_samples", [](Src s) -> Json { return s.t.imu; }},
     {"calibration_messages", [](Src s) -> Json { return s.t.calibration; }},
     {"other_events", [](Src s) -> Json { return s.t.other; }},
+    {"rig_identity", [](Src s) -> Json { return s.t.rig_identity; }},
+    {"calibration_foreign", [](Src s) -> Json { return s.t.calibration_foreign; }},
+    {"far_time_dropped", [](Src s) -> Json { return s.t.far_time_dropped; }},
+    {"far_time_steps", [](Src s) -> Json { return s.t.far_time_steps; }},
     {"missing_packets", [](Src s) -> Json { return s.t.missing_packets; }},
     {"scans_assembled", [](Src s) -> Json { return s.t.scans_assembled; }},
     {"scans_processed", [](Src s) -> Json { return s.t.scans_processed; }},
@@ -190,6 +197,30 @@ void put_static_init(const pipeline::MapperTotals& t, Json& tot) {
     tot["gravity_mps2"] = s.mean_accel_imu_mps2.norm();
 }
 
+// What the link lost per channel, from rigd's sequence numbers (docs/host.md "Loss").
+void put_link(const pipeline::Mapper& m, Json& tot) {
+    Json& link = tot["link"] = Json::object();
+    uint64_t missing = 0, expected = 0;
+    for (const pipeline::LinkStream& l : m.links()) {
+        Json gaps = Json::array();
+        for (const auto& g : l.seq.gaps())
+            gaps.push_back(
+                Json{{"t_s", g.t_s}, {"after_seq", g.after_seq}, {"missing", g.missing}});
+        link[l.channel] = Json{{"received", l.seq.received()},
+                               {"missing", l.seq.missing()},
+                               {"missing_share", l.seq.missing_share()},
+                               {"gaps", l.seq.gap_count()},
+                               {"duplicates", l.seq.duplicates()},
+                               {"late", l.seq.late()},
+                               {"restarts", l.seq.restarts()},
+                               {"first_gaps", std::move(gaps)}};
+        missing += l.seq.missing();
+        expected += l.seq.received() - l.seq.duplicates() + l.seq.missing();
+    }
+    tot["link_missing_share"] =
+        expected > 0 ? static_cast<double>(missing) / static_cast<double>(expected) : 0.0;
+}
+
 void put_diagnostics(const pipeline::Diagnostics& d, const RunInfo& info, Json& tot) {
     Json& warnings = tot["warnings"] = Json::object();
     for (const auto& [kind, n] : d.counts()) warnings[kind] = n;
@@ -201,10 +232,14 @@ void put_diagnostics(const pipeline::Diagnostics& d, const RunInfo& info, Json& 
 // summary.json's "totals": the flat keys, then the static initialisation and the diagnostics.
 Json totals_json(const pipeline::Mapper& m, const pipeline::Diagnostics& d, const RunInfo& info) {
     const pipeline::MapperTotals& t = m.totals();
-    const TotalsSource src{
-        t, info, static_cast<uint64_t>(m.map().size()), t.last_data_s - t.first_data_s};
+    const TotalsSource src{t,
+                           info,
+                           static_cast<uint64_t>(m.map().size()),
+                           t.last_data_s - t.first_data_s,
+                           m.degraded_reasons()};
     Json tot;
     for (const auto& [key, value] : kTotals) tot[key] = value(src);
+    put_link(m, tot);
     put_static_init(t, tot);
     put_diagnostics(d, info, tot);
     return tot;

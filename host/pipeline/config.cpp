@@ -45,6 +45,8 @@ void read_mapper(config::Reader& r, MapperConfig& c) {
     r.get_one_of("mapper.imu", c.imu, {"mti30", "vn100"});
     r.get("mapper.imu_baud_bps", c.imu_baud_bps, 9600, 4000000);
     r.get("mapper.rig_wait_s", c.rig_wait_s, 0.0, 60.0);
+    r.get("mapper.rig", c.bind_rig);
+    r.get("mapper.far_time_s", c.time_gate.max_forward_s, 0.01, 3600.0);
     r.get("filters.voxel_leaf_m", c.filters.voxel.leaf_m, 0.01, 5.0);
     r.get("filters.min_range_m", c.filters.min_range_m, 0.0, 100.0);
     r.get("filters.max_range_m", c.filters.max_range_m, 1.0, 300.0);

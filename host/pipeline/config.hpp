@@ -21,6 +21,7 @@
 #include "pipeline/scan_assembler.hpp"
 #include "rig/rig.hpp"
 #include "saave/params.hpp"
+#include "time/time_gate.hpp"
 
 namespace tumble::pipeline {
 
@@ -42,6 +43,10 @@ struct MapperConfig {
     double rig_wait_s = 2.0;              ///< no calibration within this much data: the default rig
     double difop_wait_s = 1.5;            ///< MSOP held this long for a DIFOP, then nominal angles
     std::size_t max_pending_scans = 100;  ///< scans waiting for IMU data; beyond: dropped
+    /// The rig to take a calibration from ("" = the first one's, docs/host.md): a calibration
+    /// of another rig is counted and ignored.
+    std::string bind_rig;
+    time::TimeGateParams time_gate;  ///< a message far from its stream's time (docs/host.md)
     MapperConfig();
 };
 

@@ -46,7 +46,15 @@ Mapper::Mapper(const MapperConfig& cfg, const RigOverrides& rig_overrides, Diagn
       ch_calib_(cfg.channel_prefix + channels::kCalibration),
       assembler_(cfg.scans),
       imu_(cfg.imu_buffer),
-      map_(cfg.map) {}
+      map_(cfg.map),
+      imu_gate_{time::TimeGate(cfg.time_gate), {}, "IMU"},
+      msop_gate_{time::TimeGate(cfg.time_gate), {}, "MSOP"} {
+    for (const std::string* ch : {&ch_msop_, &ch_difop_, &ch_imu_})
+        links_.push_back(LinkStream{*ch, link::SequenceTracker{}});
+    if (!cfg_.bind_rig.empty()) bound_ = rigspec::RigIdentity{cfg_.bind_rig, {}};
+    imu_gate_.held.reserve(static_cast<std::size_t>(cfg_.time_gate.confirm) + 1);
+    msop_gate_.held.reserve(static_cast<std::size_t>(cfg_.time_gate.confirm) + 1);
+}
 
 Mapper::~Mapper() = default;
 
@@ -89,7 +97,6 @@ void Mapper::on_event(std::string_view channel,
 
 void Mapper::on_calibration(std::span<const uint8_t> data, const std::string& at) {
     ++totals_.calibration;
-    if (rig_ready_) return;  // the first one describes the run; rigd repeats it every second
     rig::calibration_t m{};
     const int schema = lcmmsg::decode_calibration(data, m);
     if (schema == 0) {
@@ -100,12 +107,51 @@ void Mapper::on_calibration(std::span<const uint8_t> data, const std::string& at
     }
     rigspec::Rig r;
     const std::vector<std::string> problems = rigspec::from_message(m, r);
+    if (!bound_to(r, at)) return;
+    // The first one describes the run; rigd repeats it every second.
+    if (rig_ready_) return;
     for (const auto& p : problems) diag_.warn("calibration", at + ": " + p);
+    bound_ = rigspec::RigIdentity::of(r);
+    totals_.rig_identity = bound_->describe();
     rig_ = r;
     totals_.rig_from_message = true;
     totals_.calibration_schema = schema;
     totals_.rig_source = "calibration message";
     configure_from_rig();
+}
+
+// Whether a calibration is the bound rig's (docs/host.md "Messages that are not the rig's"):
+// the one named by [mapper] rig / --rig, else the first calibration taken. Another rig's is
+// counted and never applied.
+bool Mapper::bound_to(const rigspec::Rig& r, const std::string& at) {
+    const rigspec::RigIdentity id = rigspec::RigIdentity::of(r);
+    if (!bound_ || bound_->admits(id)) return true;
+    ++totals_.calibration_foreign;
+    diag_.warn("foreign-calibration",
+               at + ": a calibration of " + id.describe() + ", not of the rig bound to (" +
+                   bound_->describe() + "): ignored");
+    return false;
+}
+
+// rigd numbers each stream's messages (link/sequence.hpp): a jump is what the link lost.
+void Mapper::see_seq(LinkStream& l, int64_t seq, double t_s, const std::string& at) {
+    const uint64_t before = l.seq.missing();
+    switch (l.seq.observe(seq, t_s)) {
+        case link::SeqStatus::kGap:
+            diag_.warn("link-gap",
+                       at + ": " + std::to_string(l.seq.missing() - before) +
+                           " messages lost on the link before this one (seq " +
+                           std::to_string(seq) + ")");
+            break;
+        case link::SeqStatus::kRestart:
+            diag_.warn("link-restart",
+                       at + ": seq " + std::to_string(seq) + ": rigd's count restarted");
+            break;
+        case link::SeqStatus::kDuplicate:
+            diag_.warn("link-duplicate", at + ": seq " + std::to_string(seq) + " again");
+            break;
+        default: break;
+    }
 }
 
 void Mapper::settle_rig(bool final_call) {
@@ -178,6 +224,7 @@ void Mapper::on_difop(std::span<const uint8_t> data, const std::string& at) {
         diag_.warn("bad-packet", at + ": not a valid DIFOP: ignored");
         return;
     }
+    see_seq(links_[1], m.seq, static_cast<double>(m.recv_ns) * 1e-9, at);
     if (!assembler_.has_difop()) {
         assembler_.set_difop(d);
         if (rig_ready_ && rig_.lidar_range_resolution_m > 0.0)
@@ -193,6 +240,45 @@ void Mapper::flush_msop() {
     msop_wait_.shrink_to_fit();
 }
 
+// One message through its stream's time gate (time/time_gate.hpp): what the gate found to be a
+// spike is warned and dropped, a far time is held, a step releases the held messages in order;
+// `use` takes each message that goes on.
+template <class Held, class Use>
+void Mapper::through_gate(GatedStream<Held>& g, double t_s, Held now, Use use) {
+    const time::GateVerdict v = g.gate.judge(t_s);
+    for (int i = 0; i < g.gate.dropped(); ++i) {
+        diag_.warn("far-time",
+                   g.held[static_cast<std::size_t>(i)].at + ": " + g.name +
+                       " time far from the stream's and not followed: dropped");
+        ++totals_.far_time_dropped;
+    }
+    if (g.gate.dropped() > 0) g.held.clear();
+    if (v == time::GateVerdict::kHold) {
+        g.held.push_back(std::move(now));
+        return;
+    }
+    if (v == time::GateVerdict::kRelease) {
+        ++totals_.far_time_steps;
+        diag_.note(g.held.front().at + ": the " + g.name +
+                   " stream's time stepped: followed from here");
+        for (Held& h : g.held) use(h);
+        g.held.clear();
+    }
+    use(now);
+}
+
+// Far times the end of input left unconfirmed are dropped: nothing followed them.
+template <class Held>
+void Mapper::end_gate(GatedStream<Held>& g) {
+    for (const Held& h : g.held)
+        diag_.warn("far-time",
+                   h.at + ": " + g.name + " time far from the stream's at the end: dropped");
+    totals_.far_time_dropped += static_cast<uint64_t>(g.gate.finish());
+    g.held.clear();
+}
+
+// The sequence numbers count what the link lost; the gate keeps a packet whose time is far
+// from the stream's aside until what follows says spike or step (time/time_gate.hpp).
 void Mapper::on_msop(std::span<const uint8_t> data, int64_t event, const std::string& at) {
     ++totals_.msop;
     rig::lidar_packet_t m{};
@@ -202,6 +288,14 @@ void Mapper::on_msop(std::span<const uint8_t> data, int64_t event, const std::st
                        " bytes): packet dropped");
         return;
     }
+    const double t_s = static_cast<double>(m.t_ns != 0 ? m.t_ns : m.recv_ns) * 1e-9;
+    see_seq(links_[0], m.seq, t_s, at);
+    through_gate(msop_gate_, t_s, HeldMsop{std::move(m), event, at}, [this](HeldMsop& h) {
+        accept_msop(h.m, h.event, h.at);
+    });
+}
+
+void Mapper::accept_msop(rig::lidar_packet_t& m, int64_t event, const std::string& at) {
     if (!msop_flushed_) {
         const double t = static_cast<double>(m.recv_ns) * 1e-9;
         if (msop_wait_.empty()) first_msop_s_ = t;
@@ -276,6 +370,11 @@ void Mapper::on_imu(std::span<const uint8_t> data, int64_t event, const std::str
         s.accel_clip[static_cast<std::size_t>(k)] = m.accel_clip[k];
     }
     const std::string here = where(ch_imu_, event, s.t_s);
+    see_seq(links_[2], m.seq, s.t_s, here);
+    through_gate(imu_gate_, s.t_s, HeldImu{s, here}, [this](HeldImu& h) { accept_imu(h.s, h.at); });
+}
+
+void Mapper::accept_imu(const RawImu& s, const std::string& here) {
     double gap_s = 0.0;
     switch (imu_.push(s, &gap_s)) {
         case ImuStatus::kNonFinite:
@@ -511,6 +610,8 @@ void Mapper::process(RawScan& scan) {
 }
 
 bool Mapper::finish() {
+    end_gate(imu_gate_);
+    end_gate(msop_gate_);
     if (!msop_flushed_) flush_msop();
     settle_rig(true);
     pump(true);
@@ -533,6 +634,31 @@ bool Mapper::finish() {
         ok = false;
     }
     return ok;
+}
+
+std::vector<std::string> Mapper::degraded_reasons() const {
+    std::vector<std::string> r;
+    char b[160];
+    for (const LinkStream& l : links_) {
+        if (l.seq.missing() == 0) continue;
+        std::snprintf(b,
+                      sizeof b,
+                      "%s: %llu messages lost on the link (%.2f %%, %llu gaps)",
+                      l.channel.c_str(),
+                      static_cast<unsigned long long>(l.seq.missing()),
+                      100.0 * l.seq.missing_share(),
+                      static_cast<unsigned long long>(l.seq.gap_count()));
+        r.emplace_back(b);
+    }
+    if (totals_.missing_packets > 0)
+        r.push_back(std::to_string(totals_.missing_packets) +
+                    " lidar packets missing from the scans (header times)");
+    if (totals_.far_time_dropped > 0)
+        r.push_back(std::to_string(totals_.far_time_dropped) +
+                    " messages dropped with times far from their stream's");
+    if (totals_.scans_dropped > 0)
+        r.push_back(std::to_string(totals_.scans_dropped) + " scans dropped (no IMU data)");
+    return r;
 }
 
 }  // namespace tumble::pipeline

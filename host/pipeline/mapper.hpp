@@ -18,13 +18,16 @@
 #include <vector>
 
 #include "filters/filters.hpp"
+#include "link/sequence.hpp"
 #include "map/voxel_map.hpp"
 #include "pipeline/config.hpp"
 #include "pipeline/diagnostics.hpp"
 #include "pipeline/imu_buffer.hpp"
 #include "pipeline/registration.hpp"
 #include "pipeline/scan_assembler.hpp"
+#include "rig/lidar_packet_t.hpp"
 #include "rig/rig.hpp"
+#include "time/time_gate.hpp"
 
 namespace tumble::pipeline {
 
@@ -74,6 +77,18 @@ struct MapperTotals {
     uint64_t saave_saturated = 0, saave_estimates = 0;
     uint64_t missing_packets = 0;
     uint64_t msop_from_recv = 0;  ///< packets timed by recv_ns (no t_ns)
+    // Messages that are not the rig's (docs/host.md): calibrations of another rig, and
+    // messages whose time is far from their stream's (time::TimeGate).
+    uint64_t calibration_foreign = 0;
+    std::string rig_identity;       ///< of the calibration taken (RigIdentity::describe)
+    uint64_t far_time_dropped = 0;  ///< spikes and unconfirmed far times, all streams
+    uint64_t far_time_steps = 0;    ///< far times confirmed as a step of the stream
+};
+
+/// What rigmap saw of the link on one channel (rigd's sequence numbers, link::SequenceTracker).
+struct LinkStream {
+    std::string channel;
+    link::SequenceTracker seq;
 };
 
 class Mapper {
@@ -96,8 +111,29 @@ class Mapper {
     const MapperTotals& totals() const { return totals_; }
     const rigspec::Rig& rig() const { return rig_; }
     const MapperConfig& config() const { return cfg_; }
+    /// The link per channel read: lidar MSOP, DIFOP, the IMU mapped.
+    const std::vector<LinkStream>& links() const { return links_; }
+    /// Why the result is degraded (lost messages, lost lidar packets, far times dropped); empty
+    /// when it is whole. Valid after finish().
+    std::vector<std::string> degraded_reasons() const;
 
   private:
+    struct HeldImu {
+        RawImu s;
+        std::string at;
+    };
+    struct HeldMsop {
+        rig::lidar_packet_t m;
+        int64_t event;
+        std::string at;
+    };
+    // A stream behind its time gate, with the messages the gate holds.
+    template <class Held>
+    struct GatedStream {
+        time::TimeGate gate;
+        std::vector<Held> held;
+        std::string name;  // in warnings: "IMU", "MSOP"
+    };
     struct PendingMsop {
         std::vector<uint8_t> data;
         int64_t t_ns, recv_ns, event;
@@ -107,8 +143,16 @@ class Mapper {
     void on_calibration(std::span<const uint8_t> data, const std::string& at);
     void on_difop(std::span<const uint8_t> data, const std::string& at);
     void on_msop(std::span<const uint8_t> data, int64_t event, const std::string& at);
+    void accept_msop(rig::lidar_packet_t& m, int64_t event, const std::string& at);
     void feed_msop(const MsopIn& in, int64_t event);
     void on_imu(std::span<const uint8_t> data, int64_t event, const std::string& at);
+    void accept_imu(const RawImu& s, const std::string& here);
+    bool bound_to(const rigspec::Rig& r, const std::string& at);
+    void see_seq(LinkStream& l, int64_t seq, double t_s, const std::string& at);
+    template <class Held, class Use>
+    void through_gate(GatedStream<Held>& g, double t_s, Held now, Use use);
+    template <class Held>
+    void end_gate(GatedStream<Held>& g);
     void flush_msop();
     void see_time(double t_s);
     void settle_rig(bool final_call);
@@ -140,6 +184,12 @@ class Mapper {
     map::VoxelMap map_;
     std::optional<imu::NavState> prev_end_;
     bool have_time_ = false;
+
+    // The link and the stream times (docs/host.md): per channel, and messages held by a gate.
+    std::vector<LinkStream> links_;
+    std::optional<rigspec::RigIdentity> bound_;
+    GatedStream<HeldImu> imu_gate_;
+    GatedStream<HeldMsop> msop_gate_;
 
     // Per-scan working memory, reused.
     filters::Scan work_, filtered_;

@@ -16,6 +16,8 @@ struct Result {
     std::map<std::string, uint64_t> warnings;
     std::vector<std::string> lines;
     MapperTotals totals;
+    std::vector<LinkStream> links;
+    std::vector<std::string> degraded;
     bool ok = false;
     bool has_line(const std::string& needle) const {
         for (const auto& l : lines)
@@ -35,7 +37,40 @@ Result run(const testing::SynthLog& log, MapperConfig cfg = {}) {
     r.ok = m.finish();
     r.warnings = diag.counts();
     r.totals = m.totals();
+    r.links = m.links();
+    r.degraded = m.degraded_reasons();
     return r;
+}
+
+const LinkStream& link_of(const Result& r, const std::string& channel) {
+    for (const auto& l : r.links)
+        if (l.channel == channel) return l;
+    ADD_FAILURE() << "no link stream " << channel;
+    return r.links.front();
+}
+
+// Two runs gave the same trajectory, state for state.
+void expect_same_trajectory(const Result& a, const Result& b) {
+    ASSERT_EQ(a.scans.size(), b.scans.size());
+    for (std::size_t k = 0; k < a.scans.size(); ++k) {
+        ASSERT_EQ(a.scans[k].states.size(), b.scans[k].states.size()) << "scan " << k;
+        for (std::size_t i = 0; i < a.scans[k].states.size(); ++i) {
+            EXPECT_EQ(a.scans[k].states[i].t_s, b.scans[k].states[i].t_s);
+            EXPECT_EQ(a.scans[k].states[i].p_map_lidar_m, b.scans[k].states[i].p_map_lidar_m);
+        }
+    }
+}
+
+// A calibration of another rig: another name and the IMU turned the other way (applied, it
+// would wreck the map).
+testing::SynthEvent foreign_calibration(const std::string& name, int64_t recv_ns) {
+    rigspec::Rig other = testing::synth_rig();
+    other.name = name;
+    for (auto& s : other.sensors)
+        if (s.name == "mti30")
+            s.q_rig_sensor = Eigen::AngleAxisd(-M_PI / 2, Eigen::Vector3d::UnitZ());
+    return testing::make_event(
+        recv_ns, channels::kCalibration, rigspec::to_message(other, recv_ns));
 }
 
 testing::SynthOptions short_run() {
@@ -229,6 +264,118 @@ TEST(PipelineBadInput, RecvOnlyTimesStillMap) {
     EXPECT_TRUE(r.ok);
     EXPECT_TRUE(r.warnings.empty()) << (r.lines.empty() ? "" : r.lines.front());
     EXPECT_GT(r.totals.msop_from_recv, 1000U);
+    EXPECT_GE(r.scans.size(), 12U);
+}
+
+TEST(PipelineBadInput, LinkLossIsCountedBySequence) {
+    // Every 37th IMU sample and every 53rd MSOP datagram lost on the link: rigd's sequence
+    // numbers say how many, the run is degraded and says so, and mapping goes on.
+    testing::SynthOptions o = short_run();
+    int n_imu = 0, n_msop = 0, lost_imu = 0, lost_msop = 0;
+    o.edit = [&](testing::SynthEvent& e) {
+        if (e.channel == channels::kImuMti30 && ++n_imu % 37 == 0) return ++lost_imu, false;
+        if (e.channel == channels::kRs16Msop && ++n_msop % 53 == 0) return ++lost_msop, false;
+        return true;
+    };
+    const Result r = run(testing::make_synth_log(o));
+    EXPECT_TRUE(r.ok);
+    ASSERT_GT(lost_imu, 2);
+    const LinkStream& imu = link_of(r, channels::kImuMti30);
+    const LinkStream& msop = link_of(r, channels::kRs16Msop);
+    EXPECT_EQ(imu.seq.missing(), static_cast<uint64_t>(lost_imu));
+    EXPECT_EQ(msop.seq.missing(), static_cast<uint64_t>(lost_msop));
+    EXPECT_EQ(imu.seq.gap_count(), static_cast<uint64_t>(lost_imu));
+    EXPECT_EQ(r.warnings.at("link-gap"), static_cast<uint64_t>(lost_imu + lost_msop));
+    EXPECT_NEAR(imu.seq.missing_share(), 1.0 / 37.0, 0.01);
+    ASSERT_FALSE(r.degraded.empty());
+    EXPECT_NE(r.degraded.front().find("messages lost on the link"), std::string::npos)
+        << r.degraded.front();
+    EXPECT_GE(r.scans.size(), 12U);
+    expect_continuous(r);
+}
+
+TEST(PipelineBadInput, CleanRunIsNotDegraded) {
+    const Result r = run(testing::make_synth_log(short_run()));
+    EXPECT_TRUE(r.degraded.empty()) << r.degraded.front();
+    for (const auto& l : r.links) {
+        EXPECT_EQ(l.seq.missing(), 0U) << l.channel;
+        EXPECT_GT(l.seq.received(), 0U) << l.channel;
+    }
+}
+
+TEST(PipelineBadInput, ForeignCalibrationBeforeTheRigsIsIgnored) {
+    // Bound to the rig by name ([mapper] rig), another rig's calibration that comes first is
+    // counted and never applied: the trajectory is the clean run's.
+    const Result clean = run(testing::make_synth_log(short_run()));
+    testing::SynthLog log = testing::make_synth_log(short_run());
+    log.events.insert(log.events.begin(),
+                      foreign_calibration("other-cage", testing::kSynthStartNs - 1000));
+    MapperConfig cfg;
+    cfg.bind_rig = testing::synth_rig().name;
+    const Result r = run(log, cfg);
+    EXPECT_TRUE(r.ok);
+    EXPECT_EQ(r.totals.calibration_foreign, 1U);
+    EXPECT_EQ(r.warnings.at("foreign-calibration"), 1U);
+    EXPECT_TRUE(r.has_line("other-cage"));
+    EXPECT_NE(r.totals.rig_identity.find(testing::synth_rig().name), std::string::npos);
+    expect_same_trajectory(clean, r);
+    // Unbound, the first calibration is taken: the foreign one, and the trajectory changes.
+    const Result unbound = run(log);
+    EXPECT_EQ(unbound.totals.calibration_foreign, 1U);  // the rig's own is now the foreign one
+    EXPECT_NE(unbound.totals.rig_identity.find("other-cage"), std::string::npos);
+    ASSERT_FALSE(unbound.scans.empty());
+    EXPECT_NE(unbound.scans.back().states.back().p_map_lidar_m,
+              clean.scans.back().states.back().p_map_lidar_m);
+}
+
+TEST(PipelineBadInput, ForeignCalibrationAfterTheRigsIsIgnored) {
+    const Result clean = run(testing::make_synth_log(short_run()));
+    testing::SynthLog log = testing::make_synth_log(short_run());
+    log.events.insert(log.events.begin() + static_cast<std::ptrdiff_t>(log.events.size() / 2),
+                      foreign_calibration("other-cage", log.events[log.events.size() / 2].recv_ns));
+    const Result r = run(log);
+    EXPECT_EQ(r.totals.calibration_foreign, 1U);
+    EXPECT_EQ(r.warnings.at("foreign-calibration"), 1U);
+    expect_same_trajectory(clean, r);
+}
+
+TEST(PipelineBadInput, FarImuTimeCostsOneSample) {
+    // One IMU time 40681 s ahead (a foreign or damaged message): held, then dropped when the
+    // stream goes on from where it was; no time-backwards for what follows.
+    testing::SynthOptions o = short_run();
+    int n = 0;
+    o.edit = [&n](testing::SynthEvent& e) {
+        if (e.channel == channels::kImuMti30 && ++n == 70) {
+            return rewrite<rig::imu_sample_t>(
+                e, [](rig::imu_sample_t& m) { m.t_ns += 40'681'000'000'000LL; });
+        }
+        return true;
+    };
+    const Result r = run(testing::make_synth_log(o));
+    EXPECT_TRUE(r.ok);
+    EXPECT_EQ(r.totals.far_time_dropped, 1U);
+    EXPECT_EQ(r.warnings.at("far-time"), 1U);
+    EXPECT_EQ(r.warnings.count("time-backwards"), 0U);
+    EXPECT_LT(r.totals.last_data_s - r.totals.first_data_s, 2.0);
+    EXPECT_GE(r.scans.size(), 12U);
+    expect_continuous(r);
+}
+
+TEST(PipelineBadInput, FarLidarTimeCostsOnePacket) {
+    testing::SynthOptions o = short_run();
+    int n = 0;
+    o.edit = [&n](testing::SynthEvent& e) {
+        if (e.channel == channels::kRs16Msop && ++n == 700) {
+            return rewrite<rig::lidar_packet_t>(
+                e, [](rig::lidar_packet_t& m) { m.t_ns += 40'681'000'000'000LL; });
+        }
+        return true;
+    };
+    const Result r = run(testing::make_synth_log(o));
+    EXPECT_TRUE(r.ok);
+    EXPECT_EQ(r.totals.far_time_dropped, 1U);
+    EXPECT_EQ(r.warnings.count("time-backwards"), 0U);
+    EXPECT_LT(r.totals.last_data_s - r.totals.first_data_s, 2.0);
     EXPECT_GE(r.scans.size(), 12U);
 }
 

@@ -59,3 +59,35 @@ TEST(Rig, ValidateNamesEachProblem) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(RigIdentity, BindsByNameAndStatedSerials) {
+    Rig a = default_rig();
+    a.name = "tigs-cage";
+    for (auto& s : a.sensors)
+        if (s.name == "mti30") s.serial = "03680042";
+    const RigIdentity id = RigIdentity::of(a);
+    EXPECT_EQ(id.describe(), "name 'tigs-cage', mti30 03680042");
+    EXPECT_TRUE(id.admits(RigIdentity::of(a)));
+
+    Rig renamed = a;
+    renamed.name = "hrmc-cage";
+    EXPECT_FALSE(id.admits(RigIdentity::of(renamed)));
+
+    // A serial stated on one side only says nothing; two stated and different do.
+    Rig unstated = a;
+    for (auto& s : unstated.sensors) s.serial.clear();
+    EXPECT_TRUE(id.admits(RigIdentity::of(unstated)));
+    Rig swapped = a;
+    for (auto& s : swapped.sensors)
+        if (s.name == "mti30") s.serial = "03680043";
+    EXPECT_FALSE(id.admits(RigIdentity::of(swapped)));
+
+    // Bound by name only (--rig): any serials.
+    const RigIdentity by_name{"tigs-cage", {}};
+    EXPECT_TRUE(by_name.admits(RigIdentity::of(swapped)));
+    EXPECT_FALSE(by_name.admits(RigIdentity::of(renamed)));
+}
+
+}  // namespace
