@@ -64,6 +64,7 @@ struct LogSpec {
     bool calibration = true;
     bool mti30 = true;
     double duration_s = 3.5;
+    int spike_at = -1;  ///< this MTi-30 sample's t_ns 40 681 s ahead (a damaged byte)
 };
 LogSpec without_calibration() {
     LogSpec s;
@@ -121,6 +122,7 @@ int write_log(const std::string& path, const LogSpec& spec = {}) {
         m.recv_ns = t_ns + 1'200'000;
         m.seq = k;
         m.packet_counter = (k + 100) & 0xFFFF;
+        if (k == spec.spike_at) m.t_ns += 40'681'000'000'000LL;
         for (int a = 0; a < 3; ++a) {
             const double g = tr.omega[a] + gyro_noise(rng);
             m.gyro_radps[a] = std::clamp(g, -kSat_radps, kSat_radps);
@@ -485,6 +487,34 @@ TEST_F(RigsaaveTool, TruncatedLogWarnsAndUsesWhatWasRead) {
     while (const lcm::LogEvent* e = out.readNextEvent())
         if (e->channel == tumble::channels::kSaaveSmoothed) ++smoothed;
     EXPECT_EQ(smoothed, rows.size());
+}
+
+TEST_F(RigsaaveTool, TimeSpikeCostsOneSample) {
+    // One sample's time 40 681 s ahead: that sample alone is dropped, the run says degraded, and
+    // every other sample (the saturation episode too) is smoothed.
+    LogSpec spec;
+    spec.spike_at = 120;
+    const int n = write_log(log_, spec);
+    const ToolRun r = run(log_ + " --out " + dir_ + "/out", dir_);
+    ASSERT_EQ(r.rc, 0) << r.err;
+    EXPECT_NE(r.err.find("degraded: 1 MTi-30 samples dropped (0 out of time order, 1 with a time "
+                         "far ahead"),
+              std::string::npos)
+        << r.err;
+    const std::vector<CsvRow> rows = read_csv(dir_ + "/out/saave.csv");
+    ASSERT_EQ(rows.size(), static_cast<size_t>(n - 1));
+    for (size_t k = 0; k < rows.size(); ++k)
+        EXPECT_EQ(rows[k].t_ns, ns_at(static_cast<int>(k < 120 ? k : k + 1)));
+    const std::vector<CsvRow> clean_rows = [&] {
+        write_log(log_);
+        EXPECT_EQ(run(log_ + " --out " + dir_ + "/clean", dir_).rc, 0);
+        return read_csv(dir_ + "/clean/saave.csv");
+    }();
+    std::size_t sat = 0, sat_clean = 0;
+    for (const CsvRow& c : rows) sat += c.sat_x ? 1 : 0;
+    for (const CsvRow& c : clean_rows) sat_clean += c.sat_x ? 1 : 0;
+    EXPECT_GT(sat_clean, 0U);
+    EXPECT_EQ(sat, sat_clean);
 }
 
 }  // namespace

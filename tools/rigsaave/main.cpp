@@ -140,13 +140,20 @@ int run(const Args& a) {
 
     const rigsaave::SmoothResult res = rigsaave::smooth_stream(log.mti30, setup.params);
     const rigsaave::SmoothCounters& n = res.counters;
-    if (n.dropped_time + n.dropped_nonfinite > 0)
+    const std::size_t dropped = n.dropped_time + n.dropped_nonfinite + n.dropped_far_time;
+    if (dropped > 0)
         std::fprintf(stderr,
-                     "rigsaave: warning: %zu MTi-30 samples dropped (%zu out of time order, %zu "
-                     "non-finite)\n",
-                     n.dropped_time + n.dropped_nonfinite,
+                     "rigsaave: degraded: %zu MTi-30 samples dropped (%zu out of time order, %zu "
+                     "with a time far ahead of the stream's, %zu non-finite)\n",
+                     dropped,
                      n.dropped_time,
+                     n.dropped_far_time,
                      n.dropped_nonfinite);
+    if (n.far_time_steps > 0)
+        std::fprintf(stderr,
+                     "rigsaave: warning: the MTi-30 stream's time stepped forward %zu times "
+                     "(followed)\n",
+                     n.far_time_steps);
     if (n.recv_time_used > 0)
         std::fprintf(stderr,
                      "rigsaave: warning: %zu MTi-30 samples have no t_ns: recv_ns used instead\n",

@@ -11,6 +11,7 @@
 #include "saave/detector.hpp"
 #include "saave/pipeline.hpp"
 #include "saave/smoother.hpp"
+#include "time/time_gate.hpp"
 
 namespace tumble::rigsaave {
 
@@ -79,14 +80,68 @@ struct Taken {
     saave::LeverArmSample ls;  // corrected (saave/correction.hpp), as rigd's pipeline
 };
 
+// The samples SAAVE takes, in order: strictly increasing instants (an equal instant would be a
+// second update of the same knot, which a duplicated frame is not), each after the time gate
+// (time/time_gate.hpp): a time far ahead of the stream's costs that sample alone.
+class Taker {
+  public:
+    Taker(const saave::PipelineParams& params, SmoothCounters& n, std::size_t size)
+        : params_(params), detector_(params.imu, params.detector), n_(n) {
+        taken_.reserve(size);
+    }
+    void push(std::size_t k, std::int64_t t_ns, const rig::imu_sample_t& m) {
+        const time::GateVerdict v = gate_.judge(static_cast<double>(t_ns) * 1e-9);
+        n_.dropped_far_time += static_cast<std::size_t>(gate_.dropped());
+        if (gate_.dropped() > 0) held_.clear();
+        if (v == time::GateVerdict::kHold) {
+            held_.push_back({k, t_ns, &m});
+            return;
+        }
+        if (v == time::GateVerdict::kRelease) {
+            ++n_.far_time_steps;
+            for (const Held& h : held_) accept(h.k, h.t_ns, *h.m);
+            held_.clear();
+        }
+        accept(k, t_ns, m);
+    }
+    std::vector<Taken> finish() {
+        n_.dropped_far_time += static_cast<std::size_t>(gate_.finish());
+        return std::move(taken_);
+    }
+
+  private:
+    struct Held {
+        std::size_t k;
+        std::int64_t t_ns;
+        const rig::imu_sample_t* m;
+    };
+    void accept(std::size_t k, std::int64_t t_ns, const rig::imu_sample_t& m) {
+        if (!taken_.empty() && t_ns <= taken_.back().t_ns) {
+            ++n_.dropped_time;
+            return;
+        }
+        Taken t{k, t_ns, arr3(m.gyro_radps), arr3(m.accel_mps2), {}, {}};
+        t.det = detector_.detect(t.gyro, flags3(m.gyro_clip), t.accel, flags3(m.accel_clip));
+        // t in seconds on the log's clock; double keeps 0.2 ns at 1e6 s (docs/saave.md).
+        t.ls = {static_cast<double>(t_ns) * 1e-9,
+                saave::corrected(params_.imu.gyro_correction, t.gyro),
+                saave::corrected(params_.imu.accel_correction, t.accel),
+                t.det.saturated_count > 0,
+                t.det.accel_clipped};
+        taken_.push_back(t);
+    }
+    const saave::PipelineParams& params_;
+    const saave::Detector detector_;
+    SmoothCounters& n_;
+    time::TimeGate gate_;
+    std::vector<Held> held_;
+    std::vector<Taken> taken_;
+};
+
 std::vector<Taken> take(const std::vector<rig::imu_sample_t>& mti30,
                         const saave::PipelineParams& params,
                         SmoothCounters& n) {
-    const saave::Detector detector(params.imu, params.detector);
-    std::vector<Taken> taken;
-    taken.reserve(mti30.size());
-    bool have_prev = false;
-    std::int64_t prev_ns = 0;
+    Taker taker(params, n, mti30.size());
     for (std::size_t k = 0; k < mti30.size(); ++k) {
         const rig::imu_sample_t& m = mti30[k];
         if (!finite(m)) {
@@ -98,25 +153,9 @@ std::vector<Taken> take(const std::vector<rig::imu_sample_t>& mti30,
             t_ns = m.recv_ns;
             ++n.recv_time_used;
         }
-        // Strictly increasing: an equal instant would be a second update of the same knot,
-        // which a duplicated frame is not.
-        if (have_prev && t_ns <= prev_ns) {
-            ++n.dropped_time;
-            continue;
-        }
-        have_prev = true;
-        prev_ns = t_ns;
-        Taken t{k, t_ns, arr3(m.gyro_radps), arr3(m.accel_mps2), {}, {}};
-        t.det = detector.detect(t.gyro, flags3(m.gyro_clip), t.accel, flags3(m.accel_clip));
-        // t in seconds on the log's clock; double keeps 0.2 ns at 1e6 s (docs/saave.md).
-        t.ls = {static_cast<double>(t_ns) * 1e-9,
-                saave::corrected(params.imu.gyro_correction, t.gyro),
-                saave::corrected(params.imu.accel_correction, t.accel),
-                t.det.saturated_count > 0,
-                t.det.accel_clipped};
-        taken.push_back(t);
+        taker.push(k, t_ns, m);
     }
-    return taken;
+    return taker.finish();
 }
 
 std::vector<saave::LeverArmSample> filter_input(const std::vector<Taken>& taken) {
