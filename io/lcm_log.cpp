@@ -1,5 +1,6 @@
 #include "io/lcm_log.hpp"
 
+#include <algorithm>
 #include <array>
 
 #include "util/bytes.hpp"
@@ -44,6 +45,49 @@ bool LogReader::seek(uint64_t pos) {
     return true;
 }
 
+bool LogReader::sane_header_at(uint64_t pos) {
+    std::array<uint8_t, kHeaderBytes> h{};
+    if (!seek(pos) || !read(h.data(), h.size())) return false;
+    return sane(h.data(), pos);
+}
+
+bool LogReader::sane(const uint8_t* h, uint64_t at) const {
+    const auto clen = static_cast<int32_t>(load_be32(h + 20));
+    const auto dlen = static_cast<int32_t>(load_be32(h + 24));
+    return load_be32(h) == kSync && clen > 0 && clen <= kMaxChannel && dlen >= 0 &&
+           dlen <= kMaxData &&
+           at + kHeaderBytes + static_cast<uint64_t>(clen) + static_cast<uint64_t>(dlen) <= size_;
+}
+
+// The first whole event header after this event's start and before its claimed end, or 0. Only
+// looked for when the claimed end is not a sync word: an intact log costs one 4-byte peek.
+uint64_t LogReader::header_inside(uint64_t at, uint64_t end, const LogEvent& ev) {
+    if (end + 4 > size_) return 0;  // the last event, or a tail too short for a header
+    std::array<uint8_t, 4> w{};
+    if (!read(w.data(), w.size())) return 0;
+    if (load_be32(w.data()) == kSync) return 0;
+    // Channel and data as one span (a header can straddle them); rare, so a copy is fine.
+    std::vector<uint8_t> span(ev.channel.begin(), ev.channel.end());
+    span.insert(span.end(), ev.data.begin(), ev.data.end());
+    const uint64_t body = at + kHeaderBytes;
+    for (std::size_t i = 0; i + 4 <= span.size(); ++i)
+        if (load_be32(span.data() + i) == kSync && sane_header_at(body + i)) return body + i;
+    return 0;
+}
+
+// The first whole event header at or after pos, or 0 (the reader's position is then anywhere).
+uint64_t LogReader::header_after(uint64_t pos) {
+    std::vector<uint8_t> buf(64 * 1024);
+    while (pos + kHeaderBytes <= size_) {
+        const std::size_t n = static_cast<std::size_t>(std::min<uint64_t>(buf.size(), size_ - pos));
+        if (!seek(pos) || !read(buf.data(), n)) return 0;
+        for (std::size_t i = 0; i + 4 <= n; ++i)
+            if (load_be32(buf.data() + i) == kSync && sane_header_at(pos + i)) return pos + i;
+        pos += n - 3;  // a sync word across the chunk boundary is seen in the next chunk
+    }
+    return 0;
+}
+
 bool LogReader::next(LogEvent& ev) {
     warnings_.clear();
     if (!f_) return false;
@@ -84,6 +128,14 @@ bool LogReader::next(LogEvent& ev) {
                 if (!seek(at + 1)) return false;
                 continue;
             }
+            // Past the end: a damaged length unless no event header follows (a cut last event).
+            if (const uint64_t later = header_after(at + 1); later != 0) {
+                hunting = true;
+                hunt_from = at;
+                ++resyncs_;
+                if (!seek(later)) return false;
+                continue;
+            }
             truncated_ = true;
             warnings_.push_back("log truncated: event " + std::to_string(num) + " at offset " +
                                 std::to_string(at) + " (t=" + std::to_string(ts) + " us) needs " +
@@ -91,19 +143,35 @@ bool LogReader::next(LogEvent& ev) {
                                 std::to_string(size_ - at - kHeaderBytes) + ": ignored");
             return false;
         }
-        if (hunting) {
-            skipped_ += at - hunt_from;
-            warnings_.push_back(
-                "log corrupt: " + std::to_string(at - hunt_from) + " bytes skipped at offset " +
-                std::to_string(hunt_from) + " after event " + std::to_string(last_event_) +
-                " (no valid event header); resynchronised at event " + std::to_string(num));
-        }
+        const uint64_t end =
+            at + kHeaderBytes + static_cast<uint64_t>(clen) + static_cast<uint64_t>(dlen);
         ev.channel.resize(static_cast<std::size_t>(clen));
         ev.data.resize(static_cast<std::size_t>(dlen));
         if (!read(ev.channel.data(), ev.channel.size()) || !read(ev.data.data(), ev.data.size())) {
             truncated_ = true;
             warnings_.push_back("log read error at offset " + std::to_string(at));
             return false;
+        }
+        // A length is trusted only when it lands on the next event (or the end of the file): a
+        // damaged length would otherwise swallow the events after it. A whole event header
+        // inside the claimed span says the length is wrong: this event is corrupt, and the
+        // reader goes on from that header.
+        if (const uint64_t inner = header_inside(at, end, ev); inner != 0) {
+            if (!hunting) {
+                hunting = true;
+                hunt_from = at;
+                ++resyncs_;
+            }
+            if (!seek(inner)) return false;
+            continue;
+        }
+        if (!seek(end)) return false;
+        if (hunting) {
+            skipped_ += at - hunt_from;
+            warnings_.push_back(
+                "log corrupt: " + std::to_string(at - hunt_from) + " bytes skipped at offset " +
+                std::to_string(hunt_from) + " after event " + std::to_string(last_event_) +
+                " (no valid event header); resynchronised at event " + std::to_string(num));
         }
         ev.event_num = num;
         ev.timestamp_us = ts;

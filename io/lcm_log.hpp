@@ -44,6 +44,10 @@ class LogReader {
   private:
     bool read(void* dst, std::size_t n);
     bool seek(uint64_t pos);
+    bool sane(const uint8_t* header, uint64_t at) const;
+    bool sane_header_at(uint64_t pos);
+    uint64_t header_after(uint64_t pos);
+    uint64_t header_inside(uint64_t at, uint64_t end, const LogEvent& ev);
 
     std::FILE* f_ = nullptr;
     std::string path_, error_;
