@@ -158,6 +158,8 @@ constexpr std::pair<const char*, Json (*)(Src)> kTotals[] = {
     {"calibration_foreign", [](Src s) -> Json { return s.t.calibration_foreign; }},
     {"far_time_dropped", [](Src s) -> Json { return s.t.far_time_dropped; }},
     {"far_time_steps", [](Src s) -> Json { return s.t.far_time_steps; }},
+    {"imu_damaged", [](Src s) -> Json { return s.t.imu_damaged; }},
+    {"imu_unchecked", [](Src s) -> Json { return s.t.imu_unchecked; }},
     {"missing_packets", [](Src s) -> Json { return s.t.missing_packets; }},
     {"scans_assembled", [](Src s) -> Json { return s.t.scans_assembled; }},
     {"scans_processed", [](Src s) -> Json { return s.t.scans_processed; }},

@@ -8,6 +8,7 @@
 #include "icp/cpu_time.hpp"
 #include "lcm/channels.hpp"
 #include "lcm/decode.hpp"
+#include "lcm/imu_integrity.hpp"
 #include "lcm/schema.hpp"
 #include "rig/calibration_t.hpp"
 #include "rig/imu_sample_t.hpp"
@@ -359,6 +360,17 @@ void Mapper::on_imu(std::span<const uint8_t> data, int64_t event, const std::str
                        " bytes): sample dropped");
         return;
     }
+    // A message whose fields its own device frame does not bear out was damaged after rigd.
+    if (const lcmmsg::RawVerdict rv = lcmmsg::check_imu_raw(m);
+        rv == lcmmsg::RawVerdict::kBadFrame || rv == lcmmsg::RawVerdict::kMismatch) {
+        ++totals_.imu_damaged;
+        diag_.warn("imu-integrity",
+                   at + ": " + std::string(lcmmsg::to_string(rv)) + " (" +
+                       std::to_string(m.raw.size()) + " raw bytes): sample dropped");
+        return;
+    } else if (rv == lcmmsg::RawVerdict::kUnchecked) {
+        ++totals_.imu_unchecked;
+    }
     RawImu s;
     s.t_s =
         static_cast<double>(imu_sample_time_ns(m.t_ns, m.recv_ns, m.raw_len, cfg_.imu_baud_bps)) *
@@ -653,6 +665,9 @@ std::vector<std::string> Mapper::degraded_reasons() const {
     if (totals_.missing_packets > 0)
         r.push_back(std::to_string(totals_.missing_packets) +
                     " lidar packets missing from the scans (header times)");
+    if (totals_.imu_damaged > 0)
+        r.push_back(std::to_string(totals_.imu_damaged) +
+                    " IMU messages damaged (their device frame does not bear them out)");
     if (totals_.far_time_dropped > 0)
         r.push_back(std::to_string(totals_.far_time_dropped) +
                     " messages dropped with times far from their stream's");

@@ -83,6 +83,8 @@ struct MapperTotals {
     std::string rig_identity;       ///< of the calibration taken (RigIdentity::describe)
     uint64_t far_time_dropped = 0;  ///< spikes and unconfirmed far times, all streams
     uint64_t far_time_steps = 0;    ///< far times confirmed as a step of the stream
+    uint64_t imu_damaged = 0;       ///< IMU messages their raw frame does not bear out (dropped)
+    uint64_t imu_unchecked = 0;     ///< IMU messages without a raw frame to check
 };
 
 /// What rigmap saw of the link on one channel (rigd's sequence numbers, link::SequenceTracker).

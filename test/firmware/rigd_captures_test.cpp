@@ -5,10 +5,12 @@
 // decoders), and for the float32 capture as the publisher's own decoder printed it
 // (output.golden). Then the MTi-G-710 answering configuration: rigd refuses its device id by
 // default (mti30.require_mti10_id) and drives it when the key is off.
+#include <cmath>
 #include <set>
 
 #include "emulate/replay_source.hpp"
 #include "lcm/channels.hpp"
+#include "lcm/imu_integrity.hpp"
 #include "rig/health_t.hpp"
 #include "rig/imu_sample_t.hpp"
 #include "rigd_fakes.hpp"
@@ -82,8 +84,26 @@ XbusRef xbus_reference(const Bytes& data) {
     return r;
 }
 
+// Each logged message checks whole against its own frame (lcm/imu_integrity.hpp); a byte of the
+// frame flipped breaks the frame, a field changed no longer matches it.
+void expect_integrity(const std::vector<rig::imu_sample_t>& log) {
+    for (size_t i = 0; i < log.size(); ++i) {
+        rig::imu_sample_t m = log[i];
+        EXPECT_EQ(lcmmsg::check_imu_raw(m), lcmmsg::RawVerdict::kWhole) << i;
+        m.raw[m.raw.size() / 2] ^= 0x10;
+        EXPECT_EQ(lcmmsg::check_imu_raw(m), lcmmsg::RawVerdict::kBadFrame) << i;
+        m = log[i];
+        m.gyro_radps[i % 3] = std::nextafter(m.gyro_radps[i % 3], 1e9);
+        EXPECT_EQ(lcmmsg::check_imu_raw(m), lcmmsg::RawVerdict::kMismatch) << i;
+        m = log[i];
+        m.accel_clip[i % 3] = !m.accel_clip[i % 3];
+        EXPECT_EQ(lcmmsg::check_imu_raw(m), lcmmsg::RawVerdict::kMismatch) << i;
+    }
+}
+
 void expect_xbus_decoded(const std::vector<rig::imu_sample_t>& log, const XbusRef& ref) {
     ASSERT_EQ(log.size(), ref.frames.size());
+    expect_integrity(log);
     for (size_t i = 0; i < log.size(); ++i) {
         const auto& m = log[i];
         const auto& s = ref.samples[i];
@@ -178,6 +198,7 @@ void expect_vn_capture(const std::string& file, bool with_garbage) {
     });
     ASSERT_EQ(frames.size(), 99u) << "test/data/imu/PROVENANCE.md: 99 CRC-valid packets";
     ASSERT_EQ(log.size(), frames.size());
+    expect_integrity(log);
     for (size_t i = 0; i < log.size(); ++i) {
         ASSERT_EQ(Bytes(log[i].raw.begin(), log[i].raw.end()), frames[i]) << i;
         EXPECT_EQ(log[i].device, int8_t{rig::imu_sample_t::DEVICE_VN100});

@@ -138,6 +138,7 @@ TEST(PipelineBadInput, NanImuSampleIsDropped) {
         if (e.channel == channels::kImuMti30 && ++n == 120) {
             return rewrite<rig::imu_sample_t>(e, [](rig::imu_sample_t& m) {
                 m.gyro_radps[1] = std::numeric_limits<double>::quiet_NaN();
+                testing::put_mti30_frame(m);  // the device sent it so
             });
         }
         return true;
@@ -146,6 +147,32 @@ TEST(PipelineBadInput, NanImuSampleIsDropped) {
     EXPECT_TRUE(r.ok);
     EXPECT_EQ(r.warnings.at("non-finite"), 1U);
     EXPECT_TRUE(r.has_line("channel IMU_MTI30 event")) << r.lines.front();
+    expect_continuous(r);
+}
+
+TEST(PipelineBadInput, DamagedImuMessageIsDropped) {
+    // One sample's gyro changed after rigd (its frame still says the old value), another's frame
+    // byte flipped: each costs that sample alone.
+    testing::SynthOptions o = short_run();
+    int n = 0;
+    o.edit = [&n](testing::SynthEvent& e) {
+        if (e.channel != channels::kImuMti30) return true;
+        ++n;
+        if (n == 90)
+            return rewrite<rig::imu_sample_t>(e,
+                                              [](rig::imu_sample_t& m) { m.gyro_radps[0] += 1; });
+        if (n == 91)
+            return rewrite<rig::imu_sample_t>(e, [](rig::imu_sample_t& m) { m.raw[20] ^= 0x01; });
+        return true;
+    };
+    const Result r = run(testing::make_synth_log(o));
+    EXPECT_TRUE(r.ok);
+    EXPECT_EQ(r.totals.imu_damaged, 2U);
+    EXPECT_EQ(r.warnings.at("imu-integrity"), 2U);
+    EXPECT_TRUE(r.has_line("a field differs from the frame"));
+    EXPECT_TRUE(r.has_line("the frame does not verify"));
+    EXPECT_EQ(r.totals.imu_unchecked, 0U);
+    EXPECT_FALSE(r.degraded.empty());
     expect_continuous(r);
 }
 

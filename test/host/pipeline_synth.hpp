@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "../support/mti30_frame.hpp"
 #include "geometry/so3.hpp"
 #include "lcm/channels.hpp"
 #include "rig/calibration_t.hpp"
@@ -131,10 +132,6 @@ inline void add_imu(SynthLog& log, const SynthOptions& o) {
         m.device = int8_t{rig::imu_sample_t::DEVICE_MTI30};
         const int64_t t_ns = kSynthStartNs + static_cast<int64_t>(std::llround(t * 1e9));
         m.t_ns = o.imu_t_ns ? t_ns : 0;
-        m.raw_len = 54;
-        m.raw.assign(54, 0);
-        m.recv_ns =
-            t_ns + (o.imu_t_ns ? 5'000'000 : static_cast<int64_t>(54 * 10.0 / 115200 * 1e9));
         m.device_time_ns = static_cast<int64_t>(k) * 10'000'000;
         m.seq = k;
         m.packet_counter = static_cast<int32_t>(k & 0xFFFF);
@@ -149,6 +146,10 @@ inline void add_imu(SynthLog& log, const SynthOptions& o) {
             m.gyro_radps[a] = w[a];
             m.accel_mps2[a] = fb[a];
         }
+        put_mti30_frame(m);
+        // Received after the frame's bytes at 115200 baud (the recv-only floor), or later.
+        m.recv_ns =
+            t_ns + (o.imu_t_ns ? 5'000'000 : static_cast<int64_t>(m.raw_len * 10.0 / 115200 * 1e9));
         log.events.push_back(make_event(m.recv_ns, channels::kImuMti30, m));
     }
 }

@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "../support/mti30_frame.hpp"
 #include "lcm/channels.hpp"
 #include "rig/imu_sample_t.hpp"
 #include "rig/lidar_packet_t.hpp"
@@ -64,7 +65,8 @@ struct LogSpec {
     bool calibration = true;
     bool mti30 = true;
     double duration_s = 3.5;
-    int spike_at = -1;  ///< this MTi-30 sample's t_ns 40 681 s ahead (a damaged byte)
+    int spike_at = -1;   ///< this MTi-30 sample's t_ns 40 681 s ahead (a damaged byte)
+    int damage_at = -1;  ///< this MTi-30 sample's gyro x changed after its frame was kept
 };
 LogSpec without_calibration() {
     LogSpec s;
@@ -122,6 +124,7 @@ int write_log(const std::string& path, const LogSpec& spec = {}) {
         m.recv_ns = t_ns + 1'200'000;
         m.seq = k;
         m.packet_counter = (k + 100) & 0xFFFF;
+        m.device_time_ns = static_cast<int64_t>(k) * 10'000'000;
         if (k == spec.spike_at) m.t_ns += 40'681'000'000'000LL;
         for (int a = 0; a < 3; ++a) {
             const double g = tr.omega[a] + gyro_noise(rng);
@@ -129,8 +132,8 @@ int write_log(const std::string& path, const LogSpec& spec = {}) {
             m.gyro_clip[a] = std::abs(g) >= kSat_radps;
             m.accel_mps2[a] = f[a] + accel_noise(rng);
         }
-        m.raw_len = 3;
-        m.raw = {0xFA, 0xFF, uint8_t(k)};
+        tumble::testing::put_mti30_frame(m);
+        if (k == spec.damage_at) m.gyro_radps[0] += 0.5;
         if (spec.mti30) put(log, tumble::channels::kImuMti30, m.recv_ns, m);
         rig::imu_sample_t v = m;  // the VN-100 sees the same motion, unclipped
         v.device = rig::imu_sample_t::DEVICE_VN100;
@@ -489,22 +492,24 @@ TEST_F(RigsaaveTool, TruncatedLogWarnsAndUsesWhatWasRead) {
     EXPECT_EQ(smoothed, rows.size());
 }
 
-TEST_F(RigsaaveTool, TimeSpikeCostsOneSample) {
-    // One sample's time 40 681 s ahead: that sample alone is dropped, the run says degraded, and
-    // every other sample (the saturation episode too) is smoothed.
+TEST_F(RigsaaveTool, TimeSpikeAndDamageCostOneSampleEach) {
+    // One sample's time 40 681 s ahead, another's gyro changed after rigd: those two alone are
+    // dropped, the run says degraded, and every other sample (the saturation episode too) is
+    // smoothed.
     LogSpec spec;
     spec.spike_at = 120;
+    spec.damage_at = 200;
     const int n = write_log(log_, spec);
     const ToolRun r = run(log_ + " --out " + dir_ + "/out", dir_);
     ASSERT_EQ(r.rc, 0) << r.err;
-    EXPECT_NE(r.err.find("degraded: 1 MTi-30 samples dropped (0 out of time order, 1 with a time "
-                         "far ahead"),
+    EXPECT_NE(r.err.find("degraded: 2 MTi-30 samples dropped (0 out of time order, 1 with a time "
+                         "far ahead of the stream's, 0 non-finite, 1 damaged"),
               std::string::npos)
         << r.err;
     const std::vector<CsvRow> rows = read_csv(dir_ + "/out/saave.csv");
-    ASSERT_EQ(rows.size(), static_cast<size_t>(n - 1));
+    ASSERT_EQ(rows.size(), static_cast<size_t>(n - 2));
     for (size_t k = 0; k < rows.size(); ++k)
-        EXPECT_EQ(rows[k].t_ns, ns_at(static_cast<int>(k < 120 ? k : k + 1)));
+        EXPECT_EQ(rows[k].t_ns, ns_at(static_cast<int>(k < 120 ? k : k < 199 ? k + 1 : k + 2)));
     const std::vector<CsvRow> clean_rows = [&] {
         write_log(log_);
         EXPECT_EQ(run(log_ + " --out " + dir_ + "/clean", dir_).rc, 0);

@@ -140,15 +140,18 @@ int run(const Args& a) {
 
     const rigsaave::SmoothResult res = rigsaave::smooth_stream(log.mti30, setup.params);
     const rigsaave::SmoothCounters& n = res.counters;
-    const std::size_t dropped = n.dropped_time + n.dropped_nonfinite + n.dropped_far_time;
+    const std::size_t dropped =
+        n.dropped_time + n.dropped_nonfinite + n.dropped_far_time + n.dropped_damaged;
     if (dropped > 0)
         std::fprintf(stderr,
                      "rigsaave: degraded: %zu MTi-30 samples dropped (%zu out of time order, %zu "
-                     "with a time far ahead of the stream's, %zu non-finite)\n",
+                     "with a time far ahead of the stream's, %zu non-finite, %zu damaged: their "
+                     "device frame does not bear them out)\n",
                      dropped,
                      n.dropped_time,
                      n.dropped_far_time,
-                     n.dropped_nonfinite);
+                     n.dropped_nonfinite,
+                     n.dropped_damaged);
     if (n.far_time_steps > 0)
         std::fprintf(stderr,
                      "rigsaave: warning: the MTi-30 stream's time stepped forward %zu times "

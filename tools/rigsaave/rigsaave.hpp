@@ -102,6 +102,7 @@ struct SmoothCounters {
     std::size_t dropped_nonfinite = 0;  // NaN or infinity in the sample
     std::size_t dropped_far_time = 0;   // time far ahead of the stream's, not followed (a spike)
     std::size_t far_time_steps = 0;     // far times that the samples after confirmed (a step)
+    std::size_t dropped_damaged = 0;    // its raw device frame does not bear it out
     std::size_t recv_time_used = 0;     // t_ns was 0: recv_ns taken as the instant
     std::array<std::size_t, saave::kRejectReasonCount> rejected{};
 };

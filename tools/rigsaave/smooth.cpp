@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
+#include "lcm/imu_integrity.hpp"
 #include "rigsaave.hpp"
 #include "saave/correction.hpp"
 #include "saave/detector.hpp"
@@ -146,6 +147,12 @@ std::vector<Taken> take(const std::vector<rig::imu_sample_t>& mti30,
         const rig::imu_sample_t& m = mti30[k];
         if (!finite(m)) {
             ++n.dropped_nonfinite;
+            continue;
+        }
+        // Damaged after rigd: its own device frame does not bear it out (lcm/imu_integrity.hpp).
+        const lcmmsg::RawVerdict rv = lcmmsg::check_imu_raw(m);
+        if (rv == lcmmsg::RawVerdict::kBadFrame || rv == lcmmsg::RawVerdict::kMismatch) {
+            ++n.dropped_damaged;
             continue;
         }
         std::int64_t t_ns = m.t_ns;
