@@ -80,6 +80,18 @@ if(Python3_Interpreter_FOUND)
   set_tests_properties(doc_refs PROPERTIES LABELS docs WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
 endif()
 
+# The rig and the host on two machines (docs/host.md "How this page is tested"): rigd and the
+# fakes in one network namespace, rigmap --live and lcm-logger in another, set up by
+# docs/host.md's marked blocks (label "netns"). Needs root and network namespaces, else it
+# exits 77 (skipped). About 80 s on 2 cores; alone, since it times live processes.
+if(Python3_Interpreter_FOUND AND TARGET rigd AND TARGET rigmap AND TARGET rigsim AND TARGET rigreplay)
+  add_test(NAME two_machine
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tools/two_machine_test.py
+                   ${CMAKE_BINARY_DIR})
+  set_tests_properties(two_machine PROPERTIES LABELS netns TIMEOUT 300 SKIP_RETURN_CODE 77
+                       RUN_SERIAL TRUE WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+endif()
+
 # tools/bench's own checks (its TOML writer, config merge, loss accounting; label "tools").
 add_test(NAME bench_self_test COMMAND ${PROJECT_SOURCE_DIR}/tools/bench --self-test)
 set_tests_properties(bench_self_test PROPERTIES LABELS tools)

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
+#include <utility>
 
 #include "icp/cpu_time.hpp"
 #include "lcm/channels.hpp"
@@ -16,6 +17,7 @@
 #include "rig/rig_file.hpp"
 #include "rig/rig_lcm.hpp"
 #include "rs16/difop.hpp"
+#include "rs16/msop.hpp"
 
 namespace tumble::pipeline {
 
@@ -139,6 +141,8 @@ void Mapper::see_seq(LinkStream& l, int64_t seq, double t_s, const std::string& 
     const uint64_t before = l.seq.missing();
     switch (l.seq.observe(seq, t_s)) {
         case link::SeqStatus::kGap:
+            if (&l == &links_[0])
+                msop_link_lost_ += static_cast<uint32_t>(l.seq.missing() - before);
             diag_.warn("link-gap",
                        at + ": " + std::to_string(l.seq.missing() - before) +
                            " messages lost on the link before this one (seq " +
@@ -289,6 +293,17 @@ void Mapper::on_msop(std::span<const uint8_t> data, int64_t event, const std::st
                        " bytes): packet dropped");
         return;
     }
+    // A datagram that is no MSOP (wrong size, bad header: another sender's, or damaged) is
+    // refused before its seq and time are believed (docs/host.md "Messages that are not the
+    // rig's").
+    rs16::YmdTime header_time;
+    if (const rs16::DecodeStatus ds =
+            rs16::check_msop(std::span<const uint8_t>(m.data.data(), m.data.size()), header_time);
+        ds != rs16::DecodeStatus::kOk) {
+        diag_.warn("bad-packet",
+                   at + ": MSOP refused (" + rs16::decode_status_name(ds) + "): dropped");
+        return;
+    }
     const double t_s = static_cast<double>(m.t_ns != 0 ? m.t_ns : m.recv_ns) * 1e-9;
     see_seq(links_[0], m.seq, t_s, at);
     through_gate(msop_gate_, t_s, HeldMsop{std::move(m), event, at}, [this](HeldMsop& h) {
@@ -313,10 +328,15 @@ void Mapper::accept_msop(rig::lidar_packet_t& m, int64_t event, const std::strin
     feed_msop({m.data, m.t_ns, m.recv_ns, lcmmsg::judged_continuity(m)}, event);
 }
 
-void Mapper::feed_msop(const MsopIn& in, int64_t event) {
+void Mapper::feed_msop(const MsopIn& packet, int64_t event) {
     bool completed = false;
     rs16::DecodeStatus ds = rs16::DecodeStatus::kOk;
+    // The link's losses go with the next packet the assembler takes (the delay of the DIFOP
+    // wait and the time gate moves them by a few packets at most).
+    MsopIn in = packet;
+    in.link_missing_before = std::exchange(msop_link_lost_, 0);
     const PacketStatus st = assembler_.add(in, done_, completed, &ds);
+    if (st != PacketStatus::kOk) msop_link_lost_ += in.link_missing_before;
     const double t_s = static_cast<double>(in.t_ns != 0 ? in.t_ns : in.recv_ns) * 1e-9;
     if (st == PacketStatus::kDecodeError) {
         diag_.warn("bad-packet",
@@ -668,6 +688,11 @@ std::vector<std::string> Mapper::degraded_reasons() const {
     if (totals_.imu_damaged > 0)
         r.push_back(std::to_string(totals_.imu_damaged) +
                     " IMU messages damaged (their device frame does not bear them out)");
+    // Bound by the first calibration, not by name: the one taken may be the wrong rig's.
+    if (totals_.calibration_foreign > 0 && cfg_.bind_rig.empty())
+        r.push_back(std::to_string(totals_.calibration_foreign) +
+                    " calibrations of a rig other than the first one's (" + totals_.rig_identity +
+                    ") ignored: give --rig to say which rig is yours");
     if (totals_.far_time_dropped > 0)
         r.push_back(std::to_string(totals_.far_time_dropped) +
                     " messages dropped with times far from their stream's");

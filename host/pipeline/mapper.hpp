@@ -192,6 +192,7 @@ class Mapper {
     std::optional<rigspec::RigIdentity> bound_;
     GatedStream<HeldImu> imu_gate_;
     GatedStream<HeldMsop> msop_gate_;
+    uint32_t msop_link_lost_ = 0;  // MSOP the link lost, not yet given to a scan
 
     // Per-scan working memory, reused.
     filters::Scan work_, filtered_;

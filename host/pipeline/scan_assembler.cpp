@@ -120,7 +120,7 @@ PacketStatus ScanAssembler::add(const MsopIn& in,
     rs16::convert_msop(raw_, model_, pts_);
     const rs16::SplitResult split =
         splitter_.feed(raw_, pts_.header_utc_ns, model_.mode, in.judged);
-    current_.missing_packets += split.missing_packets;
+    current_.missing_packets += split.missing_packets + in.link_missing_before;
     // A scan that grew too long (stalled motor, a jump of the clock) is closed here.
     const auto max_ns = static_cast<int64_t>(params_.max_scan_duration_s * 1e9);
     if (!current_.points.empty() && pt.base_ns - current_.t_first_ns > max_ns) {

@@ -31,7 +31,7 @@ struct RawScan {
     int64_t t_first_ns = 0;  ///< earliest point time [ns]
     int64_t t_last_ns = 0;   ///< latest point time [ns]
     uint32_t packets = 0;
-    uint32_t missing_packets = 0;  ///< gaps found inside the scan (ScanSplitter)
+    uint32_t missing_packets = 0;  ///< gaps inside the scan (ScanSplitter) and link losses
     std::vector<TimedPoint> points;
 };
 
@@ -58,6 +58,9 @@ struct MsopIn {
     int64_t recv_ns = 0;
     /// rigd's verdict on its header time's continuity; nullopt (old logs): decided here.
     std::optional<rs16::ContinuityResult> judged;
+    /// MSOP datagrams the link from rigd lost just before this one (rigd's seq): missing from
+    /// the scan as much as those the lidar's link lost.
+    uint32_t link_missing_before = 0;
 };
 
 enum class PacketStatus : uint8_t {

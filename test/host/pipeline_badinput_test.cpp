@@ -319,6 +319,12 @@ TEST(PipelineBadInput, LinkLossIsCountedBySequence) {
         << r.degraded.front();
     EXPECT_GE(r.scans.size(), 12U);
     expect_continuous(r);
+    // The scans say what they miss, the link's losses with the lidar's: all but those before
+    // the first whole scan (the partial rotation dropped) and after the last.
+    uint64_t in_scans = 0;
+    for (const ScanReport& s : r.scans) in_scans += s.missing_packets;
+    EXPECT_LE(in_scans, static_cast<uint64_t>(lost_msop));
+    EXPECT_GE(in_scans, static_cast<uint64_t>(lost_msop) - 3);
 }
 
 TEST(PipelineBadInput, CleanRunIsNotDegraded) {

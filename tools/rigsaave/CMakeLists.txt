@@ -1,5 +1,5 @@
-#rigsaave : SAAVE with the full RTS smoother over an LCM log(docs / saave - evaluation.md).
-#rigsaave_core is shared with rigeval, so the evaluation measures what the tool writes.
+# rigsaave: SAAVE with the full RTS smoother over an LCM log (docs/saave-evaluation.md).
+# rigsaave_core is shared with rigeval, so the evaluation measures what the tool writes.
 file(GLOB RIGSAAVE_CORE_SRC CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 list(FILTER RIGSAAVE_CORE_SRC EXCLUDE REGEX ".*/main\\.cpp$")
 add_library(rigsaave_core STATIC ${RIGSAAVE_CORE_SRC})
