@@ -45,12 +45,17 @@ SyncUpdate PassiveSync::add(int64_t device_ns, int64_t recv_mono_ns) {
     const double t = static_cast<double>(device_ns - ref_device_ns_);
     const double o = static_cast<double>((recv_mono_ns - device_ns) - ref_offset_ns_);
     const double residual = o - envelope(t);
-    // A latency cannot be negative, nor seconds long: the device clock reset or jumped.
-    if (device_ns < last_device_ns_ || residual < -static_cast<double>(params_.reset_below_ns) ||
-        residual > static_cast<double>(params_.reset_above_ns)) {
-        ++resets_;
-        restart(device_ns, recv_mono_ns);
-        return SyncUpdate::kReset;
+    if (suspect(residual, device_ns)) {
+        // A confirmed run below the envelope but within a latency of it is the latency floor
+        // falling (the first segments were loaded): taken as an ordinary sample.
+        const bool low = device_ns >= last_device_ns_ &&
+                         residual >= -static_cast<double>(params_.reset_below_ns) && residual < 0.0;
+        const SyncUpdate u = on_suspect(device_ns, recv_mono_ns, low);
+        if (u != SyncUpdate::kOk) return u;
+    } else {
+        // The old envelope goes on: the suspects before this sample were outliers.
+        outliers_ += suspects_;
+        suspects_ = 0;
     }
     last_device_ns_ = device_ns;
 
@@ -69,6 +74,41 @@ SyncUpdate PassiveSync::add(int64_t device_ns, int64_t recv_mono_ns) {
     }
     last_excess_ns_ = std::llround(o - envelope(t));
     return SyncUpdate::kOk;
+}
+
+// A latency cannot be negative, nor seconds long; below the standing line by more than any
+// latency gain: the device time or the receive stamp is not the stream's.
+bool PassiveSync::suspect(double residual, int64_t device_ns) const {
+    const double below =
+        static_cast<double>(count_ >= 2 ? params_.outlier_below_ns : params_.reset_below_ns);
+    return device_ns < last_device_ns_ || residual < -below ||
+           residual > static_cast<double>(params_.reset_above_ns);
+}
+
+// A run of suspects that agree with each other (increasing device time, offsets within what a
+// latency spans) is confirmed once `confirm` follow the first: a step of the device clock (the
+// filter restarts from the last), or, when the run began below the envelope by less than any
+// clock step (reset_below_ns), the latency floor falling (kOk: the last is taken as a sample).
+// One that does not agree starts a new run (the old one: outliers).
+SyncUpdate PassiveSync::on_suspect(int64_t device_ns, int64_t recv_mono_ns, bool low) {
+    const int64_t offset = recv_mono_ns - device_ns;
+    const int64_t d = offset - suspect_offset_ns_;
+    const bool agrees = suspects_ > 0 && device_ns > suspect_last_device_ns_ &&
+                        d >= -params_.reset_below_ns && d <= params_.reset_above_ns;
+    if (!agrees) {
+        outliers_ += suspects_;
+        suspects_ = 0;
+        suspect_offset_ns_ = offset;
+    }
+    if (!agrees) suspect_low_ = low;
+    ++suspects_;
+    suspect_last_device_ns_ = device_ns;
+    if (suspects_ <= params_.confirm) return SyncUpdate::kSuspect;
+    suspects_ = 0;
+    if (suspect_low_) return SyncUpdate::kOk;  // the caller takes it as an ordinary sample
+    ++resets_;
+    restart(device_ns, recv_mono_ns);
+    return SyncUpdate::kReset;
 }
 
 void PassiveSync::close_segment() {

@@ -30,6 +30,17 @@ struct PassiveSyncParams {
     // (far beyond any latency) means the device clock reset or jumped: re-initialise.
     int64_t reset_below_ns = 5'000'000;
     int64_t reset_above_ns = 1'000'000'000;
+    // Once the line stands on two segment minima, a sample this far below it is no better
+    // latency (a segment's minimum lies tens of microseconds above the floor, and the line's
+    // drift error adds < 0.1 ms over a segment): a damaged device time, or a clock step.
+    int64_t outlier_below_ns = 1'000'000;
+    // A sample that would reset or move the filter that way is a suspect: it is used neither
+    // for the envelope nor, by the caller, for a device-clock time (kSuspect) until this many
+    // samples after it agree with it (a clock step: the filter restarts, kReset; a latency
+    // floor that fell by more than outlier_below_ns: the last is taken, kOk); a sample that
+    // agrees with the old envelope proves the suspects outliers (counted, dropped). The delay
+    // is bounded by this many samples; what the caller publishes does not wait for it.
+    int confirm = 2;
 };
 
 // Device time as a continuous count although the device counter wraps (e.g. Xsens
@@ -55,6 +66,7 @@ enum class SyncUpdate : uint8_t {
     kOk,
     kInitialised,  // first sample, or first after a reset
     kReset,        // the device clock jumped: state dropped, restarted from this sample
+    kSuspect,      // far from the envelope and not yet confirmed: not used (see confirm)
 };
 
 class PassiveSync {
@@ -74,6 +86,8 @@ class PassiveSync {
     double drift_ppm() const { return slope_ * 1e6; }
     double offset_ns_at(int64_t device_ns) const;
     int64_t resets() const { return resets_; }
+    // Suspect samples that the samples after them proved outliers (a spike in either time).
+    int64_t outliers() const { return outliers_; }
     int64_t samples() const { return samples_; }
     // Receive stamp minus the envelope for the last sample: the latency above the minimum.
     int64_t last_excess_ns() const { return last_excess_ns_; }
@@ -85,6 +99,8 @@ class PassiveSync {
     };
 
     void restart(int64_t device_ns, int64_t recv_mono_ns);
+    bool suspect(double residual, int64_t device_ns) const;
+    SyncUpdate on_suspect(int64_t device_ns, int64_t recv_mono_ns, bool low);
     void close_segment();
     void fit();
     double envelope(double t) const { return intercept_ + slope_ * t; }
@@ -103,7 +119,13 @@ class PassiveSync {
     double intercept_ = 0.0;
     double slope_ = 0.0;
     int64_t resets_ = 0;
+    int64_t outliers_ = 0;
     int64_t samples_ = 0;
+    // The run of suspects: how many, the first one's offset, the last one's device time.
+    int suspects_ = 0;
+    int64_t suspect_offset_ns_ = 0;
+    int64_t suspect_last_device_ns_ = 0;
+    bool suspect_low_ = false;  // the run began below the envelope, within a latency of it
     int64_t last_excess_ns_ = 0;
 };
 

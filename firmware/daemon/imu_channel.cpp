@@ -188,8 +188,9 @@ void ImuChannel<Kind>::build_message(const Sample& s) {
     m.t_ns = s.recv_ns - floor_ns;
     if (const auto device_ns = kind_.device_time_ns(s.sample)) {
         m.device_time_ns = *device_ns;
-        sync_.add(m.device_time_ns, s.recv_ns);
-        if (sync_device_clock_ && sync_.valid())
+        // A suspect device time (time/passive_sync.hpp) keeps the receive-based instant.
+        const bool suspect = sync_.add(m.device_time_ns, s.recv_ns) == time::SyncUpdate::kSuspect;
+        if (sync_device_clock_ && sync_.valid() && !suspect)
             m.t_ns = sync_.to_mono(m.device_time_ns) - floor_ns;
     }
     m.seq = seq_++;

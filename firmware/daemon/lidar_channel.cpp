@@ -132,11 +132,12 @@ void LidarChannel::on_msop(const drivers::UdpDatagram& dg) {
     }
     if (info.header_utc_ns) {
         msg_.device_time_ns = *info.header_utc_ns;
-        sync_.add(msg_.device_time_ns, dg.recv_mono_ns);
+        const bool suspect =
+            sync_.add(msg_.device_time_ns, dg.recv_mono_ns) == time::SyncUpdate::kSuspect;
         // The filter removes the single-return span and the wire time (kRs16FloorNs); a
         // dual-return packet spans half as long, so its floor is that much smaller (rs16.md
-        // §2.1).
-        if (cfg_.sync_device_clock && sync_.valid())
+        // §2.1). A suspect header time (time/passive_sync.hpp) keeps the receive-based time.
+        if (cfg_.sync_device_clock && sync_.valid() && !suspect)
             msg_.t_ns = sync_.to_mono(msg_.device_time_ns) +
                         rs16::packet_duration_ns(rs16::ReturnMode::kStrongest) -
                         rs16::packet_duration_ns(dev_.return_mode());

@@ -5,7 +5,7 @@ file(GLOB TUMBLE_FUZZERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_fuzz.cp
 foreach(src ${TUMBLE_FUZZERS})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE tumble_common)
+  target_link_libraries(${name} PRIVATE tumble_common tumble_io)
   target_compile_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all)
   target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
   tumble_set_warnings(${name})

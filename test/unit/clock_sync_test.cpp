@@ -240,10 +240,14 @@ TEST(PassiveSync, ReinitialisesOnDeviceReset) {
     // new offset (mono of device 0 is now 130 s later).
     SyntheticDevice after = dev;
     after.offset_ns = dev.true_mono(50 * kS + 30 * kS);
-    const SyncUpdate u = sync.add(0, after.recv(0));
-    EXPECT_EQ(u, SyncUpdate::kReset);
+    // The first sample on the new clock is a suspect; two more that agree make it a step.
+    EXPECT_EQ(sync.add(0, after.recv(0)), SyncUpdate::kSuspect);
+    EXPECT_EQ(sync.add(10 * kMs, after.recv(10 * kMs)), SyncUpdate::kSuspect);
+    EXPECT_EQ(sync.resets(), 0);
+    EXPECT_EQ(sync.add(20 * kMs, after.recv(20 * kMs)), SyncUpdate::kReset);
     EXPECT_EQ(sync.resets(), 1);
-    const ErrorStats st = run(after, sync, 10 * kMs, 60.0, 20.0);
+    EXPECT_EQ(sync.outliers(), 0);
+    const ErrorStats st = run(after, sync, 30 * kMs, 60.0, 20.0);
     EXPECT_EQ(sync.resets(), 1);
     EXPECT_LT(st.max_abs_ns, 150e3);
 }
@@ -252,12 +256,58 @@ TEST(PassiveSync, ForwardJumpBeyondAnyLatencyResets) {
     SyntheticDevice dev;
     PassiveSync sync;
     run(dev, sync, 0, 10.0, 10.0);
-    // Device clock leaps 10 s ahead while mono advances 10 ms: o drops by ~10 s.
-    EXPECT_EQ(sync.add(20 * kS, dev.true_mono(10 * kS)), SyncUpdate::kReset);
+    // Device clock leaps 10 s ahead while mono advances 10 ms: o drops by ~10 s; confirmed by
+    // the two samples after it, a step.
+    EXPECT_EQ(sync.add(20 * kS, dev.true_mono(10 * kS)), SyncUpdate::kSuspect);
+    EXPECT_EQ(sync.add(20 * kS + 10 * kMs, dev.true_mono(10 * kS + 10 * kMs)),
+              SyncUpdate::kSuspect);
+    EXPECT_EQ(sync.add(20 * kS + 20 * kMs, dev.true_mono(10 * kS + 20 * kMs)), SyncUpdate::kReset);
     // A receive 2 s late (beyond reset_above_ns = 1 s) is no latency either.
     PassiveSync sync2;
     run(dev, sync2, 0, 10.0, 10.0);
-    EXPECT_EQ(sync2.add(10 * kS, dev.true_mono(10 * kS) + 2 * kS), SyncUpdate::kReset);
+    EXPECT_EQ(sync2.add(10 * kS, dev.true_mono(10 * kS) + 2 * kS), SyncUpdate::kSuspect);
+}
+
+TEST(PassiveSync, SpikesCostTheirSampleAndDoNotMoveTheEnvelope) {
+    // One device time 40 681 s ahead (a damaged frame), one receive stamp 3 ms early (below the
+    // envelope by more than any latency gain), each followed by the stream as it was: counted
+    // as outliers, no reset, and the mapping of the samples after them is the undisturbed one.
+    SyntheticDevice dev;
+    dev.drift = 30e-6;
+    SyntheticDevice twin = dev;  // the same jitter for the undisturbed filter
+    PassiveSync sync, clean;
+    run(dev, sync, 0, 30.0, 30.0);
+    run(twin, clean, 0, 30.0, 30.0);
+    const int64_t t1 = 30 * kS + 10 * kMs;
+    EXPECT_EQ(sync.add(t1 + 40'681 * kS, dev.recv(t1)), SyncUpdate::kSuspect);
+    const int64_t t2 = t1 + 10 * kMs;
+    EXPECT_EQ(sync.add(t2, dev.true_mono(t2) - 3 * kMs), SyncUpdate::kSuspect);
+    EXPECT_EQ(sync.outliers(), 1);  // the first spike, proved by the second not agreeing
+    for (int64_t k = 3; k < 300; ++k) {
+        const int64_t t = t1 + k * 10 * kMs;
+        const int64_t r = dev.recv(t);
+        ASSERT_EQ(sync.add(t, r), SyncUpdate::kOk) << k;
+        clean.add(t, r);
+        EXPECT_EQ(sync.to_mono(t), clean.to_mono(t)) << k;
+    }
+    EXPECT_EQ(sync.outliers(), 2);
+    EXPECT_EQ(sync.resets(), 0);
+}
+
+}  // namespace
+
+namespace {
+
+TEST(PassiveSync, LatencyFloorFallingIsFollowedNotReset) {
+    // The first 20 s on a loaded machine: every receipt 3 ms later than the floor allows. Then
+    // the load goes: the envelope must come down to the true floor, without a reset.
+    SyntheticDevice dev;
+    dev.drift = -20e-6;
+    PassiveSync sync;
+    for (int64_t k = 0; k < 2000; ++k) sync.add(k * 10 * kMs, dev.recv(k * 10 * kMs) + 3 * kMs);
+    const ErrorStats st = run(dev, sync, 20 * kS, 40.0, 20.0);
+    EXPECT_EQ(sync.resets(), 0);
+    EXPECT_LT(st.max_abs_ns, 150e3);  // the bound of a filter that never saw the load
 }
 
 }  // namespace

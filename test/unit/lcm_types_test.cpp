@@ -7,15 +7,18 @@
 #include <cstdio>
 #include <lcm/lcm-cpp.hpp>
 #include <random>
+#include <span>
 #include <string>
 #include <vector>
 
 #include "lcm/channels.hpp"
+#include "lcm/decode.hpp"
 #include "rig/calibration_t.hpp"
 #include "rig/clock_map_t.hpp"
 #include "rig/health_t.hpp"
 #include "rig/imu_sample_t.hpp"
 #include "rig/lidar_packet_t.hpp"
+#include "rig/lidar_packet_v1_t.hpp"
 #include "rig/pose_t.hpp"
 #include "rig/saave_state_t.hpp"
 
@@ -215,6 +218,43 @@ TEST(LcmTypes, PublishSubscribeOverUdpMulticast) {
     while (r.got.size() < 20 && std::chrono::steady_clock::now() < deadline) lcm.handleTimeout(20);
     ASSERT_EQ(r.got.size(), 20u);
     for (int i = 0; i < 20; ++i) EXPECT_EQ(r.got[static_cast<size_t>(i)], i);
+}
+
+}  // namespace
+
+namespace {
+
+// The encoded bytes of a message.
+template <class Msg>
+std::vector<uint8_t> encoded(const Msg& m) {
+    std::vector<uint8_t> b(static_cast<std::size_t>(m.getEncodedSize()));
+    m.encode(b.data(), 0, static_cast<int>(b.size()));
+    return b;
+}
+
+// kByteCountAt (lcm/decode.hpp) is where the generated code puts the count: a count of 0x5AA5
+// there, and a damaged one is refused before any allocation.
+template <class Msg, class Count>
+void expect_count_at(Msg m, Count Msg::*count, std::vector<uint8_t> Msg::*bytes) {
+    m.*count = 0x5AA5;
+    (m.*bytes).assign(0x5AA5, 7);
+    std::vector<uint8_t> b = encoded(m);
+    const auto at = static_cast<std::size_t>(tumble::lcmmsg::kByteCountAt<Msg>);
+    EXPECT_EQ(b[at + 2], 0x5A);
+    EXPECT_EQ(b[at + 3], 0xA5);
+    Msg out{};
+    EXPECT_TRUE(tumble::lcmmsg::decode_exact(std::span<const uint8_t>(b), out));
+    for (const uint8_t top : {uint8_t{0x7F}, uint8_t{0xFF}}) {  // near 2^31, and negative
+        b[at] = top;
+        EXPECT_FALSE(tumble::lcmmsg::decode_exact(std::span<const uint8_t>(b), out));
+    }
+}
+
+TEST(LcmTypes, DamagedByteCountIsRefusedBeforeAllocating) {
+    expect_count_at(rig::imu_sample_t{}, &rig::imu_sample_t::raw_len, &rig::imu_sample_t::raw);
+    expect_count_at(rig::lidar_packet_t{}, &rig::lidar_packet_t::len, &rig::lidar_packet_t::data);
+    expect_count_at(
+        rig::lidar_packet_v1_t{}, &rig::lidar_packet_v1_t::len, &rig::lidar_packet_v1_t::data);
 }
 
 }  // namespace
