@@ -92,6 +92,16 @@ if(Python3_Interpreter_FOUND AND TARGET rigd AND TARGET rigmap AND TARGET rigsim
                        RUN_SERIAL TRUE WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
 endif()
 
+# Damaged logs cost what was damaged: seeded corruptions of a rigsim log through rigsaave and
+# rigmap (label "tools"; about 25 s).
+if(Python3_Interpreter_FOUND AND TARGET rigsim AND TARGET rigsaave AND TARGET rigmap)
+  add_test(NAME corruption
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tools/corruption_test.py
+                   ${CMAKE_BINARY_DIR})
+  set_tests_properties(corruption PROPERTIES LABELS tools TIMEOUT 300
+                       WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+endif()
+
 # tools/bench's own checks (its TOML writer, config merge, loss accounting; label "tools").
 add_test(NAME bench_self_test COMMAND ${PROJECT_SOURCE_DIR}/tools/bench --self-test)
 set_tests_properties(bench_self_test PROPERTIES LABELS tools)

@@ -10,8 +10,14 @@ const char* seq_status_name(SeqStatus s) {
         case SeqStatus::kDuplicate: return "duplicate";
         case SeqStatus::kLate: return "late";
         case SeqStatus::kRestart: return "restart";
+        case SeqStatus::kSuspect: return "suspect";
     }
     return "?";
+}
+
+bool SequenceTracker::far(int64_t seq) const {
+    if (seq > last_) return seq - last_ > p_.max_jump;
+    return seq < last_ && (seq < p_.restart_below || last_ - seq > p_.max_late);
 }
 
 SeqStatus SequenceTracker::observe(int64_t seq, double t_s) {
@@ -21,6 +27,29 @@ SeqStatus SequenceTracker::observe(int64_t seq, double t_s) {
         last_ = seq;
         return SeqStatus::kFirst;
     }
+    if (suspect_) {
+        suspect_ = false;
+        // Going on from the suspect and not from before it: it was real (a long outage, rigd
+        // restarted).
+        if (far(seq) && seq > suspect_seq_ && seq - suspect_seq_ <= p_.max_jump) {
+            const SeqStatus then = step(suspect_seq_, suspect_t_s_);
+            const SeqStatus now = step(seq, t_s);
+            return now == SeqStatus::kNext ? then : now;
+        }
+        // Going on from before it: its seq was damaged. It held the next slot.
+        ++damaged_;
+        if (seq > last_ + 1) ++last_;
+    }
+    if (far(seq)) {
+        suspect_ = true;
+        suspect_seq_ = seq;
+        suspect_t_s_ = t_s;
+        return SeqStatus::kSuspect;
+    }
+    return step(seq, t_s);
+}
+
+SeqStatus SequenceTracker::step(int64_t seq, double t_s) {
     if (seq == last_ + 1) {
         last_ = seq;
         return SeqStatus::kNext;

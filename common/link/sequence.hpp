@@ -19,6 +19,8 @@ enum class SeqStatus : uint8_t {
     kDuplicate,  // seq = previous
     kLate,       // a little below the previous: reordered, one message counted lost arrived
     kRestart,    // far below the previous, or near 0: rigd restarted its count
+    kSuspect,    // far from the previous either way: the next message says restart, gap or
+                 // a damaged seq (the message itself is whole as far as this says)
 };
 
 const char* seq_status_name(SeqStatus s);
@@ -29,6 +31,10 @@ struct SequenceParams {
     // A seq at most this far below the previous is a late (reordered) message; further is a
     // restart. LCM over one link reorders by a few messages at most.
     int64_t max_late = 256;
+    // A jump forward of more than this (or a restart) is a suspect until the next message: one
+    // that goes on from it confirms it, one that goes on from before it makes it a damaged
+    // seq (a spike: counted, no loss). 4096 is 5 s of MSOP at 750/s.
+    int64_t max_jump = 4096;
     // Gaps remembered with their time (the rest are counted only).
     std::size_t max_gaps_kept = 32;
 };
@@ -50,6 +56,8 @@ class SequenceTracker {
     uint64_t duplicates() const { return duplicates_; }
     uint64_t late() const { return late_; }
     uint64_t restarts() const { return restarts_; }
+    /// Messages whose seq was a spike (the stream went on from before it).
+    uint64_t damaged() const { return damaged_; }
     uint64_t gap_count() const { return gap_count_; }
     /// The first max_gaps_kept gaps.
     const std::vector<SeqGap>& gaps() const { return gaps_; }
@@ -57,10 +65,16 @@ class SequenceTracker {
     double missing_share() const;
 
   private:
+    bool far(int64_t seq) const;
+    SeqStatus step(int64_t seq, double t_s);
     SequenceParams p_;
     bool started_ = false;
     int64_t last_ = 0;
+    bool suspect_ = false;
+    int64_t suspect_seq_ = 0;
+    double suspect_t_s_ = 0.0;
     uint64_t received_ = 0, missing_ = 0, duplicates_ = 0, late_ = 0, restarts_ = 0;
+    uint64_t damaged_ = 0;
     uint64_t gap_count_ = 0;
     std::vector<SeqGap> gaps_;
 };

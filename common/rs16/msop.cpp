@@ -10,6 +10,10 @@ namespace tumble::rs16 {
 
 namespace {
 
+// The largest azimuth step from one block to the next [0.01°]: 1200 rpm moves 0.8° a block in
+// single-return mode (0.4° a sequence, rs16.md §2.2), 600 rpm 0.4°; with room for timing jitter.
+constexpr int kMaxBlockStep = 300;
+
 // Size, magic and tail; then each block's flag and azimuth, handed to `block` with its records.
 template <typename Block>
 DecodeStatus scan_msop(std::span<const uint8_t> b, Block&& block) {
@@ -17,11 +21,18 @@ DecodeStatus scan_msop(std::span<const uint8_t> b, Block&& block) {
     if (!std::equal(kMsopMagic.begin(), kMsopMagic.end(), b.begin()))
         return DecodeStatus::kBadMagic;
     if (b[kPacketBytes - 2] != 0x00 || b[kPacketBytes - 1] != 0xFF) return DecodeStatus::kBadTail;
+    uint16_t prev_az = 0;
     for (size_t blk = 0; blk < kBlocks; ++blk) {
         const uint8_t* q = b.data() + kHeaderBytes + kBlockBytes * blk;
         if (q[0] != 0xFF || q[1] != 0xEE) return DecodeStatus::kBadBlockFlag;
         const uint16_t az = load_be16(q + 2);
         if (az >= 36000) return DecodeStatus::kBadAzimuth;
+        // The head turns one way at a steady rate: each block's azimuth follows the one before
+        // by 0 (the dual-return pair) to kMaxBlockStep (rs16.md §2.2). A damaged azimuth byte
+        // breaks that with a neighbour, which would otherwise split a scan where none ends.
+        if (blk > 0 && (az + 36000 - prev_az) % 36000 > kMaxBlockStep)
+            return DecodeStatus::kBadAzimuth;
+        prev_az = az;
         block(blk, az, q + 4);
     }
     return DecodeStatus::kOk;

@@ -213,6 +213,7 @@ void put_link(const pipeline::Mapper& m, Json& tot) {
                                {"missing_share", l.seq.missing_share()},
                                {"gaps", l.seq.gap_count()},
                                {"duplicates", l.seq.duplicates()},
+                               {"damaged_seq", l.seq.damaged()},
                                {"late", l.seq.late()},
                                {"restarts", l.seq.restarts()},
                                {"first_gaps", std::move(gaps)}};

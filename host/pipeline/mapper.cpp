@@ -145,7 +145,7 @@ void Mapper::see_seq(LinkStream& l, int64_t seq, double t_s, const std::string& 
                 msop_link_lost_ += static_cast<uint32_t>(l.seq.missing() - before);
             diag_.warn("link-gap",
                        at + ": " + std::to_string(l.seq.missing() - before) +
-                           " messages lost on the link before this one (seq " +
+                           " messages missing before this one by rigd's seq (seq " +
                            std::to_string(seq) + ")");
             break;
         case link::SeqStatus::kRestart:
@@ -380,6 +380,13 @@ void Mapper::on_imu(std::span<const uint8_t> data, int64_t event, const std::str
                        " bytes): sample dropped");
         return;
     }
+    RawImu s;
+    s.t_s =
+        static_cast<double>(imu_sample_time_ns(m.t_ns, m.recv_ns, m.raw_len, cfg_.imu_baud_bps)) *
+        1e-9;
+    const std::string here = where(ch_imu_, event, s.t_s);
+    // The seq says what the transport lost; the frame says whether what came is whole.
+    see_seq(links_[2], m.seq, s.t_s, here);
     // A message whose fields its own device frame does not bear out was damaged after rigd.
     if (const lcmmsg::RawVerdict rv = lcmmsg::check_imu_raw(m);
         rv == lcmmsg::RawVerdict::kBadFrame || rv == lcmmsg::RawVerdict::kMismatch) {
@@ -391,18 +398,12 @@ void Mapper::on_imu(std::span<const uint8_t> data, int64_t event, const std::str
     } else if (rv == lcmmsg::RawVerdict::kUnchecked) {
         ++totals_.imu_unchecked;
     }
-    RawImu s;
-    s.t_s =
-        static_cast<double>(imu_sample_time_ns(m.t_ns, m.recv_ns, m.raw_len, cfg_.imu_baud_bps)) *
-        1e-9;
     for (int k = 0; k < 3; ++k) {
         s.gyro_radps[k] = m.gyro_radps[k];
         s.accel_mps2[k] = m.accel_mps2[k];
         s.gyro_clip[static_cast<std::size_t>(k)] = m.gyro_clip[k];
         s.accel_clip[static_cast<std::size_t>(k)] = m.accel_clip[k];
     }
-    const std::string here = where(ch_imu_, event, s.t_s);
-    see_seq(links_[2], m.seq, s.t_s, here);
     through_gate(imu_gate_, s.t_s, HeldImu{s, here}, [this](HeldImu& h) { accept_imu(h.s, h.at); });
 }
 
@@ -673,13 +674,15 @@ std::vector<std::string> Mapper::degraded_reasons() const {
     char b[160];
     for (const LinkStream& l : links_) {
         if (l.seq.missing() == 0) continue;
-        std::snprintf(b,
-                      sizeof b,
-                      "%s: %llu messages lost on the link (%.2f %%, %llu gaps)",
-                      l.channel.c_str(),
-                      static_cast<unsigned long long>(l.seq.missing()),
-                      100.0 * l.seq.missing_share(),
-                      static_cast<unsigned long long>(l.seq.gap_count()));
+        std::snprintf(
+            b,
+            sizeof b,
+            "%s: %llu messages missing by rigd's seq (%.2f %%, %llu gaps: lost on the link, "
+            "in a recording or a damaged log)",
+            l.channel.c_str(),
+            static_cast<unsigned long long>(l.seq.missing()),
+            100.0 * l.seq.missing_share(),
+            static_cast<unsigned long long>(l.seq.gap_count()));
         r.emplace_back(b);
     }
     if (totals_.missing_packets > 0)

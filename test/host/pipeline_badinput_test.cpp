@@ -315,7 +315,7 @@ TEST(PipelineBadInput, LinkLossIsCountedBySequence) {
     EXPECT_EQ(r.warnings.at("link-gap"), static_cast<uint64_t>(lost_imu + lost_msop));
     EXPECT_NEAR(imu.seq.missing_share(), 1.0 / 37.0, 0.01);
     ASSERT_FALSE(r.degraded.empty());
-    EXPECT_NE(r.degraded.front().find("messages lost on the link"), std::string::npos)
+    EXPECT_NE(r.degraded.front().find("messages missing by rigd's seq"), std::string::npos)
         << r.degraded.front();
     EXPECT_GE(r.scans.size(), 12U);
     expect_continuous(r);

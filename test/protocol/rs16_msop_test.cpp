@@ -352,6 +352,36 @@ TEST(Rs16Msop, RejectsBadPackets) {
     EXPECT_EQ(decode_msop(bad, raw), DecodeStatus::kBadAzimuth);
 }
 
+TEST(Rs16Msop, AzimuthThatDoesNotFollowItsBlockIsRefused) {
+    // Through the wrap at 1200 rpm (80 a block), and a dual-return packet (pairs of equal
+    // azimuths): whole. A damaged high azimuth byte in any block, or a block whose azimuth goes
+    // back from the one before (what would split a scan): refused. A low byte moving a block by
+    // less than its step leaves the order and is not caught (its points turn by < 3°).
+    for (const auto& [mode, step] :
+         {std::pair{ReturnMode::kStrongest, 80.0}, std::pair{ReturnMode::kDual, 40.0}}) {
+        MsopBuildInput in;
+        in.mode = mode;
+        in.start_azimuth_cdeg = 35700.0;
+        in.block_step_cdeg = step;
+        std::array<uint8_t, kPacketBytes> w{};
+        encode_msop(build_msop(in), w);
+        MsopRaw raw;
+        ASSERT_EQ(decode_msop(w, raw), DecodeStatus::kOk);
+        for (std::size_t blk = 0; blk < kBlocks; ++blk) {
+            auto bad = w;
+            bad[42 + 100 * blk + 2] ^= 0x40;
+            EXPECT_EQ(decode_msop(bad, raw), DecodeStatus::kBadAzimuth) << "block " << blk;
+            if (blk == 0) continue;
+            bad = w;
+            const std::size_t at = 42 + 100 * blk + 2, before = at - 100;
+            const unsigned back = (256U * bad[before] + bad[before + 1] + 35999U) % 36000U;
+            bad[at] = static_cast<uint8_t>(back >> 8);
+            bad[at + 1] = static_cast<uint8_t>(back & 0xFF);
+            EXPECT_EQ(decode_msop(bad, raw), DecodeStatus::kBadAzimuth) << "block " << blk;
+        }
+    }
+}
+
 TEST(Rs16Msop, InvalidHeaderTimeStillDecodes) {
     MsopRaw raw = build_msop(MsopBuildInput{});
     raw.header_time.month = 13;

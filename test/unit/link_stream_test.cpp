@@ -63,13 +63,34 @@ TEST(SequenceTracker, StartsMidRunAndTellsDuplicatesLateAndRestarts) {
     EXPECT_EQ(t.observe(5002, 0.0), SeqStatus::kLate);  // ... 5002 was only late
     EXPECT_EQ(t.missing(), 1U);
     EXPECT_EQ(t.observe(5005, 0.0), SeqStatus::kNext);
-    EXPECT_EQ(t.observe(0, 0.0), SeqStatus::kRestart);  // rigd restarted
-    EXPECT_EQ(t.observe(1, 0.0), SeqStatus::kNext);
+    EXPECT_EQ(t.observe(0, 0.0), SeqStatus::kSuspect);  // rigd restarted ...
+    EXPECT_EQ(t.observe(1, 0.0), SeqStatus::kRestart);  // ... as the next one confirms
     EXPECT_EQ(t.observe(3000, 0.0), SeqStatus::kGap);
-    EXPECT_EQ(t.observe(100, 0.0), SeqStatus::kRestart);  // far below: not a late message
+    EXPECT_EQ(t.observe(100, 0.0), SeqStatus::kSuspect);  // far below: not a late message
+    EXPECT_EQ(t.observe(101, 0.0), SeqStatus::kRestart);
     EXPECT_EQ(t.restarts(), 2U);
     EXPECT_EQ(t.duplicates(), 1U);
     EXPECT_EQ(t.late(), 1U);
+    EXPECT_EQ(t.damaged(), 0U);
+}
+
+TEST(SequenceTracker, DamagedSeqIsASpikeNotALoss) {
+    // One seq damaged far ahead, one damaged to near 0, each followed by the stream as it was:
+    // counted as damaged, nothing missing, no restart. A real outage of 5000 goes on from its
+    // far seq: a gap.
+    SequenceTracker t;
+    for (int64_t s = 0; s < 100; ++s) t.observe(s, 0.0);
+    EXPECT_EQ(t.observe(92'358'976'733'196, 0.0), SeqStatus::kSuspect);
+    EXPECT_EQ(t.observe(101, 0.0), SeqStatus::kNext);  // the damaged one held 100
+    EXPECT_EQ(t.observe(3, 0.0), SeqStatus::kSuspect);
+    EXPECT_EQ(t.observe(103, 0.0), SeqStatus::kNext);  // 3 held 102
+    EXPECT_EQ(t.damaged(), 2U);
+    EXPECT_EQ(t.missing(), 0U);
+    EXPECT_EQ(t.restarts(), 0U);
+    EXPECT_EQ(t.observe(5104, 1.0), SeqStatus::kSuspect);
+    EXPECT_EQ(t.observe(5105, 1.0), SeqStatus::kGap);
+    EXPECT_EQ(t.missing(), 5000U);
+    EXPECT_EQ(t.damaged(), 2U);
 }
 
 // What a caller does with the verdicts: the times it uses, in order.
