@@ -175,7 +175,7 @@ def fmt(v, f="%.3f"):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0],
-                                 epilog="Exit status: 0 ok, 1 failure, 2 usage or bad input.")
+                                 epilog="Exit status: 0 ok (a degraded run too), 1 failure, 2 usage or bad input.")
     ap.add_argument("--run", required=True)
     ap.add_argument("--bench", required=True)
     ap.add_argument("--map", action="append", required=True, metavar="LABEL=DIR")

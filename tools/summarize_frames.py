@@ -13,7 +13,7 @@ from collections import defaultdict
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0],
-                                 epilog="Exit status: 0 ok, 1 failure, 2 usage or bad input.")
+                                 epilog="Exit status: 0 ok (a degraded run too), 1 failure, 2 usage or bad input.")
     ap.add_argument("frames")
     ap.add_argument("summary")
     ap.add_argument("--title", default="")

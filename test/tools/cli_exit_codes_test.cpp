@@ -18,7 +18,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const std::string kRule = "Exit status: 0 ok, 1 failure, 2 usage or bad input.";
+const std::string kRule =
+    "Exit status: 0 ok (a degraded run too), 1 failure, 2 usage or bad input.";
 const std::string kTools = TUMBLE_TEST_DATA "/../../tools";
 
 struct Program {

@@ -63,7 +63,7 @@ def read_scans(path):
 
 def main(argv):
     ap = argparse.ArgumentParser(prog="kiss.py", description=__doc__,
-                                 epilog="Exit status: 0 ok, 1 failure, 2 usage or bad input.",
+                                 epilog="Exit status: 0 ok (a degraded run too), 1 failure, 2 usage or bad input.",
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("scans", metavar="SCANS.bin", help="rigeval_scans output")
     ap.add_argument("outdir", metavar="OUTDIR")

@@ -28,7 +28,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.dirname(os.path.dirname(HERE))
 
 
-EXIT_RULE = "Exit status: 0 ok, 1 failure, 2 usage or bad input."  # util/exit_codes.hpp
+EXIT_RULE = "Exit status: 0 ok (a degraded run too), 1 failure, 2 usage or bad input."  # util/exit_codes.hpp
 
 
 def parse_args(argv):

@@ -779,7 +779,7 @@ def expand_runs(paths):
     return runs
 
 
-EXIT_RULE = "Exit status: 0 ok, 1 failure, 2 usage or bad input."  # util/exit_codes.hpp
+EXIT_RULE = "Exit status: 0 ok (a degraded run too), 1 failure, 2 usage or bad input."  # util/exit_codes.hpp
 
 
 def parse_args(argv):
