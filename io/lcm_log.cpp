@@ -45,10 +45,11 @@ bool LogReader::seek(uint64_t pos) {
     return true;
 }
 
-bool LogReader::sane_header_at(uint64_t pos) {
+bool LogReader::header_at(uint64_t pos, int64_t* num) {
     std::array<uint8_t, kHeaderBytes> h{};
-    if (!seek(pos) || !read(h.data(), h.size())) return false;
-    return sane(h.data(), pos);
+    if (!seek(pos) || !read(h.data(), h.size()) || !sane(h.data(), pos)) return false;
+    if (num) *num = static_cast<int64_t>(load_be64(h.data() + 4));
+    return true;
 }
 
 bool LogReader::sane(const uint8_t* h, uint64_t at) const {
@@ -59,20 +60,29 @@ bool LogReader::sane(const uint8_t* h, uint64_t at) const {
            at + kHeaderBytes + static_cast<uint64_t>(clen) + static_cast<uint64_t>(dlen) <= size_;
 }
 
-// The first whole event header after this event's start and before its claimed end, or 0. Only
-// looked for when the claimed end is not a sync word: an intact log costs one 4-byte peek.
-uint64_t LogReader::header_inside(uint64_t at, uint64_t end, const LogEvent& ev) {
-    if (end + 4 > size_) return 0;  // the last event, or a tail too short for a header
-    std::array<uint8_t, 4> w{};
-    if (!read(w.data(), w.size())) return 0;
-    if (load_be32(w.data()) == kSync) return 0;
+// Event numbers count up by one in a log (LCM's logger and rigd's both), so the event after
+// this one is number num + 1. A length is trusted when the header at its end is whole and so
+// numbered, or else when no header so numbered lies inside the span it claims (the end is still
+// a whole header: a log numbered otherwise). Failing both, the log goes on at the first header
+// inside so numbered, else at the first whole one (the damaged length claimed too much). An
+// intact log costs one header read per event.
+uint64_t LogReader::header_inside(uint64_t at, uint64_t end, const LogEvent& ev, int64_t num) {
+    if (end + kHeaderBytes > size_) return 0;  // the last event, or a tail shorter than a header
+    int64_t next = 0;
+    const bool end_whole = header_at(end, &next);
+    if (end_whole && next == num + 1) return 0;
     // Channel and data as one span (a header can straddle them); rare, so a copy is fine.
     std::vector<uint8_t> span(ev.channel.begin(), ev.channel.end());
     span.insert(span.end(), ev.data.begin(), ev.data.end());
     const uint64_t body = at + kHeaderBytes;
-    for (std::size_t i = 0; i + 4 <= span.size(); ++i)
-        if (load_be32(span.data() + i) == kSync && sane_header_at(body + i)) return body + i;
-    return 0;
+    uint64_t first = 0;
+    for (std::size_t i = 0; i + 4 <= span.size(); ++i) {
+        int64_t n = 0;
+        if (load_be32(span.data() + i) != kSync || !header_at(body + i, &n)) continue;
+        if (n == num + 1) return body + i;
+        if (first == 0) first = body + i;
+    }
+    return end_whole ? 0 : first;
 }
 
 // The first whole event header at or after pos, or 0 (the reader's position is then anywhere).
@@ -82,7 +92,7 @@ uint64_t LogReader::header_after(uint64_t pos) {
         const std::size_t n = static_cast<std::size_t>(std::min<uint64_t>(buf.size(), size_ - pos));
         if (!seek(pos) || !read(buf.data(), n)) return 0;
         for (std::size_t i = 0; i + 4 <= n; ++i)
-            if (load_be32(buf.data() + i) == kSync && sane_header_at(pos + i)) return pos + i;
+            if (load_be32(buf.data() + i) == kSync && header_at(pos + i, nullptr)) return pos + i;
         pos += n - 3;  // a sync word across the chunk boundary is seen in the next chunk
     }
     return 0;
@@ -156,7 +166,7 @@ bool LogReader::next(LogEvent& ev) {
         // damaged length would otherwise swallow the events after it. A whole event header
         // inside the claimed span says the length is wrong: this event is corrupt, and the
         // reader goes on from that header.
-        if (const uint64_t inner = header_inside(at, end, ev); inner != 0) {
+        if (const uint64_t inner = header_inside(at, end, ev, num); inner != 0) {
             if (!hunting) {
                 hunting = true;
                 hunt_from = at;

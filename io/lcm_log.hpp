@@ -45,9 +45,9 @@ class LogReader {
     bool read(void* dst, std::size_t n);
     bool seek(uint64_t pos);
     bool sane(const uint8_t* header, uint64_t at) const;
-    bool sane_header_at(uint64_t pos);
+    bool header_at(uint64_t pos, int64_t* num);
     uint64_t header_after(uint64_t pos);
-    uint64_t header_inside(uint64_t at, uint64_t end, const LogEvent& ev);
+    uint64_t header_inside(uint64_t at, uint64_t end, const LogEvent& ev, int64_t num);
 
     std::FILE* f_ = nullptr;
     std::string path_, error_;

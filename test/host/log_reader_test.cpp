@@ -101,6 +101,17 @@ TEST(LogReader, LongerLengthCostsThatEventOnly) {
         << r.warnings[0];
 }
 
+TEST(LogReader, LengthLandingOnALaterEventCostsThatEventOnly) {
+    // Event 40's length grown to end exactly where event 45 begins: the header there is whole,
+    // but not the next event's number, and event 41's header lies inside the span.
+    Written w = make_log(100, 4);
+    const uint64_t at = w.offsets[40];
+    put_be32(w.bytes, at + 24, static_cast<uint32_t>(w.offsets[45] - at - 28 - 9));
+    const Read r = read_back(w.bytes, "landing");
+    EXPECT_EQ(r.events, all_but(100, {40}));
+    EXPECT_EQ(r.warnings.size(), 1U);
+}
+
 TEST(LogReader, ShorterLengthCostsThatEventOnly) {
     Written w = make_log(100, 2);
     const uint64_t at = w.offsets[40];

@@ -106,6 +106,16 @@ int run(const Args& a) {
                      "rigsaave: warning: %s: %zu events did not decode (skipped)\n",
                      a.log.c_str(),
                      log.decode_errors);
+    std::size_t damaged_spans = 0;
+    for (const std::string& w : log.warnings)
+        if (w.rfind("log corrupt", 0) == 0) ++damaged_spans;
+    if (damaged_spans + log.decode_errors > 0)
+        std::fprintf(stderr,
+                     "rigsaave: degraded: %s: %zu damaged spans skipped and %zu events that did "
+                     "not decode: their samples are missing\n",
+                     a.log.c_str(),
+                     damaged_spans,
+                     log.decode_errors);
     if (log.mti30.empty())
         return cli::fail(
             kProg,
